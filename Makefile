@@ -1,0 +1,50 @@
+# mm_control: `make demo`, `make test`, `make paper`, `make bench`.
+# Each target bootstraps .venv (pinned requirements) and builds the colcon workspace when needed.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+BUILD_STAMP := ros2_ws/install/.built
+SRC := $(shell find src -name '*.py' -o -name 'package.xml' -o -name 'setup.cfg' 2>/dev/null)
+ENV := . scripts/env.sh &&
+# DDS stays on this machine unless the caller chose a range.
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+PYTEST_ARGS ?=
+
+.PHONY: all venv build demo test test-unit paper bench clean
+
+all: build
+
+$(STAMP): requirements.txt requirements.lock
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt -c requirements.lock
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+$(BUILD_STAMP): $(STAMP) $(SRC)
+	$(ENV) cd ros2_ws && colcon --log-base log build --symlink-install --event-handlers console_direct- >/dev/null
+	touch $(BUILD_STAMP)
+
+build: $(BUILD_STAMP)
+
+# The most complete scenario that exists today (see README "Demo").
+DEMO_SCENARIO ?= base_sine_block
+demo: build
+	$(ENV) mm-scenario run $(DEMO_SCENARIO) --out runs/demo
+
+test: build
+	$(ENV) python -m pytest tests $(PYTEST_ARGS)
+
+test-unit: build
+	$(ENV) python -m pytest tests -m "not integration" $(PYTEST_ARGS)
+
+paper: build
+	$(ENV) mm-scenario paper --out runs/paper
+
+bench: build
+	$(ENV) python -m mm_bringup.bench
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,16 @@
+# Source me: the project's environment (venv, colcon overlay, DDS kept on this machine).
+# Usage: . scripts/env.sh     (from the repository root)
+_mm_root="$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)"
+if [ -f "$_mm_root/.venv/bin/activate" ]; then . "$_mm_root/.venv/bin/activate"; fi
+if [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ] && [ -z "${ROS_LOCALHOST_ONLY:-}" ]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+fi
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export AMENT_PREFIX_PATH="${VIRTUAL_ENV:-$_mm_root/.venv}${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+if [ -f "$_mm_root/ros2_ws/install/setup.bash" ]; then
+  # colcon's setup scripts read unset variables
+  set +u; . "$_mm_root/ros2_ws/install/setup.bash"
+fi
+export MM_CONFIG_DIR="${MM_CONFIG_DIR:-$_mm_root/config}"
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+unset _mm_root

@@ -1,0 +1,1 @@
+"""1 kHz singularity-free hybrid PUMA 560 controller (Ch. 4)"""

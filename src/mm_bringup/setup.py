@@ -1,0 +1,26 @@
+from setuptools import find_packages, setup
+
+package_name = 'mm_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='mm_control maintainers',
+    maintainer_email='maintainers@mm-control.invalid',
+    description='Scenario runner, MCAP recorder, composition and evaluation for the mm_control stack',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'mm-scenario = mm_bringup.scenario_cli:main',
+            'recorder = mm_bringup.recorder_node:main',
+            'compose = mm_bringup.compose:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Cart EKF, cart motion and force planning (Ch. 6)"""

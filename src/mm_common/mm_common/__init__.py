@@ -1,0 +1,1 @@
+"""Shared models (PUMA 560, frames, small math) and ROS helpers for the mm_control stack"""

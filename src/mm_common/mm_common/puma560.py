@@ -1,0 +1,129 @@
+"""PUMA 560 rigid-body model on Pinocchio, built from :mod:`mm_common.puma560_params`.
+
+Frames (all right-handed, metres):
+
+* ``arm_base``: DH frame 0, origin on the shoulder (d1 dropped), z up along joint 1.
+  On the mobile manipulator it is mounted on the base (see :data:`MOUNT_XYZ_IN_BASE`).
+* ``wrist_center``: DH frame 4's origin, where the three wrist axes meet; J_w of (4.2) of §4.2.1 is
+  the geometric Jacobian of this frame in LOCAL_WORLD_ALIGNED (linear rows first).
+* ``flange``: DH frame 6 (on the wrist centre, z along joint 6).
+* ``tool``: ``flange`` translated by a tool offset along its z axis (default
+  :data:`DEFAULT_TOOL_OFFSET_M`, gripper plus F/T sensor), the frame that scenarios control.
+
+Joint angles follow the standard-DH convention of Corke's Robotics Toolbox; the Pinocchio model
+rotates joint i about z of DH frame i-1, exactly as the DH product ``prod_i Rz(q_i) Tz Tx Rx``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import puma560_params as P
+
+#: Gripper plus wrist F/T sensor along the flange z axis [m] (DESIGN.md §5.2: one tool of about
+#: 0.17 m serves the boundary and interior experiments).
+DEFAULT_TOOL_OFFSET_M = 0.17
+
+#: Where DH frame 0 (the shoulder) sits in the mobile base frame [m]: 0.10 m ahead of the base
+#: centre, shoulder 1.05 m above the floor (base deck 0.38 m plus the PUMA pedestal/d1 0.6718 m).
+#: An assumption of this project: the dissertation does not give h_b or the mount offset.
+MOUNT_XYZ_IN_BASE = (0.10, 0.0, 1.05)
+#: Yaw of the arm frame in the base frame [rad].
+MOUNT_YAW_IN_BASE = 0.0
+
+
+def build_model(tool_offset_m: float = DEFAULT_TOOL_OFFSET_M,
+                with_armature: bool = True) -> pin.Model:
+    """Build the 6-DOF PUMA 560 Pinocchio model.
+
+    Args:
+        tool_offset_m: tool frame offset along flange z [m].
+        with_armature: add the reflected motor inertia Jm G^2 (``model.armature``).
+
+    Returns:
+        The model with frames ``arm_base``, ``link1``..``link6``, ``wrist_center``, ``flange``,
+        ``tool``.
+    """
+    model = pin.Model()
+    model.name = 'puma560'
+    parent = 0
+    placement = pin.SE3.Identity()
+    model.addFrame(pin.Frame('arm_base', 0, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+    for i, link in enumerate(P.LINKS):
+        lo, hi = link['qlim']
+        jid = model.addJoint(parent, pin.JointModelRZ(), placement, f'joint{i + 1}',
+                             np.array([200.0]), np.array([20.0]), np.array([lo]), np.array([hi]))
+        # DH frame i relative to the joint frame: Tz(d) Tx(a) Rx(alpha).
+        m_link = pin.SE3(np.eye(3), np.zeros(3))
+        fixed = P.dh_transform(0.0, link['d'], link['a'], link['alpha'])
+        m_link = pin.SE3(fixed[:3, :3], fixed[:3, 3])
+        inertia_frame_i = pin.Inertia(link['mass'], np.array(link['com']),
+                                      np.diag(link['inertia']))
+        model.appendBodyToJoint(jid, m_link.act(inertia_frame_i), pin.SE3.Identity())
+        model.addFrame(pin.Frame(f'link{i + 1}', jid, 0, m_link, pin.FrameType.BODY))
+        parent = jid
+        placement = m_link
+    # DH frame 4's origin is the wrist centre: frame 4 = joint-4 frame * Tz(d4) (a4 = 0).
+    j4 = model.getJointId('joint4')
+    j6 = model.getJointId('joint6')
+    m4 = model.frames[model.getFrameId('link4')].placement
+    model.addFrame(pin.Frame('wrist_center', j4, 0, m4, pin.FrameType.OP_FRAME))
+    m6 = model.frames[model.getFrameId('link6')].placement
+    model.addFrame(pin.Frame('flange', j6, 0, m6, pin.FrameType.OP_FRAME))
+    tool = m6 * pin.SE3(np.eye(3), np.array([0.0, 0.0, tool_offset_m]))
+    model.addFrame(pin.Frame('tool', j6, 0, tool, pin.FrameType.OP_FRAME))
+    if with_armature:
+        model.armature = P.armature()
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))
+    return model
+
+
+@dataclass
+class Puma560:
+    """A PUMA 560 model with its data, for code that needs kinematics and dynamics together.
+
+    Attributes:
+        model: the Pinocchio model.
+        data: its data (not thread-safe: one instance per thread).
+    """
+
+    model: pin.Model
+    data: pin.Data
+
+    @classmethod
+    def create(cls, tool_offset_m: float = DEFAULT_TOOL_OFFSET_M,
+               with_armature: bool = True) -> 'Puma560':
+        model = build_model(tool_offset_m, with_armature)
+        return cls(model, model.createData())
+
+    def frame_id(self, name: str) -> int:
+        """Frame index by name; raises KeyError listing the frames that exist."""
+        if not self.model.existFrame(name):
+            names = [f.name for f in self.model.frames]
+            raise KeyError(f'no frame {name!r}; frames are {names}')
+        return self.model.getFrameId(name)
+
+    def frame_pose(self, q: np.ndarray, frame: str = 'tool') -> pin.SE3:
+        """Pose of ``frame`` in ``arm_base`` at joint angles ``q`` [rad], shape (6,)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.frame_id(frame)].copy()
+
+    def frame_jacobian(self, q: np.ndarray, frame: str = 'tool') -> np.ndarray:
+        """Geometric Jacobian (linear; angular) of ``frame`` in LOCAL_WORLD_ALIGNED, shape (6, 6)."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id(frame),
+                                        pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).copy()
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia D(q) [kg m^2], shape (6, 6), armature included if built with it."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torques g(q) [N m], shape (6,)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Coriolis, centrifugal and gravity torques c(q, dq) + g(q) [N m], shape (6,)."""
+        return pin.nonLinearEffects(self.model, self.data, q, dq).copy()

@@ -1,0 +1,63 @@
+"""``main()`` for every node: environment defaults, EventsExecutor, clean shutdown.
+
+A node that cannot start (invalid parameters, a model that fails its checks) logs the reason once
+and the process exits with status 2, so the scenario runner and ``ros2 run`` users see why.
+"""
+from __future__ import annotations
+
+import sys
+
+from ..errors import MMError
+from ..ros_env import apply_ros_env_defaults
+
+
+def run_node(node_factory, args=None) -> int:
+    """Create the node with ``node_factory()`` and spin it until SIGINT/SIGTERM.
+
+    Returns:
+        The process exit status: 0 after a clean shutdown, 2 when the node refused to start.
+    """
+    apply_ros_env_defaults()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = node_factory()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        spin_until_shutdown(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except MMError as exc:
+        print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
+        status = 2
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+        rclpy.try_shutdown()
+    return status
+
+
+def spin_until_shutdown(executor, period_s: float = 0.1) -> None:
+    """Spin ``executor`` until the context shuts down (SIGINT/SIGTERM).
+
+    ``EventsExecutor.spin()`` of the rclpy 7.1.6 wheel ignores SIGINT and busy-waits; a loop of
+    ``spin_once(timeout)`` returns on the signal (KeyboardInterrupt) and idles at no CPU cost.
+    """
+    import rclpy
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=period_s)
+
+
+def main_for(node_factory):
+    """Build a console-script ``main(args=None)`` that runs ``node_factory``."""
+    def main(args=None):
+        sys.exit(run_node(node_factory, args))
+    return main

@@ -1,0 +1,59 @@
+"""Topic names of the node graph (DESIGN.md §4, the contract tests rely on) and their QoS.
+
+``/motion_reference`` is a ``geometry_msgs/Vector3Stamped``: x = s, y = ds/dt, z = d²s/dt²
+(units of s: metres for s = x paths, radians for polar paths), stamped with sim time.
+Controllers' state for plots: ``/<node>/state`` as named vectors (see
+:mod:`mm_common.ros.diagnostics`).
+
+Lockstep protocol (mm_sim_bridge, mode ``lockstep``): at step k the bridge publishes /clock and the
+sensors due at k, then waits until each *synchronous input* due at k has delivered one new
+message: the arm effort command every ``arm_command_period_steps`` (1, reply to /joint_states) and
+/cmd_vel every ``base_command_period_steps`` (10, reply to /odom). Controllers are therefore
+event-driven: the arm controller computes one command per /joint_states message, the platform
+controller one per /odom message. An input late by more than ``lockstep_timeout_s`` (wall) counts
+as a deadline miss and the last command is held.
+"""
+CLOCK = '/clock'
+JOINT_STATES = '/joint_states'
+ODOM = '/odom'
+SCAN = '/scan'
+WRIST_FT = '/wrist_ft'
+ARM_EFFORT_CMD = '/arm_effort_controller/commands'
+CMD_VEL = '/cmd_vel'
+MOTION_REFERENCE = '/motion_reference'
+EE_TARGET = '/ee_target'
+EE_TARGET_TWIST = '/ee_target/twist'    # geometry_msgs/TwistStamped feed-forward (arm_base frame)
+EE_TARGET_ACCEL = '/ee_target/accel'    # geometry_msgs/AccelStamped feed-forward (arm_base frame)
+BASE_TARGET = '/base_target'
+WRENCH_TARGET = '/wrench_target'
+CART_ESTIMATE = '/cart/estimate'
+JOY = '/joy'
+ESTOP = '/estop'
+DIAGNOSTICS = '/diagnostics'
+GT_BASE_POSE = '/sim/ground_truth/base_pose'
+GT_EE_POSE = '/sim/ground_truth/ee_pose'
+GT_CART_POSE = '/sim/ground_truth/cart_pose'
+
+#: Joint names as published on /joint_states (arm only; the base is on /odom).
+ARM_JOINT_NAMES = ('joint1', 'joint2', 'joint3', 'joint4', 'joint5', 'joint6')
+
+#: Frame ids.
+WORLD_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+ARM_BASE_FRAME = 'arm_base'
+FT_FRAME = 'ft_sensor'
+LASER_FRAME = 'laser'
+
+
+def sensor_qos(depth: int = 10):
+    """QoS for streams: reliable keep-last (lockstep needs every command; depth bounds memory)."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST)
+
+
+def latched_qos():
+    """QoS for /estop and other latched state: reliable, transient local, depth 1."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      history=HistoryPolicy.KEEP_LAST, durability=DurabilityPolicy.TRANSIENT_LOCAL)

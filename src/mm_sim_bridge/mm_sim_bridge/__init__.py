@@ -1,0 +1,1 @@
+"""MuJoCo hardware substitute: physics at 1 kHz, sensors, /clock, scenario events"""

@@ -1,0 +1,1 @@
+"""Scenario evaluation: checks and plots per scenario family, read back from a run's MCAP."""

@@ -1,0 +1,159 @@
+"""What an evaluation function receives and returns.
+
+An evaluation function ``evaluate(run: RunData) -> Evaluation`` reads the recorded run (the MCAP
+the recorder wrote, decoded with ``mcap_ros2``), computes its checks and metrics and draws plots
+into ``run.plots_dir``. It never reads a hard-coded result: every number comes from the recording.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass
+class Check:
+    """One pass/fail check: ``value`` compared against ``limit`` (the comparison is ``op``)."""
+
+    value: float
+    limit: float
+    op: str = '<='     # '<=', '<', '>=', '>', '=='
+    note: str = ''
+
+    @property
+    def ok(self) -> bool:
+        v, l = self.value, self.limit
+        if v is None or (isinstance(v, float) and math.isnan(v)):
+            return False
+        return {'<=': v <= l, '<': v < l, '>=': v >= l, '>': v > l, '==': v == l}[self.op]
+
+    def to_json(self) -> dict:
+        d = {'value': _jsonable(self.value), 'limit': _jsonable(self.limit), 'op': self.op,
+             'ok': bool(self.ok)}
+        if self.note:
+            d['note'] = self.note
+        return d
+
+
+@dataclass
+class Evaluation:
+    """Checks (all must pass) and extra metrics (reported, not judged)."""
+
+    checks: dict[str, Check] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return all(c.ok for c in self.checks.values())
+
+    def failed(self) -> list[str]:
+        return [n for n, c in self.checks.items() if not c.ok]
+
+
+def _jsonable(v):
+    if isinstance(v, (np.floating, np.integer)):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
+    return v
+
+
+def _stamp(msg) -> float | None:
+    h = getattr(msg, 'header', None)
+    if h is None:
+        return None
+    return h.stamp.sec + 1e-9 * h.stamp.nanosec
+
+
+class RunData:
+    """A recorded run: decoded messages by topic, plus the run's settings and parameters.
+
+    Args:
+        mcap_path: the run's ``run.mcap``.
+        settings: the scenario's resolved settings.
+        params: resolved parameters per node name.
+        variant: the variant that ran.
+        plots_dir: where plots go (created).
+        topics: read only these topics (all when None).
+    """
+
+    def __init__(self, mcap_path: Path, settings: dict, params: dict, variant: str,
+                 plots_dir: Path, scenario: dict | None = None, topics=None):
+        self.mcap_path = Path(mcap_path)
+        self.settings = settings
+        self.params = params
+        self.variant = variant
+        self.scenario = scenario or {}
+        self.plots_dir = Path(plots_dir)
+        self.plots_dir.mkdir(parents=True, exist_ok=True)
+        self._msgs: dict[str, list[tuple[float, Any]]] = {}
+        self._load(topics)
+
+    def _load(self, topics) -> None:
+        from mcap_ros2.reader import read_ros2_messages
+        for m in read_ros2_messages(str(self.mcap_path), topics=topics):
+            self._msgs.setdefault(m.channel.topic, []).append((m.log_time_ns * 1e-9,
+                                                              m.ros_msg))
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._msgs)
+
+    def messages(self, topic: str) -> list[tuple[float, Any]]:
+        """(time [s], message) pairs in recording order; time is the header stamp when the
+        message has one, else the recorder's log time (sim time)."""
+        out = []
+        for t_log, msg in self._msgs.get(topic, []):
+            t = _stamp(msg)
+            out.append((t_log if t is None else t, msg))
+        return out
+
+    def named(self, topic: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """A named-vector topic (sensor_msgs/JointState used as channels) as (t, {name: values})."""
+        msgs = self.messages(topic)
+        if not msgs:
+            return np.zeros(0), {}
+        names = list(msgs[0][1].name)
+        t = np.array([m[0] for m in msgs])
+        vals = np.array([list(m[1].position) for m in msgs if len(m[1].position) == len(names)])
+        return t[: len(vals)], {n: vals[:, i] for i, n in enumerate(names)}
+
+    def joint_states(self, topic: str = '/joint_states') -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray, np.ndarray]:
+        """(t, q, dq, effort) arrays, shapes (N,), (N, 6), (N, 6), (N, 6)."""
+        msgs = self.messages(topic)
+        t = np.array([m[0] for m in msgs])
+        q = np.array([list(m[1].position) for m in msgs])
+        dq = np.array([list(m[1].velocity) for m in msgs])
+        e = np.array([list(m[1].effort) for m in msgs])
+        return t, q, dq, e
+
+    def poses(self, topic: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """PoseStamped or Odometry topic as (t, xyz (N, 3), quat xyzw (N, 4))."""
+        msgs = self.messages(topic)
+        t, p, q = [], [], []
+        for ts, m in msgs:
+            pose = m.pose.pose if hasattr(m.pose, 'pose') else m.pose
+            t.append(ts)
+            p.append([pose.position.x, pose.position.y, pose.position.z])
+            q.append([pose.orientation.x, pose.orientation.y, pose.orientation.z,
+                      pose.orientation.w])
+        return np.array(t), np.array(p).reshape(-1, 3), np.array(q).reshape(-1, 4)
+
+    def float_arrays(self, topic: str) -> tuple[np.ndarray, np.ndarray]:
+        """std_msgs/Float64MultiArray topic as (log time, data (N, k))."""
+        msgs = self.messages(topic)
+        return np.array([m[0] for m in msgs]), np.array([list(m[1].data) for m in msgs])
+
+    def twists(self, topic: str) -> tuple[np.ndarray, np.ndarray]:
+        """Twist / TwistStamped topic as (t, (N, 6) linear xyz + angular xyz)."""
+        out_t, out = [], []
+        for ts, m in self.messages(topic):
+            tw = m.twist if hasattr(m, 'twist') else m
+            out_t.append(ts)
+            out.append([tw.linear.x, tw.linear.y, tw.linear.z,
+                        tw.angular.x, tw.angular.y, tw.angular.z])
+        return np.array(out_t), np.array(out).reshape(-1, 6)

@@ -1,0 +1,23 @@
+"""Test-wide environment: DDS on localhost only, a ROS_DOMAIN_ID of this test run's own.
+
+Set before anything imports rclpy. ``MM_TEST_DOMAIN_ID`` pins the domain (e.g. for debugging with
+another terminal); otherwise a domain in [120, 219] is derived from the pid, so parallel test runs
+on one machine do not talk to each other.
+"""
+import os
+import sys
+
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+for _pkg in sorted((ROOT / 'src').iterdir()):
+    if (_pkg / 'package.xml').exists() and str(_pkg) not in sys.path:
+        sys.path.insert(0, str(_pkg))
+sys.path.insert(0, str(ROOT / 'src' / 'mm_common'))
+
+from mm_common.ros_env import apply_ros_env_defaults  # noqa: E402
+
+apply_ros_env_defaults()
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('MM_TEST_DOMAIN_ID') or str(120 + os.getpid() % 100)
+os.environ.setdefault('MM_CONFIG_DIR', str(ROOT / 'config'))
+os.environ.setdefault('MUJOCO_GL', 'egl')

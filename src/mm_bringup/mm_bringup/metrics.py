@@ -1,0 +1,195 @@
+"""After a run: evaluation, ``DIR/metrics.json`` and ``DIR/plots/``.
+
+``metrics.json`` fields:
+
+* ``scenario``, ``variant``, ``seed``, ``duration_s``, ``compose``, ``domain_id``;
+* ``sim_time_s`` (last /clock the runner saw), ``wall_time_s`` (from the start call to the
+  stop), ``real_time_factor`` = sim / wall;
+* ``deadline_misses``: the bridge's counter, read from the recording (the last value of a
+  ``deadline_misses`` key of the bridge's /diagnostics status, else the channel of that name on
+  ``/sim_bridge/state``); null when the bridge does not publish one;
+* ``checks``: ``{name: {value, limit, op, ok}}`` from the scenario's evaluation function;
+  ``metrics``: its extra numbers; ``failed_checks``; ``failures`` (run errors); ``ok``;
+* ``recording``: message count, topics, per-topic counts, messages dropped by the recorder.
+
+Every number comes from the run (the runner's measurements or the recording), none is
+hard-coded.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import traceback
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .evaluation.api import Evaluation, RunData, _jsonable
+from .runner import RunResult
+from .scenario import ResolvedRun
+
+DEADLINE_KEYS = ('deadline_misses', 'lockstep_deadline_misses')
+BRIDGE_STATE = '/sim_bridge/state'
+
+
+def load_function(ref: str):
+    """``module:function`` -> the callable (ImportError/AttributeError with the reason)."""
+    mod, _, fn = ref.partition(':')
+    return getattr(importlib.import_module(mod), fn)
+
+
+def bridge_deadline_misses(mcap_path: Path) -> int | None:
+    """The bridge's deadline-miss counter at the end of the recording (None when absent)."""
+    from mcap_ros2.reader import read_ros2_messages
+    last = None
+    try:
+        for m in read_ros2_messages(str(mcap_path), topics=['/diagnostics', BRIDGE_STATE]):
+            msg = m.ros_msg
+            if m.channel.topic == BRIDGE_STATE:
+                for k in DEADLINE_KEYS:
+                    if k in msg.name:
+                        last = msg.position[list(msg.name).index(k)]
+                continue
+            for st in msg.status:
+                if 'sim_bridge' not in st.name and 'bridge' not in st.hardware_id:
+                    continue
+                for kv in st.values:
+                    if kv.key in DEADLINE_KEYS:
+                        try:
+                            last = float(kv.value)
+                        except ValueError:
+                            pass
+    except Exception:  # noqa: BLE001 - a damaged file is reported by the checks
+        return None
+    return None if last is None else int(last)
+
+
+def clock_trace(mcap_path: Path) -> tuple[list[float], list[float]]:
+    """(wall receive time [s] from the first message, sim time [s]) of every recorded /clock."""
+    from mcap.reader import make_reader
+
+    from .recorder_node import clock_ns_from_cdr
+    wall, sim = [], []
+    with open(mcap_path, 'rb') as f:
+        for _schema, _channel, message in make_reader(f).iter_messages(topics=['/clock']):
+            t = clock_ns_from_cdr(message.data)
+            if t is not None:
+                wall.append(message.publish_time * 1e-9)
+                sim.append(t * 1e-9)
+    if wall:
+        w0 = wall[0]
+        wall = [w - w0 for w in wall]
+    return wall, sim
+
+
+def plot_clock(mcap_path: Path, plots_dir: Path) -> Path | None:
+    """``plots/clock.png``: sim time over wall time (the slope is the real-time factor)."""
+    wall, sim = clock_trace(mcap_path)
+    if len(wall) < 2:
+        return None
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    step = max(1, len(wall) // 5000)
+    ax.plot(wall[::step], sim[::step], lw=1.2, label='sim time')
+    ax.plot([0, wall[-1]], [0 + sim[0], sim[0] + wall[-1]], 'k--', lw=0.8, label='real time')
+    ax.set_xlabel('wall time [s]')
+    ax.set_ylabel('sim time [s]')
+    rtf = (sim[-1] - sim[0]) / wall[-1] if wall[-1] > 0 else float('nan')
+    ax.set_title(f'simulation progress (RTF {rtf:.2f})')
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = Path(plots_dir) / 'clock.png'
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def recording_summary(out_dir: Path) -> dict:
+    """Counts from the bag's metadata.yaml (written by the recorder when it closes)."""
+    meta = Path(out_dir) / 'metadata.yaml'
+    if not meta.is_file():
+        return {}
+    info = (yaml.safe_load(meta.read_text()) or {}).get('rosbag2_bagfile_information', {})
+    topics = {t['topic_metadata']['name']: t['message_count']
+              for t in info.get('topics_with_message_count', [])}
+    custom = info.get('custom_data') or {}
+    return {'message_count': info.get('message_count', 0), 'topics': len(topics),
+            'per_topic': topics, 'dropped': int(custom.get('mm_dropped', 0) or 0)}
+
+
+def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]]:
+    """Run the scenario's evaluation on the recording; (evaluation, errors)."""
+    errors: list[str] = []
+    mcap_path = result.out_dir / 'run.mcap'
+    plots = result.out_dir / 'plots'
+    plots.mkdir(parents=True, exist_ok=True)
+    if not mcap_path.is_file():
+        return Evaluation(), [f'no recording at {mcap_path}']
+    try:
+        plot_clock(mcap_path, plots)
+    except Exception as exc:  # noqa: BLE001 - a plot must not hide the checks
+        errors.append(f'clock plot: {type(exc).__name__}: {exc}')
+    if not run.evaluate:
+        if run.smoke:
+            return Evaluation(), errors
+        return Evaluation(), errors + [f'scenario {run.scenario} has no "evaluate" function']
+    try:
+        fn = load_function(run.evaluate)
+    except (ImportError, AttributeError) as exc:
+        return Evaluation(), errors + [f'cannot load evaluate {run.evaluate}: {exc}']
+    try:
+        data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots,
+                       scenario=run.to_json())
+        ev = fn(data)
+        if not isinstance(ev, Evaluation):
+            raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')
+    except Exception as exc:  # noqa: BLE001 - report the evaluation's failure, keep metrics
+        tb = traceback.format_exc(limit=4)
+        return Evaluation(), errors + [f'evaluation {run.evaluate} failed: '
+                                       f'{type(exc).__name__}: {exc}\n{tb}']
+    return ev, errors
+
+
+def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
+                  eval_errors: list[str]) -> dict[str, Any]:
+    """The ``metrics.json`` mapping (see the module docstring)."""
+    mcap_path = result.out_dir / 'run.mcap'
+    rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float('nan')
+    failures = list(result.failures) + list(eval_errors)
+    checks = {n: c.to_json() for n, c in ev.checks.items()}
+    failed = ev.failed()
+    return {
+        'scenario': run.scenario,
+        'variant': run.variant,
+        'seed': run.seed,
+        'duration_s': run.duration_s,
+        'compose': result.compose,
+        'domain_id': result.domain_id,
+        'sim_time_s': round(result.sim_time_s, 6),
+        'wall_time_s': round(result.wall_time_s, 3),
+        'startup_s': round(result.startup_s, 3),
+        'real_time_factor': _jsonable(round(rtf, 4) if math.isfinite(rtf) else rtf),
+        'deadline_misses': bridge_deadline_misses(mcap_path) if mcap_path.is_file() else None,
+        'checks': checks,
+        'metrics': {k: _jsonable(v) for k, v in ev.metrics.items()},
+        'failed_checks': failed,
+        'failures': failures,
+        'ok': not failures and not failed,
+        'exit_codes': result.exit_codes,
+        'events_published': result.events_published,
+        'shm_files_removed': len(result.shm_removed),
+        'recording': recording_summary(result.out_dir),
+    }
+
+
+def write_metrics(run: ResolvedRun, result: RunResult) -> dict[str, Any]:
+    """Evaluate and write ``DIR/metrics.json``; return the metrics."""
+    ev, errors = evaluate(run, result)
+    metrics = build_metrics(run, result, ev, errors)
+    (result.out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2, default=str))
+    return metrics

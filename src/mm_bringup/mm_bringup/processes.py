@@ -1,0 +1,290 @@
+"""Process orchestration without ``launch``: start, watch and tear down node processes by PID.
+
+ROS-free. Each process gets its own session (``start_new_session``, so its process group id is
+its pid and a Ctrl-C in the terminal reaches only the runner), its own environment and a log file
+``<log_dir>/<name>.log`` (stdout and stderr). Teardown sends SIGINT, waits, then SIGTERM, waits,
+then SIGKILL, to each process group the group started, and reaps everything.
+
+FastDDS leaves shared-memory files in /dev/shm when a participant dies without cleaning up
+(``fastrtps_*``, ``fast_datasharing_*``, ``sem.fastrtps_*``). :class:`ShmJanitor` snapshots
+/dev/shm before a run, records the files the run's own processes map while they live, and after
+teardown removes new files that the run's processes mapped (or the port files of the run's
+ROS_DOMAIN_ID) and no live process maps any more. It never touches files that existed before,
+files it cannot attribute to the run, or files still mapped by anyone.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SHM_DIR = Path('/dev/shm')
+SHM_PREFIXES = ('fastrtps_', 'fast_datasharing_', 'sem.fastrtps_', 'sem.fast_datasharing_')
+_PORT = re.compile(r'fastrtps_port(\d+)')
+
+
+@dataclass
+class ManagedProcess:
+    """One started process."""
+
+    name: str
+    argv: list[str]
+    popen: subprocess.Popen
+    log_path: Path
+    started_at: float
+    returncode: int | None = None
+    signals_sent: list[str] = field(default_factory=list)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            self.returncode = self.popen.poll()
+        return self.returncode
+
+    def log_tail(self, lines: int = 20) -> str:
+        """The last ``lines`` lines of the process's log."""
+        try:
+            text = self.log_path.read_text(errors='replace')
+        except OSError:
+            return ''
+        return '\n'.join(text.splitlines()[-lines:])
+
+
+class ProcessGroup:
+    """Starts named processes and guarantees they are gone after :meth:`teardown`.
+
+    Usable as a context manager (teardown on exit, also on exceptions).
+
+    Args:
+        log_dir: directory for ``<name>.log`` files (created).
+        env: environment for every process (default: a copy of ``os.environ``).
+    """
+
+    def __init__(self, log_dir: Path, env: Mapping[str, str] | None = None):
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.procs: dict[str, ManagedProcess] = {}
+
+    def __enter__(self) -> 'ProcessGroup':
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.teardown()
+
+    def start(self, name: str, argv: Sequence[str], env: Mapping[str, str] | None = None,
+              cwd: str | None = None) -> ManagedProcess:
+        """Start ``argv`` as process ``name`` in its own session, logging to ``<name>.log``."""
+        if name in self.procs and self.procs[name].poll() is None:
+            raise ValueError(f'process {name!r} is already running (pid {self.procs[name].pid})')
+        log_path = self.log_dir / f'{name}.log'
+        log = open(log_path, 'ab', buffering=0)
+        full_env = dict(self.env)
+        full_env.update(env or {})
+        full_env.setdefault('PYTHONUNBUFFERED', '1')
+        try:
+            popen = subprocess.Popen(list(argv), stdin=subprocess.DEVNULL, stdout=log,
+                                     stderr=subprocess.STDOUT, env=full_env, cwd=cwd,
+                                     start_new_session=True)
+        finally:
+            log.close()
+        mp = ManagedProcess(name, list(argv), popen, log_path, time.monotonic())
+        self.procs[name] = mp
+        return mp
+
+    def pids(self) -> list[int]:
+        return [p.pid for p in self.procs.values()]
+
+    def dead(self) -> list[ManagedProcess]:
+        """Processes that have exited (early death detection)."""
+        return [p for p in self.procs.values() if p.poll() is not None]
+
+    def alive(self) -> list[ManagedProcess]:
+        return [p for p in self.procs.values() if p.poll() is None]
+
+    def stop(self, names: Sequence[str] | None = None, int_timeout_s: float = 5.0,
+             term_timeout_s: float = 3.0) -> dict[str, int]:
+        """SIGINT -> wait -> SIGTERM -> wait -> SIGKILL the named processes (all by default),
+        in the given order, waiting for each group before the next. Returns exit codes."""
+        todo = [self.procs[n] for n in (names if names is not None else list(self.procs))
+                if n in self.procs]
+        for p in todo:
+            _stop_one(p, int_timeout_s, term_timeout_s)
+        return {p.name: p.returncode for p in todo}
+
+    def teardown(self, int_timeout_s: float = 5.0, term_timeout_s: float = 3.0) -> dict[str, int]:
+        """Stop every process (SIGINT to all at once, then escalate per process) and reap."""
+        for p in self.procs.values():
+            if p.poll() is None:
+                _signal_group(p, signal.SIGINT)
+        deadline = time.monotonic() + int_timeout_s
+        for p in self.procs.values():
+            _wait(p, max(0.0, deadline - time.monotonic()))
+        for p in self.procs.values():
+            _stop_one(p, 0.0, term_timeout_s)
+        return {p.name: p.returncode for p in self.procs.values()}
+
+
+def _signal_group(p: ManagedProcess, sig: int) -> None:
+    """Signal the process group the process leads (its own session), else the process itself."""
+    p.signals_sent.append(signal.Signals(sig).name)
+    try:
+        os.killpg(p.pid, sig)
+    except ProcessLookupError:
+        try:
+            os.kill(p.pid, sig)
+        except ProcessLookupError:
+            pass
+
+
+def _wait(p: ManagedProcess, timeout_s: float) -> bool:
+    try:
+        p.returncode = p.popen.wait(timeout=timeout_s)
+        return True
+    except subprocess.TimeoutExpired:
+        return False
+
+
+def _stop_one(p: ManagedProcess, int_timeout_s: float, term_timeout_s: float) -> None:
+    if p.poll() is None and int_timeout_s > 0:
+        _signal_group(p, signal.SIGINT)
+        if _wait(p, int_timeout_s):
+            _kill_leftovers(p)
+            return
+    if p.poll() is None:
+        _signal_group(p, signal.SIGTERM)
+        if _wait(p, term_timeout_s):
+            _kill_leftovers(p)
+            return
+    if p.poll() is None:
+        _signal_group(p, signal.SIGKILL)
+        _wait(p, 5.0)
+    _kill_leftovers(p)
+
+
+def _kill_leftovers(p: ManagedProcess) -> None:
+    """Children the process left in its group (same pgid) get SIGKILL."""
+    for pid in group_members(p.pid):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def group_members(pgid: int) -> list[int]:
+    """Live pids whose process group is ``pgid`` (from /proc; zombies excluded)."""
+    out = []
+    for d in Path('/proc').iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / 'stat').read_text()
+        except OSError:
+            continue
+        # pid (comm) state ppid pgrp ...
+        rest = stat[stat.rfind(')') + 2:].split()
+        if len(rest) > 2 and int(rest[2]) == pgid and rest[0] != 'Z':
+            out.append(int(d.name))
+    return out
+
+
+def pid_alive(pid: int) -> bool:
+    """True when ``pid`` exists and is not a zombie."""
+    try:
+        stat = Path(f'/proc/{pid}/stat').read_text()
+    except OSError:
+        return False
+    return stat[stat.rfind(')') + 2:].split()[0] != 'Z'
+
+
+def shm_files(shm_dir: Path = SHM_DIR) -> set[str]:
+    """Names of FastDDS shared-memory files in ``shm_dir``."""
+    try:
+        return {n for n in os.listdir(shm_dir) if n.startswith(SHM_PREFIXES)}
+    except OSError:
+        return set()
+
+
+def mapped_shm(pids: Sequence[int] | None = None, shm_dir: Path = SHM_DIR) -> set[str]:
+    """Names of files under ``shm_dir`` that the given processes (all when None) map."""
+    prefix = str(shm_dir) + '/'
+    out: set[str] = set()
+    if pids is None:
+        pids = [int(d) for d in os.listdir('/proc') if d.isdigit()]
+    for pid in pids:
+        try:
+            with open(f'/proc/{pid}/maps', errors='replace') as f:
+                for line in f:
+                    i = line.find(prefix)
+                    if i >= 0:
+                        out.add(line[i + len(prefix):].strip().removesuffix(' (deleted)'))
+        except OSError:
+            continue
+    return out
+
+
+def domain_port_range(domain_id: int) -> range:
+    """RTPS ports of a ROS domain: 7400 + 250 * domain_id ... + 249."""
+    base = 7400 + 250 * int(domain_id)
+    return range(base, base + 250)
+
+
+class ShmJanitor:
+    """Removes the FastDDS shared-memory files a run leaves behind (see the module docstring).
+
+    Args:
+        domain_id: the run's ROS_DOMAIN_ID (port files of its ports count as the run's).
+        shm_dir: /dev/shm (a temporary directory in tests).
+    """
+
+    def __init__(self, domain_id: int | None = None, shm_dir: Path = SHM_DIR):
+        self.shm_dir = Path(shm_dir)
+        self.domain_id = domain_id
+        self.before: set[str] = set()
+        self.owned: set[str] = set()
+        self.removed: list[str] = []
+
+    def snapshot(self) -> None:
+        """Remember what exists before the run."""
+        self.before = shm_files(self.shm_dir)
+
+    def observe(self, pids: Sequence[int]) -> None:
+        """Record the files the run's live processes map (call periodically during the run)."""
+        self.owned |= {n for n in mapped_shm(pids, self.shm_dir) if n.startswith(SHM_PREFIXES)}
+
+    def _ours(self, name: str) -> bool:
+        if name in self.owned:
+            return True
+        m = _PORT.search(name)
+        return bool(m and self.domain_id is not None
+                    and int(m.group(1)) in domain_port_range(self.domain_id))
+
+    def cleanup(self) -> list[str]:
+        """Delete new, attributable, unmapped files; return their names."""
+        new = shm_files(self.shm_dir) - self.before
+        candidates = {n for n in new if self._ours(n)}
+        if not candidates:
+            return []
+        in_use = mapped_shm(None, self.shm_dir)
+        for name in sorted(candidates - in_use):
+            try:
+                (self.shm_dir / name).unlink()
+                self.removed.append(name)
+            except FileNotFoundError:
+                pass
+            except OSError:
+                continue
+        return list(self.removed)
+
+    def leftovers(self) -> list[str]:
+        """New attributable files still present and not mapped by any live process."""
+        new = {n for n in shm_files(self.shm_dir) - self.before if self._ours(n)}
+        return sorted(new - mapped_shm(None, self.shm_dir))

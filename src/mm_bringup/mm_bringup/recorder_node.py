@@ -1,0 +1,185 @@
+"""The ``recorder`` node: every topic of the graph to an MCAP file (see :mod:`.mcap_recorder`).
+
+It polls the ROS graph (wall-clock timer, ``discovery_period_s``) and opens one raw subscription
+per new topic, with a QoS that matches the publishers: reliable unless a publisher is best effort,
+transient local when every publisher is (latched topics such as /estop), keep-last
+``depth``. Callbacks only hand the CDR bytes to the recorder's queue; a writer thread compresses
+and writes, so recording never blocks a control loop. The log time of each message is the latest
+/clock sim time (0 before the first /clock); the publish time is the wall receive time.
+
+Parameters: ``output`` (the .mcap path), ``run_info`` (a JSON file whose mapping of strings is
+stored as the MCAP metadata record ``mm_run``), ``exclude_regex`` (topics not recorded),
+``depth``, ``discovery_period_s``. The file is finished and ``metadata.yaml`` written on SIGINT
+or SIGTERM.
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import re
+import struct
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from mm_common.errors import InvalidParameter
+from mm_common.ros.params import declare_parameters, field, float_field
+
+from .mcap_recorder import McapRecorder, qos_profile_dict
+
+
+@dataclasses.dataclass(frozen=True)
+class RecorderParams:
+    output: str = field('run.mcap', 'path of the MCAP file to write', read_only=True)
+    run_info: str = field('', 'JSON file with the run record stored as MCAP metadata "mm_run"',
+                          read_only=True)
+    exclude_regex: str = field('^/_', 'topics matching this regex are not recorded',
+                               read_only=True)
+    depth: int = field(1000, 'subscription history depth (keep last) [messages]', read_only=True)
+    discovery_period_s: float = float_field(0.1, 'graph polling period [s, wall]', 0.01, 10.0)
+
+    def __post_init__(self):
+        if self.depth < 1:
+            raise InvalidParameter(f'depth must be >= 1, got {self.depth}')
+        try:
+            re.compile(self.exclude_regex)
+        except re.error as exc:
+            raise InvalidParameter(f'exclude_regex {self.exclude_regex!r}: {exc}') from exc
+
+
+def message_class(type_name: str):
+    """``pkg/msg/Type`` -> the Python message class."""
+    pkg, kind, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+def clock_ns_from_cdr(data: bytes) -> int | None:
+    """Sim time [ns] from a serialized rosgraph_msgs/Clock (CDR: 4-byte header, sec, nanosec)."""
+    if len(data) < 12:
+        return None
+    endian = '<' if data[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def _policy_name(p) -> str:
+    return p.name.lower()
+
+
+class RecorderNode(Node):
+    """Records every discovered topic; see the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        self.params = declare_parameters(self, RecorderParams)
+        self._exclude = re.compile(self.params.exclude_regex)
+        self.recorder = McapRecorder(self.params.output)
+        self._subs = {}
+        self._failed: set[str] = set()
+        self._clock_ns = 0
+        self._discover()
+        self._timer = self.create_timer(self.params.discovery_period_s, self._discover)
+        self.get_logger().info(f'recording to {self.params.output}')
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self._failed or self._exclude.search(topic):
+                continue
+            if len(types) != 1:
+                self.get_logger().warn(f'{topic}: several types {types}; not recorded')
+                self._failed.add(topic)
+                continue
+            pubs = self.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue   # only subscribers so far: wait for a publisher to learn its QoS
+            self._subscribe(topic, types[0], pubs)
+
+    def _subscribe(self, topic: str, type_name: str, pubs) -> None:
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError) as exc:
+            self.get_logger().warn(f'{topic}: type {type_name} not importable ({exc}); '
+                                   'not recorded')
+            self._failed.add(topic)
+            return
+        profiles = [p.qos_profile for p in pubs]
+        reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+        latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+        qos = QoSProfile(depth=self.params.depth, history=HistoryPolicy.KEEP_LAST,
+                         reliability=(ReliabilityPolicy.RELIABLE if reliable
+                                      else ReliabilityPolicy.BEST_EFFORT),
+                         durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
+                                     else DurabilityPolicy.VOLATILE))
+        offered = [qos_profile_dict(_policy_name(p.reliability), _policy_name(p.durability),
+                                    _policy_name(p.history), p.depth) for p in profiles]
+        self.recorder.add_topic(topic, type_name, offered)
+        rec = self.recorder
+        if topic == '/clock':
+            def cb(data, _rec=rec, _topic=topic):
+                t = clock_ns_from_cdr(data)
+                if t is not None:
+                    self._clock_ns = t
+                _rec.write(_topic, data, self._clock_ns, time.time_ns())
+        else:
+            def cb(data, _rec=rec, _topic=topic):
+                _rec.write(_topic, data, self._clock_ns, time.time_ns())
+        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True)
+        self.get_logger().debug(f'recording {topic} [{type_name}]')
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._subs)
+
+    def close(self) -> None:
+        """Finish the file: metadata records, summary, metadata.yaml."""
+        meta = {}
+        if self.params.run_info:
+            try:
+                with open(self.params.run_info) as f:
+                    info = json.load(f)
+                meta['mm_run'] = {k: v if isinstance(v, str) else json.dumps(v)
+                                  for k, v in info.items()}
+            except (OSError, ValueError) as exc:
+                print(f'[recorder] run_info {self.params.run_info}: {exc}', file=sys.stderr)
+        stats = self.recorder.close(meta)
+        print(f'[recorder] wrote {stats.message_count} messages on {len(stats.topics)} topics to '
+              f'{self.params.output} (dropped {stats.dropped})', flush=True)
+
+
+def main(args=None):
+    """Console script: record until SIGINT/SIGTERM, then finish the file; exit 0."""
+    from mm_common.ros_env import apply_ros_env_defaults
+    apply_ros_env_defaults()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    from mm_common.errors import MMError
+    from mm_common.ros.node_main import spin_until_shutdown
+
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = RecorderNode()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        spin_until_shutdown(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except MMError as exc:
+        print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
+        status = 2
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except Exception as exc:  # noqa: BLE001 - report, still exit
+                print(f'[recorder] closing failed: {exc}', file=sys.stderr, flush=True)
+                status = 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(status)

@@ -1,0 +1,383 @@
+"""Scenario definitions: loading, validation, merging of parameters, ``--set`` and templating.
+
+ROS-free. A scenario file ``config/scenarios/<name>.yaml`` (format in docs/architecture.md) is
+resolved into a :class:`ResolvedRun`: every node's parameters, merged in this order (later wins)
+
+1. ``config/<node>.yaml`` (``<node>: ros__parameters: ...``), the node's defaults;
+2. the scenario's ``parameters[<node>]``;
+3. the chosen variant's ``variants[<variant>][<node>]``;
+4. ``--set <node>.<param>=<value>`` from the command line;
+
+then ``${setting}`` references are replaced by the scenario settings (after ``--set
+<setting>=<value>``). The config directory is ``$MM_CONFIG_DIR``, else the repository's
+``config/``.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import ScenarioError
+from .graph import node_specs
+
+#: Keys a scenario file may have.
+SCENARIO_KEYS = {
+    'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
+    'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
+    'custom_nodes', 'smoke', 'wall_timeout_s',
+}
+#: Top-level run settings reachable with ``--set name=value`` besides the scenario's settings.
+RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s')
+
+_REF = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
+
+
+def config_dir() -> Path:
+    """``$MM_CONFIG_DIR``, else the ``config/`` directory of the repository this file lives in."""
+    env = os.environ.get('MM_CONFIG_DIR')
+    if env:
+        return Path(env)
+    for parent in Path(__file__).resolve().parents:
+        if (parent / 'config' / 'scenarios').is_dir():
+            return parent / 'config'
+    return Path.cwd() / 'config'
+
+
+def scenario_names(cfg: Path | None = None) -> list[str]:
+    """Names of all scenarios in ``<cfg>/scenarios``, sorted."""
+    d = (cfg or config_dir()) / 'scenarios'
+    return sorted(p.stem for p in d.glob('*.yaml'))
+
+
+def load_scenario(name: str, cfg: Path | None = None) -> dict:
+    """Read and validate one scenario file.
+
+    Raises:
+        ScenarioError: unknown name (lists the existing ones) or an invalid file.
+    """
+    cfg = cfg or config_dir()
+    path = cfg / 'scenarios' / f'{name}.yaml'
+    if not path.is_file():
+        names = scenario_names(cfg)
+        raise ScenarioError(f'no scenario {name!r} in {cfg / "scenarios"}; '
+                            f'available: {", ".join(names) or "(none)"}')
+    try:
+        sc = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'{path}: not valid YAML: {exc}') from exc
+    validate_scenario(sc, str(path))
+    sc.setdefault('name', name)
+    return sc
+
+
+def validate_scenario(sc: Any, where: str = 'scenario') -> None:
+    """Structural checks of a scenario dict; raises :class:`ScenarioError` naming the problem."""
+    if not isinstance(sc, dict):
+        raise ScenarioError(f'{where}: a scenario is a mapping, got {type(sc).__name__}')
+    unknown = set(sc) - SCENARIO_KEYS
+    if unknown:
+        raise ScenarioError(f'{where}: unknown keys {sorted(unknown)}; valid keys: '
+                            f'{", ".join(sorted(SCENARIO_KEYS))}')
+    for key in ('duration_s', 'nodes'):
+        if key not in sc:
+            raise ScenarioError(f'{where}: missing required key {key!r}')
+    if not isinstance(sc['nodes'], list) or not sc['nodes']:
+        raise ScenarioError(f'{where}: "nodes" must be a non-empty list')
+    specs = node_specs(sc)
+    _positive(sc['duration_s'], f'{where}: duration_s')
+    if 'ci_duration_s' in sc:
+        _positive(sc['ci_duration_s'], f'{where}: ci_duration_s')
+    for key in ('settings', 'variants', 'parameters'):
+        if not isinstance(sc.get(key) or {}, dict):
+            raise ScenarioError(f'{where}: {key!r} must be a mapping')
+    variants = sc.get('variants') or {}
+    for vname, v in variants.items():
+        for node in (v or {}):
+            if node not in specs:
+                raise ScenarioError(f'{where}: variant {vname!r} sets node {node!r}, not in nodes '
+                                    f'{list(specs)}')
+    for node in (sc.get('parameters') or {}):
+        if node not in specs:
+            raise ScenarioError(f'{where}: parameters for {node!r}, not in nodes {list(specs)}')
+    dv = sc.get('default_variant')
+    if dv is not None and dv not in variants:
+        raise ScenarioError(f'{where}: default_variant {dv!r} is not among variants '
+                            f'{sorted(variants)}')
+    for v in sc.get('compare_variants') or []:
+        if v not in variants:
+            raise ScenarioError(f'{where}: compare_variants lists {v!r}; variants: '
+                                f'{sorted(variants)}')
+    ev = sc.get('evaluate')
+    if ev is not None and (not isinstance(ev, str) or ev.count(':') != 1):
+        raise ScenarioError(f'{where}: evaluate must be "module:function", got {ev!r}')
+    for i, e in enumerate(sc.get('events') or []):
+        parse_event(e, f'{where}: events[{i}]')
+
+
+def _positive(v: Any, what: str) -> None:
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not v > 0:
+        raise ScenarioError(f'{what} must be a positive number, got {v!r}')
+
+
+@dataclass(frozen=True)
+class TimedEvent:
+    """A message the runner publishes once sim time passes ``t_s`` (optionally repeated).
+
+    Attributes:
+        t_s: sim time of the first publication [s].
+        topic: topic name.
+        msg_type: ``pkg/msg/Type``.
+        data: field values (nested mappings for nested messages).
+        rate_hz: repeat at this sim-time rate until ``until_s`` (0: once).
+        until_s: last sim time of a repeated event [s].
+        latched: publish transient-local (for /estop).
+    """
+
+    t_s: float
+    topic: str
+    msg_type: str
+    data: dict = field(default_factory=dict)
+    rate_hz: float = 0.0
+    until_s: float = float('inf')
+    latched: bool = False
+
+
+def parse_event(e: Any, where: str = 'event') -> TimedEvent:
+    """Validate one ``events`` entry ``{t, topic, type, data, [rate_hz, until, latched]}``."""
+    if not isinstance(e, dict):
+        raise ScenarioError(f'{where}: an event is a mapping {{t, topic, type, data}}')
+    allowed = {'t', 'topic', 'type', 'data', 'rate_hz', 'until', 'latched'}
+    if set(e) - allowed:
+        raise ScenarioError(f'{where}: unknown keys {sorted(set(e) - allowed)}; valid: '
+                            f'{sorted(allowed)}')
+    for k in ('t', 'topic', 'type'):
+        if k not in e:
+            raise ScenarioError(f'{where}: missing {k!r}')
+    if not isinstance(e['t'], (int, float)) or e['t'] < 0:
+        raise ScenarioError(f'{where}: t must be a sim time >= 0 [s], got {e["t"]!r}')
+    if not re.fullmatch(r'[A-Za-z0-9_]+/msg/[A-Za-z0-9_]+', str(e['type'])):
+        raise ScenarioError(f'{where}: type must look like "std_msgs/msg/Bool", got {e["type"]!r}')
+    if not str(e['topic']).startswith('/'):
+        raise ScenarioError(f'{where}: topic must be absolute, got {e["topic"]!r}')
+    return TimedEvent(float(e['t']), str(e['topic']), str(e['type']), dict(e.get('data') or {}),
+                      float(e.get('rate_hz', 0.0)), float(e.get('until', float('inf'))),
+                      bool(e.get('latched', False)))
+
+
+def parse_set(items: list[str] | None) -> list[tuple[str, Any]]:
+    """``["a.b=1", "x=[1, 2]"]`` -> ``[("a.b", 1), ("x", [1, 2])]``; values parsed as YAML.
+
+    Raises:
+        ScenarioError: an item has no ``=`` or an empty key.
+    """
+    out = []
+    for item in items or []:
+        key, sep, raw = item.partition('=')
+        key = key.strip()
+        if not sep or not key:
+            raise ScenarioError(f'--set expects key=value, got {item!r}')
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ''
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f'--set {key}: value {raw!r} is not valid YAML: {exc}') from exc
+        out.append((key, value))
+    return out
+
+
+def node_defaults(node: str, cfg: Path | None = None) -> dict | None:
+    """``config/<node>.yaml``'s ``<node>.ros__parameters`` (None when the file does not exist)."""
+    path = (cfg or config_dir()) / f'{node}.yaml'
+    if not path.is_file():
+        return None
+    doc = yaml.safe_load(path.read_text()) or {}
+    section = doc.get(node) or doc.get(f'/{node}') or doc.get('/**') or {}
+    return dict(section.get('ros__parameters') or {})
+
+
+def substitute(value: Any, settings: dict, where: str = '') -> Any:
+    """Replace ``${name}`` by ``settings[name]`` in ``value`` (recursively in lists and dicts).
+
+    A string that is exactly one reference takes the setting's value and type; references inside
+    longer strings are formatted in.
+
+    Raises:
+        ScenarioError: a reference names no setting (lists the settings).
+    """
+    if isinstance(value, dict):
+        return {k: substitute(v, settings, f'{where}.{k}' if where else str(k))
+                for k, v in value.items()}
+    if isinstance(value, list):
+        return [substitute(v, settings, f'{where}[{i}]') for i, v in enumerate(value)]
+    if not isinstance(value, str) or '${' not in value:
+        return value
+
+    def lookup(name: str) -> Any:
+        if name not in settings:
+            raise ScenarioError(f'{where or "value"}: ${{{name}}} names no setting; settings: '
+                                f'{", ".join(sorted(settings)) or "(none)"}')
+        return settings[name]
+
+    m = _REF.fullmatch(value)
+    if m:
+        return lookup(m.group(1))
+    return _REF.sub(lambda mm: str(lookup(mm.group(1))), value)
+
+
+@dataclass(frozen=True)
+class ResolvedRun:
+    """Everything one run needs, fully resolved (what the MCAP's ``mm_run`` record stores)."""
+
+    scenario: str
+    variant: str | None
+    duration_s: float
+    seed: int
+    settings: dict
+    params: dict            # {node: {param: value}} as written to the parameter files
+    nodes: tuple[str, ...]
+    events: tuple[TimedEvent, ...]
+    evaluate: str | None
+    smoke: bool
+    wall_timeout_s: float
+    definition: dict        # the scenario file as loaded
+
+    def to_json(self) -> dict:
+        return {'scenario': self.scenario, 'variant': self.variant,
+                'duration_s': self.duration_s, 'seed': self.seed, 'settings': self.settings,
+                'params': self.params, 'nodes': list(self.nodes), 'evaluate': self.evaluate,
+                'events': [e.__dict__ for e in self.events], 'smoke': self.smoke,
+                'wall_timeout_s': self.wall_timeout_s, 'definition': self.definition}
+
+
+def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | None = None,
+            duration_s: float | None = None, seed: int | None = None,
+            cfg: Path | None = None, strict_params: bool = True) -> ResolvedRun:
+    """Merge defaults, scenario, variant and ``--set`` into one :class:`ResolvedRun`.
+
+    Args:
+        sc: a validated scenario (:func:`load_scenario`).
+        variant: variant name (default: the scenario's ``default_variant``).
+        sets: parsed ``--set`` items (:func:`parse_set`).
+        duration_s: overrides the scenario's duration [sim s].
+        seed: random seed given to the bridge (default: the scenario's ``seed``, else 0).
+        strict_params: reject ``--set node.param`` for a param absent from the node's defaults
+            file (only when that file exists).
+
+    Raises:
+        ScenarioError: unknown variant, node, parameter or setting (the message lists valid ones).
+    """
+    sc = copy.deepcopy(sc)
+    specs = node_specs(sc)
+    variants = sc.get('variants') or {}
+    if variant is None:
+        variant = sc.get('default_variant')
+    if variant is not None and variant not in variants:
+        raise ScenarioError(f'scenario {sc["name"]!r} has no variant {variant!r}; variants: '
+                            f'{", ".join(sorted(variants)) or "(none)"}')
+    settings = dict(sc.get('settings') or {})
+    run_values = {'duration_s': float(sc['duration_s']), 'seed': int(sc.get('seed', 0)),
+                  'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0))}
+    defaults = {n: node_defaults(n, cfg) for n in specs}
+    params: dict[str, dict] = {n: dict(defaults[n] or {}) for n in specs}
+    for n, p in (sc.get('parameters') or {}).items():
+        params[n].update(p or {})
+    if variant is not None:
+        for n, p in (variants[variant] or {}).items():
+            params[n].update(p or {})
+    explicit: set[str] = set()
+    for key, value in sets or []:
+        node, dot, pname = key.partition('.')
+        if dot:
+            if node not in specs:
+                raise ScenarioError(f'--set {key}: no node {node!r} in this scenario; nodes: '
+                                    f'{", ".join(specs)}')
+            known = set(defaults[node] or {}) | set(params[node])
+            if strict_params and defaults[node] is not None and pname not in known:
+                raise ScenarioError(f'--set {key}: {node} has no parameter {pname!r}; '
+                                    f'parameters: {", ".join(sorted(known))}')
+            params[node][pname] = value
+            explicit.add(key)
+        elif key in run_values:
+            run_values[key] = value
+        elif key in settings:
+            settings[key] = value
+        else:
+            raise ScenarioError(f'--set {key}: not a setting of {sc["name"]!r}; settings: '
+                                f'{", ".join(sorted(settings)) or "(none)"}; run keys: '
+                                f'{", ".join(RUN_KEYS)}; node parameters: <node>.<param>')
+    if duration_s is not None:
+        run_values['duration_s'] = duration_s
+    if seed is not None:
+        run_values['seed'] = seed
+    _positive(run_values['duration_s'], 'duration_s')
+    settings = substitute(settings, settings, 'settings')   # settings may refer to each other
+    params = {n: substitute(p, settings, n) for n, p in params.items()}
+    for n, spec in specs.items():
+        params[n]['use_sim_time'] = bool(spec.use_sim_time)
+        if spec.clock_source:
+            params[n]['autostart'] = False
+            if f'{n}.seed' not in explicit:
+                params[n]['seed'] = int(run_values['seed'])
+        params[n] = {k: ros_param_value(v, f'{n}.{k}') for k, v in params[n].items()}
+    events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
+                   for i, e in enumerate(sc.get('events') or []))
+    duration = float(run_values['duration_s'])
+    wall_timeout = float(run_values['wall_timeout_s']) or max(60.0, 30.0 * duration)
+    return ResolvedRun(scenario=sc['name'], variant=variant, duration_s=duration,
+                       seed=int(run_values['seed']), settings=settings, params=params,
+                       nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
+                       smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
+                       definition=sc)
+
+
+def ros_param_value(v: Any, where: str) -> Any:
+    """A value a ROS 2 parameter file can hold.
+
+    Lists of mappings (e.g. the bridge's ``events``) become YAML strings, the form the nodes
+    parse; lists must be homogeneous (ints mixed with floats become floats).
+
+    Raises:
+        ScenarioError: a value no ROS parameter type can carry.
+    """
+    if isinstance(v, (bool, int, float, str)):
+        return v
+    if v is None:
+        raise ScenarioError(f'{where}: null is not a ROS parameter value')
+    if isinstance(v, dict):
+        return yaml.safe_dump(v, default_flow_style=True).strip()
+    if isinstance(v, (list, tuple)):
+        v = list(v)
+        if not v:
+            raise ScenarioError(f'{where}: an empty list has no ROS type; give at least one item')
+        if any(isinstance(x, (dict, list)) for x in v):
+            return yaml.safe_dump(v, default_flow_style=True).strip()
+        kinds = {type(x) for x in v}
+        if kinds <= {int, float} and float in kinds:
+            return [float(x) for x in v]
+        if len(kinds) != 1:
+            raise ScenarioError(f'{where}: a ROS list parameter must be homogeneous, got {v!r}')
+        return v
+    raise ScenarioError(f'{where}: {type(v).__name__} is not a ROS parameter value')
+
+
+def params_file_text(node: str, params: dict) -> str:
+    """The ROS 2 parameter file for one node: ``<node>: ros__parameters: ...``."""
+    return yaml.safe_dump({node: {'ros__parameters': params}}, sort_keys=True)
+
+
+def run_record(run: ResolvedRun, extra: dict | None = None) -> dict[str, str]:
+    """The MCAP metadata record ``mm_run``: JSON strings of everything needed to repeat a run."""
+    rec = {'scenario': run.scenario, 'variant': json.dumps(run.variant),
+           'seed': str(run.seed), 'duration_s': repr(run.duration_s),
+           'settings': json.dumps(run.settings, sort_keys=True),
+           'params': json.dumps(run.params, sort_keys=True),
+           'resolved': json.dumps(run.to_json(), sort_keys=True, default=str)}
+    for k, v in (extra or {}).items():
+        rec[k] = v if isinstance(v, str) else json.dumps(v, default=str)
+    return rec

@@ -1,0 +1,198 @@
+"""``mm-scenario``: list and run the scenarios (DESIGN.md §6; usage in docs/mm_bringup.md).
+
+    mm-scenario list
+    mm-scenario run NAME --out DIR [--variant V|all] [--set key=value ...] [--duration S]
+                    [--ci] [--compose] [--seed N] [--no-progress]
+    mm-scenario run --from DIR/run.mcap --out DIR2     # repeat a run from its recording
+    mm-scenario paper [--out runs/paper] [--only NAME ...] [--compose]
+
+Exit status: 0 when the run completed and every check passed; 1 when a check failed or the run
+failed (both are named on stderr); 2 on a usage or scenario error.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import BringupError, ScenarioError
+from .scenario import (ResolvedRun, config_dir, load_scenario, parse_event, parse_set,
+                       resolve, scenario_names, validate_scenario)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='mm-scenario', description=__doc__.split('\n')[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest='cmd', required=True)
+    sub.add_parser('list', help='list the scenarios')
+    r = sub.add_parser('run', help='run one scenario')
+    r.add_argument('name', nargs='?', help='scenario name (see "list")')
+    r.add_argument('--out', required=True, type=Path, help='run directory')
+    r.add_argument('--variant', help='variant name, or "all" for compare_variants')
+    r.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                   help='node.param=value or setting=value (YAML values); repeatable')
+    r.add_argument('--duration', type=float, help='sim duration [s] (default: duration_s)')
+    r.add_argument('--ci', action='store_true', help='use the scenario\'s ci_duration_s')
+    r.add_argument('--compose', action='store_true',
+                   help='all nodes in one process on one EventsExecutor')
+    r.add_argument('--seed', type=int, help='random seed for the simulation')
+    r.add_argument('--no-progress', action='store_true', help='no progress output')
+    r.add_argument('--from', dest='from_file', type=Path,
+                   help='repeat the run recorded in this run.mcap (or run directory)')
+    pp = sub.add_parser('paper', help='run every scenario for its full duration')
+    pp.add_argument('--out', type=Path, default=Path('runs/paper'))
+    pp.add_argument('--only', nargs='*', help='only these scenarios')
+    pp.add_argument('--compose', action='store_true')
+    pp.add_argument('--no-progress', action='store_true')
+    return p
+
+
+def cmd_list() -> int:
+    cfg = config_dir()
+    names = scenario_names(cfg)
+    if not names:
+        print(f'no scenarios in {cfg / "scenarios"}')
+        return 0
+    for n in names:
+        try:
+            sc = load_scenario(n, cfg)
+        except ScenarioError as exc:
+            print(f'{n:24s} INVALID: {exc}')
+            continue
+        variants = ', '.join(sc.get('variants') or {}) or '-'
+        print(f'{n:24s} {sc.get("figure", ""):14s} {float(sc["duration_s"]):6.1f} s  '
+              f'nodes: {", ".join(sc["nodes"])}  variants: {variants}')
+        if sc.get('description'):
+            print(f'{"":24s} {sc["description"]}')
+    return 0
+
+
+def resolved_from_file(path: Path) -> ResolvedRun:
+    """Rebuild a run from the ``mm_run`` metadata record of a recording."""
+    from .mcap_recorder import read_metadata_record
+    from .scenario import ResolvedRun
+    if path.is_dir():
+        path = path / 'run.mcap'
+    rec = read_metadata_record(path, 'mm_run')
+    if rec is None or 'resolved' not in rec:
+        raise ScenarioError(f'{path} has no "mm_run" metadata record; was it written by '
+                            'mm-scenario?')
+    d = json.loads(rec['resolved'])
+    validate_scenario(d['definition'], f'{path} (mm_run definition)')
+    return ResolvedRun(scenario=d['scenario'], variant=d['variant'],
+                       duration_s=float(d['duration_s']), seed=int(d['seed']),
+                       settings=d['settings'], params=d['params'], nodes=tuple(d['nodes']),
+                       events=tuple(parse_event({'t': e['t_s'], 'topic': e['topic'],
+                                                 'type': e['msg_type'], 'data': e['data'],
+                                                 'rate_hz': e['rate_hz'],
+                                                 'until': float(e['until_s']),
+                                                 'latched': e['latched']})
+                                    for e in d['events']),
+                       evaluate=d['evaluate'], smoke=bool(d['smoke']),
+                       wall_timeout_s=float(d['wall_timeout_s']), definition=d['definition'])
+
+
+def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool) -> dict:
+    """Run, evaluate, write metrics.json; return the metrics."""
+    from . import metrics, runner
+    result = runner.run(run, out, compose=compose, progress=progress)
+    m = metrics.write_metrics(run, result)
+    _report(m, out)
+    return m
+
+
+def _report(m: dict, out: Path) -> None:
+    tag = f'{m["scenario"]}' + (f' [{m["variant"]}]' if m.get('variant') else '')
+    print(f'[mm-scenario] {tag}: sim {m["sim_time_s"]:.2f} s, wall {m["wall_time_s"]:.1f} s, '
+          f'RTF {m["real_time_factor"]}, deadline misses {m["deadline_misses"]}')
+    for name, c in m['checks'].items():
+        print(f'  {"PASS" if c["ok"] else "FAIL"} {name}: {c["value"]} {c.get("op", "<=")} '
+              f'{c["limit"]}')
+    for f in m['failures']:
+        print(f'[mm-scenario] FAILURE: {f}', file=sys.stderr)
+    if m['failed_checks']:
+        print(f'[mm-scenario] {tag}: failed checks: {", ".join(m["failed_checks"])}',
+              file=sys.stderr)
+    print(f'[mm-scenario] wrote {out / "run.mcap"}, {out / "metrics.json"}, {out / "plots"}')
+
+
+def cmd_run(a) -> int:
+    if a.from_file is not None:
+        run = resolved_from_file(a.from_file)
+        if a.set or a.variant or a.duration or a.seed is not None:
+            raise ScenarioError('--from repeats a run as recorded; it takes no --set, '
+                                '--variant, --duration or --seed')
+        return 0 if run_one(run, a.out, a.compose, not a.no_progress)['ok'] else 1
+    if not a.name:
+        raise ScenarioError('run needs a scenario NAME (or --from FILE)')
+    sc = load_scenario(a.name)
+    sets = parse_set(a.set)
+    duration = a.duration
+    if a.ci and duration is None:
+        duration = float(sc.get('ci_duration_s', sc['duration_s']))
+    if a.variant == 'all':
+        return run_variants(sc, a.out, sets, duration, a.seed, a.compose, not a.no_progress)
+    run = resolve(sc, a.variant, sets, duration, a.seed)
+    return 0 if run_one(run, a.out, a.compose, not a.no_progress)['ok'] else 1
+
+
+def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress) -> int:
+    """Each of compare_variants into DIR/<variant>/; DIR/metrics.json holds them all."""
+    variants = sc.get('compare_variants') or list(sc.get('variants') or {})
+    if not variants:
+        raise ScenarioError(f'scenario {sc["name"]} has no variants to compare')
+    runs = [resolve(sc, v, sets, duration, seed) for v in variants]   # validate all first
+    allm = {}
+    for run in runs:
+        allm[run.variant] = run_one(run, out / run.variant, compose, progress)
+    default = sc.get('default_variant') or variants[0]
+    top = dict(allm.get(default) or next(iter(allm.values())))
+    top['variants'] = allm
+    top['ok'] = all(m['ok'] for m in allm.values())
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'metrics.json').write_text(json.dumps(top, indent=2, default=str))
+    bad = [v for v, m in allm.items() if not m['ok']]
+    if bad:
+        print(f'[mm-scenario] variants with failures: {", ".join(bad)}', file=sys.stderr)
+    return 0 if not bad else 1
+
+
+def cmd_paper(a) -> int:
+    names = a.only or scenario_names()
+    failed = []
+    for n in names:
+        sc = load_scenario(n)
+        if sc.get('smoke'):
+            continue
+        out = a.out / n
+        if sc.get('compare_variants'):
+            rc = run_variants(sc, out, [], None, None, a.compose, not a.no_progress)
+        else:
+            rc = 0 if run_one(resolve(sc), out, a.compose, not a.no_progress)['ok'] else 1
+        if rc:
+            failed.append(n)
+    if failed:
+        print(f'[mm-scenario] paper: failed scenarios: {", ".join(failed)}', file=sys.stderr)
+    return 1 if failed else 0
+
+
+def main(argv=None) -> None:
+    a = _parser().parse_args(argv)
+    try:
+        if a.cmd == 'list':
+            rc = cmd_list()
+        elif a.cmd == 'run':
+            rc = cmd_run(a)
+        else:
+            rc = cmd_paper(a)
+    except ScenarioError as exc:
+        print(f'mm-scenario: {exc}', file=sys.stderr)
+        rc = 2
+    except BringupError as exc:
+        print(f'mm-scenario: {exc}', file=sys.stderr)
+        rc = 1
+    except KeyboardInterrupt:
+        print('mm-scenario: interrupted', file=sys.stderr)
+        rc = 130
+    sys.exit(rc)

@@ -1,14 +1,411 @@
-"""The ``sim_bridge``  node (placeholder until its capability lands)."""
-from rclpy.node import Node
+"""The ``sim_bridge`` node: the MuJoCo hardware substitute (DESIGN.md §4, docs/mm_sim_bridge.md).
 
+Thin: the physics, drives and sensors are :class:`mm_sim_bridge.simulation.Simulation`. This node
+declares :class:`SimBridgeParams`, owns the stepping thread (lockstep or realtime), converts
+commands and sensor readings to and from messages and publishes diagnostics.
+
+Threads: the executor thread runs the subscription and service callbacks, which only store the
+latest command and count arrivals; the stepping thread owns the simulation (every mutation of the
+simulation happens there, so lockstep runs are deterministic). EventsExecutor has no guard
+conditions in this rclpy wheel, hence the thread and a ``threading.Condition`` for the replies.
+"""
+from __future__ import annotations
+
+import array
+import math
+import threading
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, LaserScan
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from mm_common import topics as T
+from mm_common.frames import quat_xyzw_from_matrix
+from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
+from mm_common.ros.params import ParameterSnapshot
+
+from .params import SimBridgeParams
+from .simulation import Simulation
+
+STATE_CHANNELS = ('step', 'sim_time_s', 'rtf', 'step_time_us', 'deadline_misses',
+                  'deadline_misses_arm', 'deadline_misses_cmd_vel', 'base_saturated',
+                  'base_force_x_n', 'base_force_y_n', 'base_torque_z_nm', 'arm_holding',
+                  'grasp_engaged', 'cart_slipping', 'arm_refused', 'arm_clamped', 'base_refused',
+                  'base_clamped', 'events_applied')
+
+
+class BridgeStatus(Status):
+    """Status of the bridge on /diagnostics."""
+
+    WAITING_FOR_START = ('OK', 'waiting for /sim_bridge/start')
+    RUNNING = ('OK', 'stepping')
+    DEADLINE_MISSES = ('WARN', 'stepping; some lockstep inputs were late (last command held)')
+    BAD_COMMANDS = ('WARN', 'stepping; some commands were refused or clamped')
+    FINISHED = ('OK', 'max_sim_time_s reached; not stepping')
+    FAULT = ('ERROR', 'the stepping thread stopped on an error')
+
+
+def _set_stamp(stamp, step: int, dt_ns: int) -> None:
+    ns = step * dt_ns
+    stamp.sec = ns // 1_000_000_000
+    stamp.nanosec = ns % 1_000_000_000
 
 
 class SimBridgeNode(Node):
-    """Starts, declares its parameters and shuts down cleanly."""
+    """MuJoCo hardware substitute: physics, sensors, /clock, lockstep and scenario events."""
 
     def __init__(self, **kwargs):
         super().__init__('sim_bridge', **kwargs)
+        if self.get_parameter('use_sim_time').value:
+            # The bridge IS the clock: its own timers and diagnostics run on wall time.
+            self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
+            self.get_logger().warn('use_sim_time ignored: the sim bridge publishes /clock')
+        self._params = ParameterSnapshot(self, SimBridgeParams)
+        p = self._params.value
+        self.sim = Simulation(p)
+        self._dt_ns = int(round(p.timestep_s * 1e9))
+        self._sync = p.sync_inputs
+        self._periods = {name: p.period_steps(name) for name in (
+            'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
+            'ground_truth_rate_hz', 'state_rate_hz')}
+        self._make_publishers(p)
+        # Inputs: stored by callbacks, applied by the stepping thread.
+        self._cv = threading.Condition()
+        self._arm_count = 0
+        self._cmd_count = 0
+        self._pending_arm = None
+        self._pending_cmd = None
+        self.misses = {'arm_effort': 0, 'cmd_vel': 0}
+        self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.sensor_qos(10))
+        self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.sensor_qos(10))
+        self._started = threading.Event()
+        self.create_service(Trigger, '/sim_bridge/start', self._on_start)
+        self._stop = threading.Event()
+        self._fault = None
+        self._finished = False
+        self._step_time_s = 0.0
+        self._step_times: list[float] = []
+        self._rtf = 0.0
+        self._rtf_mark = (time.perf_counter(), 0)
+        self._diag = DiagnosticsPublisher(self, hardware_id='mm_sim_bridge', rate_hz=p.diagnostics_rate_hz)
+        self.create_timer(1.0 / p.diagnostics_rate_hz, self._on_diagnostics)
+        self._renderer = None
+        if p.render_dir and p.render_rate_hz > 0:
+            from .render import FrameWriter
+            self._renderer = FrameWriter(self.sim, p.render_dir, p.render_rate_hz)
+        if p.autostart:
+            self._started.set()
+        self._thread = threading.Thread(target=self._run, name='sim_bridge_step', daemon=True)
+        self._thread.start()
+        self.get_logger().info(
+            f'sim_bridge: mode={p.mode} lockstep_inputs={list(self._sync)} '
+            f'dt={p.timestep_s}s cart={p.cart_enabled} base_fixed={p.base_fixed} '
+            f'events={len(self.sim.events)} autostart={p.autostart}')
+
+    # ------------------------------------------------------------------ publishers
+    def _make_publishers(self, p: SimBridgeParams) -> None:
+        qos = T.sensor_qos(10)
+        clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                               history=HistoryPolicy.KEEP_LAST)
+        self._pub_clock = self.create_publisher(Clock, T.CLOCK, clock_qos)
+        self._pub_js = self.create_publisher(JointState, T.JOINT_STATES, qos)
+        self._pub_ft = self.create_publisher(WrenchStamped, T.WRIST_FT, qos)
+        self._pub_odom = self.create_publisher(Odometry, T.ODOM, qos)
+        self._pub_scan = self.create_publisher(LaserScan, T.SCAN, qos)
+        self._pub_gt_base = self.create_publisher(PoseStamped, T.GT_BASE_POSE, qos)
+        self._pub_gt_ee = self.create_publisher(PoseStamped, T.GT_EE_POSE, qos)
+        self._pub_gt_cart = self.create_publisher(PoseStamped, T.GT_CART_POSE, qos)
+        self._state = NamedStatePublisher(self, '/sim_bridge/state', STATE_CHANNELS)
+        self._m_clock = Clock()
+        self._m_js = JointState()
+        self._m_js.name = list(T.ARM_JOINT_NAMES)
+        self._m_ft = WrenchStamped()
+        self._m_ft.header.frame_id = T.FT_FRAME
+        self._m_odom = Odometry()
+        self._m_odom.header.frame_id = T.WORLD_FRAME
+        self._m_odom.child_frame_id = T.BASE_FRAME
+        # Ideal odometry (exact pose and twist); small diagonal covariances so fusers accept it.
+        cov = np.zeros(36)
+        cov[[0, 7, 14, 21, 28, 35]] = [1e-6, 1e-6, 1e-9, 1e-9, 1e-9, 1e-6]
+        self._m_odom.pose.covariance = cov
+        self._m_odom.twist.covariance = cov.copy()
+        self._m_scan = LaserScan()
+        self._m_scan.header.frame_id = T.LASER_FRAME
+        ang = self.sim.scan_angles
+        self._m_scan.angle_min = float(ang[0])
+        self._m_scan.angle_max = float(ang[-1])
+        self._m_scan.angle_increment = float(ang[1] - ang[0]) if len(ang) > 1 else 0.0
+        self._m_scan.time_increment = 0.0
+        self._m_scan.scan_time = 1.0 / p.scan_rate_hz
+        self._m_scan.range_min = float(p.scan_range_min_m)
+        self._m_scan.range_max = float(p.scan_range_max_m)
+        self._m_gt = {k: PoseStamped() for k in ('base', 'ee', 'cart')}
+        for m in self._m_gt.values():
+            m.header.frame_id = T.WORLD_FRAME
+
+    # ------------------------------------------------------------------ callbacks (executor)
+    def _on_arm(self, msg: Float64MultiArray) -> None:
+        with self._cv:
+            self._pending_arm = msg.data  # array.array; validated by the simulation
+            self._arm_count += 1
+            self._cv.notify_all()
+
+    def _on_cmd_vel(self, msg: Twist) -> None:
+        with self._cv:
+            self._pending_cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
+            self._cmd_count += 1
+            self._cv.notify_all()
+
+    def _on_start(self, request, response):
+        already = self._started.is_set()
+        self._started.set()
+        response.success = True
+        response.message = 'already running' if already else 'started'
+        return response
+
+    # ------------------------------------------------------------------ stepping thread
+    def _run(self) -> None:
+        try:
+            while not self._stop.is_set() and not self._started.wait(0.1):
+                pass
+            if self.params.mode == 'realtime':
+                self._run_realtime()
+            else:
+                self._run_lockstep()
+        except Exception as exc:  # noqa: BLE001 - reported on /diagnostics, node keeps serving
+            self._fault = f'{type(exc).__name__}: {exc}'
+            self.get_logger().error(f'stepping stopped: {self._fault}')
+
+    @property
+    def params(self) -> SimBridgeParams:
+        return self._params.value
+
+    def _apply_pending(self) -> None:
+        with self._cv:
+            arm, cmd = self._pending_arm, self._pending_cmd
+            self._pending_arm = self._pending_cmd = None
+        if arm is not None:
+            self.sim.set_arm_effort(arm)
+        if cmd is not None:
+            self.sim.set_cmd_vel(*cmd)
+
+    def _due_inputs(self, k: int) -> list[str]:
+        p = self.params
+        due = []
+        if 'arm_effort' in self._sync and k % p.arm_command_period_steps == 0:
+            due.append('arm_effort')
+        if 'cmd_vel' in self._sync and k % p.base_command_period_steps == 0:
+            due.append('cmd_vel')
+        return due
+
+    def _run_lockstep(self) -> None:
+        sim = self.sim
+        while not self._stop.is_set():
+            k = sim.step_count
+            t0 = time.perf_counter()
+            due = self._due_inputs(k)
+            with self._cv:
+                marks = (self._arm_count, self._cmd_count)
+            self._publish_due(k)
+            if due:
+                self._wait_for(due, marks)
+            self._apply_pending()
+            if self._at_end():
+                return
+            sim.step()
+            self._record_step_time(time.perf_counter() - t0)
+
+    def _wait_for(self, due: list[str], marks: tuple[int, int]) -> None:
+        timeout = self.params.lockstep_timeout_s
+
+        def ready():
+            return (('arm_effort' not in due or self._arm_count > marks[0])
+                    and ('cmd_vel' not in due or self._cmd_count > marks[1]))
+        with self._cv:
+            ok = self._cv.wait_for(ready, timeout)
+            if not ok:
+                if 'arm_effort' in due and self._arm_count <= marks[0]:
+                    self.misses['arm_effort'] += 1
+                if 'cmd_vel' in due and self._cmd_count <= marks[1]:
+                    self.misses['cmd_vel'] += 1
+
+    def _run_realtime(self) -> None:
+        sim = self.sim
+        wall0 = time.perf_counter()
+        k0 = sim.step_count
+        while not self._stop.is_set():
+            k = sim.step_count
+            t0 = time.perf_counter()
+            self._publish_due(k)
+            self._apply_pending()
+            if self._at_end():
+                return
+            sim.step()
+            self._record_step_time(time.perf_counter() - t0)
+            target = wall0 + (sim.step_count - k0) * self.params.timestep_s / self.params.realtime_factor
+            delay = target - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            elif delay < -0.1:  # fell behind by > 100 ms: count it and re-anchor
+                self.misses['realtime'] = self.misses.get('realtime', 0) + 1
+                wall0, k0 = time.perf_counter(), sim.step_count
+
+    def _at_end(self) -> bool:
+        p = self.params
+        if p.max_sim_time_s > 0 and self.sim.time >= p.max_sim_time_s - 1e-12:
+            self._finished = True
+            return True
+        return False
+
+    def _record_step_time(self, dt: float) -> None:
+        self._step_time_s = dt
+        st = self._step_times
+        st.append(dt)
+        if len(st) > 2000:
+            del st[:1000]
+
+    # ------------------------------------------------------------------ publishing
+    def _publish_due(self, k: int) -> None:
+        per = self._periods
+        sim = self.sim
+        dt_ns = self._dt_ns
+        c = self._m_clock
+        _set_stamp(c.clock, k, dt_ns)
+        self._pub_clock.publish(c)
+        if k % per['joint_states_rate_hz'] == 0:
+            q, dq, tau = sim.joint_state()
+            m = self._m_js
+            _set_stamp(m.header.stamp, k, dt_ns)
+            m.position = array.array('d', q.tobytes())
+            m.velocity = array.array('d', dq.tobytes())
+            m.effort = array.array('d', tau.tobytes())
+            self._pub_js.publish(m)
+        if k % per['wrist_ft_rate_hz'] == 0:
+            w = sim.wrist_ft()
+            m = self._m_ft
+            _set_stamp(m.header.stamp, k, dt_ns)
+            f, tq = m.wrench.force, m.wrench.torque
+            f.x, f.y, f.z = float(w[0]), float(w[1]), float(w[2])
+            tq.x, tq.y, tq.z = float(w[3]), float(w[4]), float(w[5])
+            self._pub_ft.publish(m)
+        if k % per['odom_rate_hz'] == 0:
+            x, y, yaw = sim.base_pose()
+            vx, vy, wz = sim.base_twist()
+            m = self._m_odom
+            _set_stamp(m.header.stamp, k, dt_ns)
+            pp = m.pose.pose
+            pp.position.x, pp.position.y = float(x), float(y)
+            pp.orientation.z, pp.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
+            tw = m.twist.twist
+            tw.linear.x, tw.linear.y, tw.angular.z = float(vx), float(vy), float(wz)
+            self._pub_odom.publish(m)
+        if k % per['scan_rate_hz'] == 0:
+            r = sim.scan()
+            m = self._m_scan
+            _set_stamp(m.header.stamp, k, dt_ns)
+            m.ranges = array.array('f', r.astype(np.float32).tobytes())
+            self._pub_scan.publish(m)
+        if k % per['ground_truth_rate_hz'] == 0:
+            self._publish_ground_truth(k)
+        if k % per['state_rate_hz'] == 0:
+            self._publish_state(k)
+        if self._renderer is not None:
+            self._renderer.maybe_write()
+
+    def _publish_ground_truth(self, k: int) -> None:
+        sim = self.sim
+        for key, pub, pose in (('base', self._pub_gt_base, sim.base_pose()),
+                               ('cart', self._pub_gt_cart, sim.cart_pose() if sim.has_cart else None)):
+            if pose is None:
+                continue
+            m = self._m_gt[key]
+            _set_stamp(m.header.stamp, k, self._dt_ns)
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = float(pose[0]), float(pose[1]), 0.0
+            m.pose.orientation.z, m.pose.orientation.w = math.sin(pose[2] / 2), math.cos(pose[2] / 2)
+            pub.publish(m)
+        pos, R = sim.ee_pose()
+        qx, qy, qz, qw = quat_xyzw_from_matrix(R)
+        m = self._m_gt['ee']
+        _set_stamp(m.header.stamp, k, self._dt_ns)
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(pos[0]), float(pos[1]),
+                                                                   float(pos[2]))
+        o = m.pose.orientation
+        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
+        self._pub_gt_ee.publish(m)
+
+    def _state_values(self) -> list[float]:
+        sim = self.sim
+        c = sim.counters
+        return [sim.step_count, sim.time, self._rtf, 1e6 * self._step_time_s,
+                sum(self.misses.values()), self.misses['arm_effort'], self.misses['cmd_vel'],
+                float(sim.base_saturated.any()), sim.base_force_body[0], sim.base_force_body[1],
+                sim.base_force_body[2], float(sim.arm_holding), float(sim.grasp_engaged),
+                float(sim.cart_slipping), c.arm_refused, c.arm_clamped, c.base_refused,
+                c.base_clamped, len(sim.event_log)]
+
+    def _publish_state(self, k: int) -> None:
+        from builtin_interfaces.msg import Time
+        stamp = Time()
+        _set_stamp(stamp, k, self._dt_ns)
+        self._state.publish(self._state_values(), stamp=stamp)
+
+    # ------------------------------------------------------------------ diagnostics (executor)
+    def _on_diagnostics(self) -> None:
+        now = time.perf_counter()
+        t_mark, k_mark = self._rtf_mark
+        k = self.sim.step_count
+        if now > t_mark:
+            self._rtf = (k - k_mark) * self.params.timestep_s / (now - t_mark)
+        self._rtf_mark = (now, k)
+        sim = self.sim
+        c = sim.counters
+        if self._fault:
+            status = BridgeStatus.FAULT
+        elif not self._started.is_set():
+            status = BridgeStatus.WAITING_FOR_START
+        elif self._finished:
+            status = BridgeStatus.FINISHED
+        elif sum(self.misses.values()) > 0:
+            status = BridgeStatus.DEADLINE_MISSES
+        elif c.arm_refused or c.arm_clamped or c.base_refused or c.base_clamped:
+            status = BridgeStatus.BAD_COMMANDS
+        else:
+            status = BridgeStatus.RUNNING
+        st = sorted(self._step_times[-1000:])
+        p50 = 1e6 * st[len(st) // 2] if st else 0.0
+        p99 = 1e6 * st[min(len(st) - 1, int(0.99 * len(st)))] if st else 0.0
+        values = {'mode': self.params.mode, 'sim_time_s': sim.time, 'step': k, 'rtf': self._rtf,
+                  'tick_p50_us': p50, 'tick_p99_us': p99, 'tick_max_us': 1e6 * max(st) if st else 0.0,
+                  'deadline_misses_arm': self.misses['arm_effort'],
+                  'deadline_misses_cmd_vel': self.misses['cmd_vel'],
+                  'deadline_misses_realtime': self.misses.get('realtime', 0),
+                  'arm_commands': c.arm_received, 'arm_refused': c.arm_refused,
+                  'arm_clamped': c.arm_clamped, 'base_commands': c.base_received,
+                  'base_refused': c.base_refused, 'base_clamped': c.base_clamped,
+                  'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
+                  'events_applied': len(sim.event_log)}
+        values.update({f'base_{k2}': v for k2, v in sim.base_loop_status().items()})
+        if self._fault:
+            values['fault'] = self._fault
+        self._diag.publish(status, values, force=True)
+
+    def destroy_node(self):
+        self._stop.set()
+        self._started.set()
+        with self._cv:
+            self._cv.notify_all()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        return super().destroy_node()
 
 
 main = main_for(SimBridgeNode)

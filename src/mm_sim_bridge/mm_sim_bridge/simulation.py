@@ -1,0 +1,553 @@
+"""ROS-free simulation of the mobile manipulator: physics, drives, sensors and scenario events.
+
+:class:`Simulation` is what the sim_bridge node, the tests and the benches drive::
+
+    sim = Simulation(SimBridgeParams(...))
+    sim.set_arm_effort(tau)        # validated, clamped to the torque limits
+    sim.set_cmd_vel(vx, vy, wz)    # base-frame twist, validated, clamped
+    sim.step()                     # one physics step (1 ms), events applied at their sim time
+    q, dq, tau = sim.joint_state()
+
+Conventions:
+
+* World frame = ``odom``. Base pose (x, y, yaw) of ``base_link``; body twist in ``base_link``.
+* Wrist F/T (:meth:`wrist_ft`): the wrench the *tool side* (gripper and whatever it holds) exerts
+  on the *arm side* (the wrist), at the sensor origin, in the sensor frame ``ft_sensor`` (axes
+  parallel to the flange: z along joint 6 pointing out of the flange). Holding a mass m still with
+  the flange pointing down (z_sensor = -z_world), the sensor reads F_z = +m g (the load pulls the
+  sensor outward along its z). This is the usual convention of ATI-style sensors.
+* Laser (:meth:`scan`): REP 117 ranges: +inf beyond ``scan_range_max_m`` (no return), -inf
+  closer than ``scan_range_min_m``.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from mm_common import puma560_params as P
+from mm_common.errors import MMError
+
+from .model import ARM_JOINTS, BASE_JOINTS, CART_JOINTS, SceneParams, build_mjcf
+from .params import SimBridgeParams, parse_events
+
+G = 9.81
+PARK_Z = -50.0
+
+
+class SimulationError(MMError):
+    """The simulation cannot do what was asked (bad command shape is NOT this: it is counted)."""
+
+
+@dataclass
+class CommandCounters:
+    """Counts of refused and clamped commands (reported in /diagnostics and the state vector)."""
+
+    arm_received: int = 0
+    arm_refused: int = 0
+    arm_clamped: int = 0
+    base_received: int = 0
+    base_refused: int = 0
+    base_clamped: int = 0
+
+
+def scene_params_from(p: SimBridgeParams) -> SceneParams:
+    """The model parameters implied by the node parameters."""
+    return SceneParams(timestep_s=p.timestep_s, base_mass_kg=p.base_mass_kg,
+                       base_force_limit_n=p.base_force_limit_n,
+                       base_torque_limit_nm=p.base_torque_limit_nm,
+                       friction_scale=p.friction_scale, tool_offset_m=p.tool_offset_m,
+                       ft_mass_kg=p.ft_mass_kg, gripper_mass_kg=p.gripper_mass_kg,
+                       cart_enabled=p.cart_enabled, cart_mass_kg=p.cart_mass_kg,
+                       cart_handle_length_m=p.cart_handle_length_m, fixed_base=p.base_fixed,
+                       fixed_base_pose=tuple(float(v) for v in p.initial_base_pose))
+
+
+def rate_limit(target: np.ndarray, current: np.ndarray, max_step: np.ndarray) -> np.ndarray:
+    """Move ``current`` toward ``target`` by at most ``max_step`` per component (same shapes)."""
+    return current + np.clip(target - current, -max_step, max_step)
+
+
+def saturating_friction(v: float, viscous: float, limit: float) -> float:
+    """Friction force opposing velocity ``v`` [m/s]: -viscous v clamped to +-limit [N].
+
+    A stiff viscous slope near zero velocity stands in for stiction: it opposes small driving
+    forces completely (the body stays put) until they exceed ``limit`` (breakaway).
+    """
+    f = -viscous * v
+    return max(-limit, min(limit, f))
+
+
+def stribeck_limit(speed: float, rolling: float, static: float, v_s: float) -> float:
+    """Friction bound [N] falling from ``static`` at rest to ``rolling`` above ~``v_s`` [m/s]."""
+    return rolling + (static - rolling) * math.exp(-(speed / v_s) ** 2)
+
+
+class Simulation:
+    """The mobile manipulator scene stepped at ``params.timestep_s``.
+
+    Args:
+        params: the bridge parameters (initial conditions, noise, friction, events).
+    """
+
+    def __init__(self, params: SimBridgeParams):
+        self.params = params
+        self.scene = scene_params_from(params)
+        self.xml = build_mjcf(self.scene)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._arm_qadr = np.array([m.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self._arm_vadr = np.array([m.joint(n).dofadr[0] for n in ARM_JOINTS])
+        self._arm_act = np.array([m.actuator(n).id for n in ARM_JOINTS])
+        self.has_base_dofs = not params.base_fixed
+        if self.has_base_dofs:
+            self._base_qadr = np.array([m.joint(n).qposadr[0] for n in BASE_JOINTS])
+            self._base_vadr = np.array([m.joint(n).dofadr[0] for n in BASE_JOINTS])
+            self._base_act = np.array([m.actuator(n).id for n in BASE_JOINTS])
+        self.has_cart = params.cart_enabled
+        if self.has_cart:
+            self._cart_qadr = np.array([m.joint(n).qposadr[0] for n in CART_JOINTS])
+            self._cart_vadr = np.array([m.joint(n).dofadr[0] for n in CART_JOINTS])
+            self._grasp_eq = m.equality('grasp').id
+            self._gripper_body = m.body('gripper').id
+            self._cart_body = m.body('cart').id
+        self._tool_site = m.site('tool').id
+        self._ft_site = m.site('ft_sensor').id
+        self._laser_site = m.site('laser').id
+        self._base_body = m.body('base_link').id
+        self._slip_geom = m.geom('slip_patch').id
+        self._ft_adr = (m.sensor('ft_force').adr[0], m.sensor('ft_torque').adr[0])
+        self._obstacle_bodies = [m.body(f'obstacle{i}').id for i in range(self.scene.n_obstacles)]
+        self._obstacle_geoms = [m.geom(f'obstacle{i}').id for i in range(self.scene.n_obstacles)]
+        self._mocap_ids = [m.body_mocapid[b] for b in self._obstacle_bodies]
+        self.torque_limits = P.TORQUE_LIMITS_NM.copy()
+        # Laser: beam directions in the laser (= base) frame.
+        n = params.scan_beams
+        self.scan_angles = (np.linspace(params.scan_angle_min_rad, params.scan_angle_max_rad, n)
+                            if n > 1 else np.array([params.scan_angle_min_rad]))
+        self._beam_local = np.stack([np.cos(self.scan_angles), np.sin(self.scan_angles),
+                                     np.zeros(n)], axis=1)
+        self._ray_vec = np.zeros(3 * n)
+        self._ray_dist = np.zeros(n)
+        self._ray_geom = np.zeros(n, dtype=np.int32)
+        self._geomgroup = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
+        self.reset()
+
+    # ------------------------------------------------------------------ reset and state
+    def reset(self, seed: int | None = None) -> None:
+        """Reset physics, commands, counters and events to the parameters' initial conditions."""
+        p = self.params
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self.rng = np.random.default_rng(p.seed if seed is None else seed)
+        d.qpos[self._arm_qadr] = np.array(p.initial_arm_q, dtype=float)
+        if self.has_base_dofs:
+            d.qpos[self._base_qadr] = np.array(p.initial_base_pose, dtype=float)
+        if self.has_cart:
+            d.qpos[self._cart_qadr] = np.array(p.initial_cart_pose, dtype=float)
+            m.eq_active0[self._grasp_eq] = 0
+            d.eq_active[self._grasp_eq] = 0
+        self.step_count = 0
+        self.counters = CommandCounters()
+        self.arm_effort_cmd = np.zeros(6)
+        self.arm_cmd_step = -1             # step of the last accepted arm command
+        self.arm_applied = np.zeros(6)
+        self.arm_holding = p.arm_hold_without_command
+        self.arm_hold_q = np.array(p.initial_arm_q, dtype=float)
+        self.cmd_vel = np.zeros(3)
+        self.cmd_vel_step = -1
+        self.base_vel_ref = np.zeros(3)
+        self.base_integ = np.zeros(3)
+        self.base_force_body = np.zeros(3)
+        self.base_saturated = np.zeros(3, dtype=bool)
+        self.base_saturation_steps = 0
+        self.slip_patch = None             # (x0, y0, x1, y1, mu)
+        self.grasp_engaged = False
+        self.cart_slipping = False
+        self.obstacle_slots: dict[str, int] = {}
+        for i, mid in enumerate(self._mocap_ids):
+            d.mocap_pos[mid] = (100.0 + 3.0 * i, 100.0, PARK_Z)
+        self.events = parse_events(p.events)
+        self._next_event = 0
+        self.event_log: list[tuple[float, str]] = []
+        mujoco.mj_forward(m, d)
+        self.arm_hold_q = d.qpos[self._arm_qadr].copy()
+        if p.grasp_at_start:
+            self.set_grasp(True)
+        self._apply_due_events()
+
+    @property
+    def time(self) -> float:
+        """Sim time [s] (step count times the timestep, exact)."""
+        return self.step_count * self.params.timestep_s
+
+    # ------------------------------------------------------------------ commands
+    def set_arm_effort(self, tau) -> bool:
+        """Accept a 6-vector of joint torques [N m] (the effort command).
+
+        Wrong length or non-finite values are refused (counted; the last command is held).
+        Values beyond the torque limits are clamped (counted).
+
+        Returns:
+            True when the command was accepted (possibly clamped).
+        """
+        c = self.counters
+        c.arm_received += 1
+        try:
+            a = np.asarray(tau, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            c.arm_refused += 1
+            return False
+        if a.shape != (6,) or not np.all(np.isfinite(a)):
+            c.arm_refused += 1
+            return False
+        lim = self.torque_limits
+        if np.any(np.abs(a) > lim):
+            c.arm_clamped += 1
+            a = np.clip(a, -lim, lim)
+        self.arm_effort_cmd = a
+        self.arm_cmd_step = self.step_count
+        self.arm_holding = False
+        return True
+
+    def set_cmd_vel(self, vx: float, vy: float, wz: float) -> bool:
+        """Accept a base-frame twist [m/s, m/s, rad/s]; non-finite refused, over-limit clamped."""
+        c = self.counters
+        c.base_received += 1
+        v = np.array([vx, vy, wz], dtype=float)
+        if not np.all(np.isfinite(v)):
+            c.base_refused += 1
+            return False
+        p = self.params
+        lim = np.array([p.base_max_lin_vel_mps, p.base_max_lin_vel_mps, p.base_max_ang_vel_radps])
+        if np.any(np.abs(v) > lim):
+            c.base_clamped += 1
+            v = np.clip(v, -lim, lim)
+        self.cmd_vel = v
+        self.cmd_vel_step = self.step_count
+        return True
+
+    # ------------------------------------------------------------------ stepping
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps, applying drive forces and events at each."""
+        for _ in range(n):
+            self._apply_arm_torques()
+            if self.has_base_dofs:
+                self._base_velocity_loop()
+            if self.has_cart:
+                self._cart_wheel_forces()
+            mujoco.mj_step(self.model, self.data)
+            self.step_count += 1
+            self._apply_due_events()
+
+    def _apply_arm_torques(self) -> None:
+        p = self.params
+        d = self.data
+        stale = (self.arm_cmd_step < 0
+                 or (self.step_count - self.arm_cmd_step) * p.timestep_s > p.arm_command_timeout_s)
+        if stale and p.arm_hold_without_command:
+            if not self.arm_holding:
+                self.arm_holding = True
+                self.arm_hold_q = d.qpos[self._arm_qadr].copy()
+            q = d.qpos[self._arm_qadr]
+            dq = d.qvel[self._arm_vadr]
+            tau = (d.qfrc_bias[self._arm_vadr] + p.arm_hold_kp * (self.arm_hold_q - q)
+                   - p.arm_hold_kd * dq)
+            tau = np.clip(tau, -self.torque_limits, self.torque_limits)
+        elif stale:
+            tau = np.zeros(6) if self.arm_cmd_step < 0 else self.arm_effort_cmd
+        else:
+            tau = self.arm_effort_cmd
+        self.arm_applied = tau
+        d.ctrl[self._arm_act] = tau
+
+    def _base_velocity_loop(self) -> None:
+        """Low-level base drive: rate-limited twist reference -> PI on body velocity -> clamped force.
+
+        Per base-frame axis (x, y, yaw): v_ref follows the command with the acceleration limits;
+        F = m_eff (a_ref + kp e + ki int e), clamped to the force (torque) limit. The integrator
+        stops while the axis is saturated (anti-windup). m_eff is the joint-space inertia of the
+        base dof (MuJoCo's M diagonal, which includes the arm).
+        """
+        p = self.params
+        d = self.data
+        dt = p.timestep_s
+        stale = (self.cmd_vel_step < 0
+                 or (self.step_count - self.cmd_vel_step) * dt > p.cmd_vel_timeout_s)
+        cmd = np.zeros(3) if stale else self.cmd_vel
+        amax = np.array([p.base_max_lin_acc_mps2, p.base_max_lin_acc_mps2,
+                         p.base_max_ang_acc_radps2]) * dt
+        prev = self.base_vel_ref
+        self.base_vel_ref = rate_limit(cmd, prev, amax)
+        a_ref = (self.base_vel_ref - prev) / dt
+        yaw = d.qpos[self._base_qadr[2]]
+        c, s = math.cos(yaw), math.sin(yaw)
+        vw = d.qvel[self._base_vadr]
+        v_body = np.array([c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]])
+        e = self.base_vel_ref - v_body
+        madr = self.model.dof_Madr[self._base_vadr]
+        m_eff = d.M[madr] if hasattr(d, 'M') else d.qM[madr]
+        m_eff = np.array([m_eff[0], m_eff[1], m_eff[2]])
+        f = m_eff * (a_ref + p.base_vel_kp_per_s * e + p.base_vel_ki_per_s2 * self.base_integ)
+        lim = np.array([p.base_force_limit_n, p.base_force_limit_n, p.base_torque_limit_nm])
+        sat = np.abs(f) >= lim
+        f = np.clip(f, -lim, lim)
+        # Anti-windup: integrate only where not saturated (or where the error unwinds it).
+        grow = ~sat | (np.sign(e) != np.sign(self.base_integ))
+        self.base_integ = self.base_integ + np.where(grow, e * dt, 0.0)
+        self.base_saturated = sat
+        if sat.any():
+            self.base_saturation_steps += 1
+        self.base_force_body = f
+        d.ctrl[self._base_act[0]] = c * f[0] - s * f[1]
+        d.ctrl[self._base_act[1]] = s * f[0] + c * f[1]
+        d.ctrl[self._base_act[2]] = f[2]
+
+    def _cart_wheel_forces(self) -> None:
+        """Wheel-floor forces on the cart as generalized forces on its planar joints.
+
+        Fixed axle (cart frame origin): lateral grip -c_lat v_lat clamped to mu N_axle (slips when
+        exceeded, mu from the slip patch when the axle is on it); rolling/static resistance along
+        the heading. Casters at the handle: free-swivel, so only rolling/static resistance along
+        the handle point's velocity.
+        """
+        p = self.params
+        d = self.data
+        sc = self.scene
+        x, y, th = d.qpos[self._cart_qadr]
+        vx, vy, w = d.qvel[self._cart_vadr]
+        c, s = math.cos(th), math.sin(th)
+        L = sc.cart_handle_length_m
+        mg = p.cart_mass_kg * G
+        n_axle = mg * (L + sc.cart_com_x_m) / L
+        n_caster = mg - n_axle
+        mu = p.cart_mu_lateral
+        if self.slip_patch is not None:
+            x0, y0, x1, y1, mu_patch = self.slip_patch
+            if min(x0, x1) <= x <= max(x0, x1) and min(y0, y1) <= y <= max(y0, y1):
+                mu = mu_patch
+        v_long = c * vx + s * vy
+        v_lat = -s * vx + c * vy
+        c_lat = 5000.0
+        f_lat = saturating_friction(v_lat, c_lat, mu * n_axle)
+        self.cart_slipping = abs(c_lat * v_lat) > mu * n_axle
+        lim_axle = stribeck_limit(abs(v_long), p.cart_rolling_coeff * n_axle,
+                                  p.cart_static_coeff * n_axle, p.cart_breakaway_speed_mps)
+        f_long = saturating_friction(v_long, 3000.0, lim_axle)
+        fx = c * f_long - s * f_lat
+        fy = s * f_long + c * f_lat
+        # Casters at the handle point r = -L (c, s): velocity v + w x r.
+        rx, ry = -L * c, -L * s
+        hvx, hvy = vx - w * ry, vy + w * rx
+        hspeed = math.hypot(hvx, hvy)
+        lim_c = stribeck_limit(hspeed, p.cart_rolling_coeff * n_caster,
+                               p.cart_static_coeff * n_caster, p.cart_breakaway_speed_mps)
+        fc = saturating_friction(hspeed, 3000.0, lim_c)
+        if hspeed > 1e-12:
+            cfx, cfy = fc * hvx / hspeed, fc * hvy / hspeed
+        else:
+            cfx = cfy = 0.0
+        tz = rx * cfy - ry * cfx
+        d.qfrc_applied[self._cart_vadr[0]] = fx + cfx
+        d.qfrc_applied[self._cart_vadr[1]] = fy + cfy
+        d.qfrc_applied[self._cart_vadr[2]] = tz
+
+    # ------------------------------------------------------------------ events
+    def _apply_due_events(self) -> None:
+        t = self.time + 1e-9
+        applied = False
+        while self._next_event < len(self.events) and self.events[self._next_event]['t'] <= t:
+            ev = self.events[self._next_event]
+            self._next_event += 1
+            self.apply_event(ev)
+            applied = True
+        if applied:  # sensors read at this step must see the new scene
+            mujoco.mj_forward(self.model, self.data)
+
+    def apply_event(self, ev: dict) -> None:
+        """Apply one validated event now (see :func:`mm_sim_bridge.params.parse_events`)."""
+        a = ev['action']
+        if a == 'place_obstacle':
+            self.place_obstacle(ev['name'], ev['x'], ev['y'], ev.get('yaw', 0.0), ev['size'],
+                                ev.get('frame', 'world'))
+        elif a == 'remove_obstacle':
+            self.remove_obstacle(ev['name'])
+        elif a == 'grasp':
+            self.set_grasp(ev['engage'])
+        elif a == 'set_slip_patch':
+            self.set_slip_patch(ev['x0'], ev['y0'], ev['x1'], ev['y1'], ev['mu'])
+        self.event_log.append((self.time, a))
+
+    def place_obstacle(self, name: str, x: float, y: float, yaw: float, size, frame: str = 'world'):
+        """Move a pool box to (x, y, yaw) with full dimensions ``size`` [m]; ``frame`` base = relative
+        to the base pose now. The box stands on the floor; (x, y) is its centre."""
+        if name in self.obstacle_slots:
+            slot = self.obstacle_slots[name]
+        else:
+            free = sorted(set(range(len(self._mocap_ids))) - set(self.obstacle_slots.values()))
+            if not free:
+                raise SimulationError(f'obstacle pool of {len(self._mocap_ids)} is full')
+            slot = free[0]
+            self.obstacle_slots[name] = slot
+        if frame == 'base':
+            bx, by, byaw = self.base_pose()
+            c, s = math.cos(byaw), math.sin(byaw)
+            x, y, yaw = bx + c * x - s * y, by + s * x + c * y, byaw + yaw
+        m, d = self.model, self.data
+        gid = self._obstacle_geoms[slot]
+        half = 0.5 * np.asarray(size, dtype=float)
+        m.geom_size[gid] = half
+        m.geom_rbound[gid] = float(np.linalg.norm(half))
+        m.geom_aabb[gid] = np.concatenate([np.zeros(3), half])
+        mid = self._mocap_ids[slot]
+        d.mocap_pos[mid] = (x, y, half[2])
+        d.mocap_quat[mid] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+
+    def remove_obstacle(self, name: str) -> None:
+        """Park a named obstacle far away (unknown names are ignored)."""
+        slot = self.obstacle_slots.pop(name, None)
+        if slot is None:
+            return
+        self.data.mocap_pos[self._mocap_ids[slot]] = (100.0 + 3.0 * slot, 100.0, PARK_Z)
+
+    def set_grasp(self, engage: bool) -> None:
+        """Engage (weld at the current relative pose, slightly compliant) or release the grasp."""
+        if not self.has_cart:
+            raise SimulationError('grasp needs cart_enabled: true')
+        m, d = self.model, self.data
+        if engage:
+            mujoco.mj_kinematics(m, d)
+            b1, b2 = self._gripper_body, self._cart_body
+            R1 = d.xmat[b1].reshape(3, 3)
+            R2 = d.xmat[b2].reshape(3, 3)
+            # relpose = pose of body1 in body2's frame; anchor = body2's point at body1's origin.
+            rel_pos = R2.T @ (d.xpos[b1] - d.xpos[b2])
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, (R2.T @ R1).reshape(-1))
+            eq = m.eq_data[self._grasp_eq]
+            eq[0:3] = 0.0
+            eq[3:6] = rel_pos
+            eq[6:10] = q
+            eq[10] = 1.0
+        d.eq_active[self._grasp_eq] = 1 if engage else 0
+        self.grasp_engaged = bool(engage)
+
+    def set_slip_patch(self, x0, y0, x1, y1, mu) -> None:
+        """A floor rectangle [m] where the cart's fixed wheels grip with lateral coefficient ``mu``."""
+        self.slip_patch = (x0, y0, x1, y1, mu)
+        m = self.model
+        g = self._slip_geom
+        m.geom_size[g] = (0.5 * abs(x1 - x0), 0.5 * abs(y1 - y0), 0.001)
+        m.geom_pos[g] = (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.001)
+
+    # ------------------------------------------------------------------ sensors
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm joint positions [rad], velocities [rad/s], applied torques [N m], each (6,)."""
+        d = self.data
+        return d.qpos[self._arm_qadr].copy(), d.qvel[self._arm_vadr].copy(), self.arm_applied.copy()
+
+    def base_pose(self) -> np.ndarray:
+        """Base (x, y, yaw) in odom [m, m, rad]."""
+        if not self.has_base_dofs:
+            return np.array(self.params.initial_base_pose, dtype=float)
+        return self.data.qpos[self._base_qadr].copy()
+
+    def base_twist(self) -> np.ndarray:
+        """Base body twist (vx, vy, wz) in base_link [m/s, m/s, rad/s]."""
+        if not self.has_base_dofs:
+            return np.zeros(3)
+        d = self.data
+        yaw = d.qpos[self._base_qadr[2]]
+        c, s = math.cos(yaw), math.sin(yaw)
+        vw = d.qvel[self._base_vadr]
+        return np.array([c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]])
+
+    def cart_pose(self) -> np.ndarray:
+        """Cart axle-midpoint (x, y, heading) in odom [m, m, rad]; zeros without a cart."""
+        if not self.has_cart:
+            return np.zeros(3)
+        return self.data.qpos[self._cart_qadr].copy()
+
+    def cart_twist(self) -> np.ndarray:
+        """Cart (vx, vy, w) of the axle midpoint in odom [m/s, m/s, rad/s]."""
+        if not self.has_cart:
+            return np.zeros(3)
+        return self.data.qvel[self._cart_vadr].copy()
+
+    def site_pose(self, site: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation matrix (3, 3) of a site."""
+        sid = self.model.site(site).id
+        return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+
+    def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tool point position (3,) and orientation (3, 3) in odom (the ground-truth EE)."""
+        d = self.data
+        return (d.site_xpos[self._tool_site].copy(),
+                d.site_xmat[self._tool_site].reshape(3, 3).copy())
+
+    def wrist_ft_true(self) -> np.ndarray:
+        """Noise-free wrench (fx, fy, fz, tx, ty, tz) [N, N m] in the sensor frame.
+
+        MuJoCo's force/torque sensors give the wrench the arm side exerts on the tool subtree;
+        the published convention (tool side on the arm side) is its negative.
+        """
+        d = self.data
+        fa, ta = self._ft_adr
+        return -np.concatenate([d.sensordata[fa:fa + 3], d.sensordata[ta:ta + 3]])
+
+    def wrist_ft(self) -> np.ndarray:
+        """Measured wrench: true + bias + Gaussian noise (parameters ``ft_*``), shape (6,)."""
+        p = self.params
+        w = self.wrist_ft_true()
+        w[:3] += np.asarray(p.ft_bias_force_n, dtype=float)
+        w[3:] += np.asarray(p.ft_bias_torque_nm, dtype=float)
+        if p.ft_noise_force_std_n > 0:
+            w[:3] += self.rng.normal(0.0, p.ft_noise_force_std_n, 3)
+        if p.ft_noise_torque_std_nm > 0:
+            w[3:] += self.rng.normal(0.0, p.ft_noise_torque_std_nm, 3)
+        return w
+
+    def scan_true(self) -> np.ndarray:
+        """Exact ranges [m] of every beam (inf where nothing is hit within the cutoff), shape (n,)."""
+        m, d = self.model, self.data
+        pnt = d.site_xpos[self._laser_site]
+        R = d.site_xmat[self._laser_site].reshape(3, 3)
+        vec = self._beam_local @ R.T
+        self._ray_vec[:] = vec.reshape(-1)
+        n = len(self.scan_angles)
+        mujoco.mj_multiRay(m, d, pnt, self._ray_vec, self._geomgroup, 1, self._base_body,
+                           self._ray_geom, self._ray_dist, None, n, self.params.scan_range_max_m + 1.0)
+        r = self._ray_dist.copy()
+        r[self._ray_geom < 0] = np.inf
+        r[r < 0] = np.inf
+        return r
+
+    def scan(self) -> np.ndarray:
+        """Measured ranges [m]: noise, quantisation to ``scan_resolution_m``, REP 117 limits."""
+        p = self.params
+        r = self.scan_true()
+        hit = np.isfinite(r)
+        if p.scan_noise_std_m > 0:
+            r[hit] += self.rng.normal(0.0, p.scan_noise_std_m, int(hit.sum()))
+        if p.scan_resolution_m > 0:
+            r[hit] = np.round(r[hit] / p.scan_resolution_m) * p.scan_resolution_m
+        r[hit & (r > p.scan_range_max_m)] = np.inf
+        r[hit & (r < p.scan_range_min_m)] = -np.inf
+        return r
+
+    # ------------------------------------------------------------------ helpers
+    def base_loop_status(self) -> dict:
+        """Velocity-loop state for diagnostics."""
+        return {'saturated_x': bool(self.base_saturated[0]), 'saturated_y': bool(self.base_saturated[1]),
+                'saturated_yaw': bool(self.base_saturated[2]),
+                'force_x_n': float(self.base_force_body[0]), 'force_y_n': float(self.base_force_body[1]),
+                'torque_z_nm': float(self.base_force_body[2]),
+                'saturation_steps': self.base_saturation_steps}
+
+
+def default_render_dir() -> str:
+    return os.environ.get('MM_RENDER_DIR', '')

@@ -182,7 +182,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'ok': not failures and not failed,
         'exit_codes': result.exit_codes,
         'events_published': result.events_published,
-        'shm_files_removed': len(result.shm_removed),
+        'shm_files_removed': result.shm_removed,
         'recording': recording_summary(result.out_dir),
     }
 

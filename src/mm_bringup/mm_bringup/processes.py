@@ -214,7 +214,11 @@ def shm_files(shm_dir: Path = SHM_DIR) -> set[str]:
 
 
 def mapped_shm(pids: Sequence[int] | None = None, shm_dir: Path = SHM_DIR) -> set[str]:
-    """Names of files under ``shm_dir`` that the given processes (all when None) map."""
+    """Names of files under ``shm_dir`` the given processes (all when None) map or hold open.
+
+    FastDDS maps its segments and port queues and keeps their ``*_el`` lock files open, so both
+    /proc/<pid>/maps and /proc/<pid>/fd are read.
+    """
     prefix = str(shm_dir) + '/'
     out: set[str] = set()
     if pids is None:
@@ -228,7 +232,27 @@ def mapped_shm(pids: Sequence[int] | None = None, shm_dir: Path = SHM_DIR) -> se
                         out.add(line[i + len(prefix):].strip().removesuffix(' (deleted)'))
         except OSError:
             continue
+        try:
+            fds = os.listdir(f'/proc/{pid}/fd')
+        except OSError:
+            continue
+        for fd in fds:
+            try:
+                target = os.readlink(f'/proc/{pid}/fd/{fd}')
+            except OSError:
+                continue
+            if target.startswith(prefix):
+                out.add(target[len(prefix):].removesuffix(' (deleted)'))
     return out
+
+
+def shm_family(name: str) -> str:
+    """The FastDDS object a file belongs to: ``fastrtps_X`` for ``fastrtps_X``,
+    ``fastrtps_X_el`` and ``sem.fastrtps_X_mutex``."""
+    base = name.removeprefix('sem.')
+    for suffix in ('_mutex', '_el'):
+        base = base.removesuffix(suffix)
+    return base
 
 
 def domain_port_range(domain_id: int) -> range:
@@ -257,24 +281,33 @@ class ShmJanitor:
         self.before = shm_files(self.shm_dir)
 
     def observe(self, pids: Sequence[int]) -> None:
-        """Record the files the run's live processes map (call periodically during the run)."""
-        self.owned |= {n for n in mapped_shm(pids, self.shm_dir) if n.startswith(SHM_PREFIXES)}
+        """Record the files the run's live processes map or hold open (call periodically)."""
+        self.owned |= {shm_family(n) for n in mapped_shm(pids, self.shm_dir)
+                       if n.startswith(SHM_PREFIXES)}
 
     def _ours(self, name: str) -> bool:
-        if name in self.owned:
+        if shm_family(name) in self.owned:
             return True
         m = _PORT.search(name)
         return bool(m and self.domain_id is not None
                     and int(m.group(1)) in domain_port_range(self.domain_id))
 
-    def cleanup(self) -> list[str]:
-        """Delete new, attributable, unmapped files; return their names."""
+    def cleanup(self, ignore_pids: Sequence[int] = ()) -> list[str]:
+        """Delete new, attributable files no live process maps; return their names.
+
+        Args:
+            ignore_pids: processes whose mappings do not count, e.g. the runner itself after
+                its own DDS context is shut down (rclpy keeps peers' segments mapped until the
+                interpreter exits; unlinking a mapped file is safe, the mapping stays valid).
+        """
         new = shm_files(self.shm_dir) - self.before
         candidates = {n for n in new if self._ours(n)}
         if not candidates:
             return []
-        in_use = mapped_shm(None, self.shm_dir)
-        for name in sorted(candidates - in_use):
+        skip = {int(p) for p in ignore_pids}
+        pids = [int(d) for d in os.listdir('/proc') if d.isdigit() and int(d) not in skip]
+        in_use = {shm_family(n) for n in mapped_shm(pids, self.shm_dir)}
+        for name in sorted(n for n in candidates if shm_family(n) not in in_use):
             try:
                 (self.shm_dir / name).unlink()
                 self.removed.append(name)
@@ -287,4 +320,5 @@ class ShmJanitor:
     def leftovers(self) -> list[str]:
         """New attributable files still present and not mapped by any live process."""
         new = {n for n in shm_files(self.shm_dir) - self.before if self._ours(n)}
-        return sorted(new - mapped_shm(None, self.shm_dir))
+        in_use = {shm_family(n) for n in mapped_shm(None, self.shm_dir)}
+        return sorted(n for n in new if shm_family(n) not in in_use)

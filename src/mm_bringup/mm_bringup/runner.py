@@ -17,6 +17,7 @@ Sequence (docs/mm_bringup.md has the user's view):
 """
 from __future__ import annotations
 
+import gc
 import json
 import os
 import random
@@ -256,11 +257,12 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         watcher = _Watcher(node, group, janitor, out_dir)
         watcher.wait_ready(list(run.nodes), executor, startup_timeout_s)
         result.startup_s = time.monotonic() - t_wall0
-        player = _EventPlayer(node, run.events)
+        player = _EventPlayer(node, run.events)  # noqa: F841 - released in finally
         if clock_source is not None:
             watcher.start_sim(executor, startup_timeout_s)
         t0 = time.monotonic()
         bar = _Progress(run.duration_s) if progress else None
+        janitor.observe(group.pids() + [os.getpid()])
         last_observe = 0.0
         while True:
             executor.spin_once(timeout_sec=0.02)
@@ -284,7 +286,7 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             if wall > run.wall_timeout_s:
                 raise RunFailed(f'wall-clock timeout: {wall:.0f} s for {sim:.2f} of '
                                 f'{run.duration_s:g} sim s (wall_timeout_s={run.wall_timeout_s:g})')
-            if wall - last_observe > 1.0:
+            if wall - last_observe > 0.5:
                 janitor.observe(group.pids() + [os.getpid()])
                 last_observe = wall
         result.wall_time_s = time.monotonic() - t0
@@ -322,7 +324,16 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             if ctx is not None:
                 import rclpy
                 rclpy.try_shutdown(context=ctx)
-            result.shm_removed = janitor.cleanup()
+                # free the runner's own DDS participant now (its shared memory with it), not at
+                # interpreter exit, which does not run FastDDS's cleanup
+                watcher = player = node = executor = None
+                try:
+                    ctx.destroy()
+                except Exception:  # noqa: BLE001
+                    pass
+                ctx = None
+                gc.collect()
+            result.shm_removed = janitor.cleanup(ignore_pids=[os.getpid()])
             for s, h in old_handlers.items():
                 signal.signal(s, h)
     for name, code in result.exit_codes.items():
@@ -425,12 +436,12 @@ class _Watcher:
             executor.spin_once(timeout_sec=0.1)
             missing = self._missing(names)
             stable = stable + 1 if not missing else 0
+            self.janitor.observe(self.group.pids() + [os.getpid()])
             if stable >= 2:
                 return
             if time.monotonic() - t0 > timeout_s:
                 raise RunFailed(f'startup timeout ({timeout_s:.0f} s): still waiting for '
                                 f'{", ".join(missing)}; logs in {self.out_dir / "logs"}')
-            self.janitor.observe(self.group.pids())
             time.sleep(0.1)
 
     def start_sim(self, executor, timeout_s: float) -> None:

@@ -1,0 +1,97 @@
+"""Joint-space replanning of the task path in Ω2 (§4.3.3, "Path planning for switching").
+
+Each tick the reference (q_r, q̇_r) takes the weighted least-squares step
+
+    dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx,   dx = x^d(t + dt) ⊖ x(q_r)
+
+(the minimiser of w1 ||dx − J dq||² + w2 ||dq||²), with J the tool Jacobian at q_r and dx the
+path increment ẋ^d dt plus a share K dt of the residual x^d ⊖ x(q_r) (position difference;
+rotation vector log(R^d R(q_r)ᵀ)); the text takes the whole residual each step (K dt = 1),
+which under acceleration limits becomes a bang-bang limit cycle. The task rows are expressed in
+mm and mrad (``task_scale`` 1000) for this step, so w1 = w2 = 1 of §4.5 damps only within about
+1 mm/rad of the singular value's zero, as in a controller working in mm; the velocity and
+acceleration limits then slow the path down near the singularity. All six joints
+come from this minimisation: the joints that inverse kinematics can give converge to their IK
+values because dx is the full residual each tick, and the joints it cannot give (q4, q6 at the
+wrist singularity; q2, q3 at the boundary; q1, q2 at the interior) move only as far as the
+residual asks. Then q̇ = dq/dt is limited in acceleration and velocity per joint, which slows
+the path down where it would need large joint rates ("the end effector is slowed down").
+Velocity continuity: on entry the reference starts at the measured (q, q̇).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def weighted_least_squares_step(J: np.ndarray, dx: np.ndarray, w1: float, w2: float
+                                ) -> np.ndarray:
+    """dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (§4.3.3), J (6, 6), dx (6,) -> dq [rad] (6,)."""
+    A = w1 * (J.T @ J) + w2 * np.eye(J.shape[1])
+    return w1 * np.linalg.solve(A, J.T @ dx)
+
+
+def limit_velocity(dq_prev: np.ndarray, dq_raw: np.ndarray, v_max: np.ndarray,
+                   a_max: np.ndarray, dt: float) -> np.ndarray:
+    """Limit a new joint velocity [rad/s]: first |q̇| <= v_max, then |Δq̇| <= a_max dt, each by
+    one common factor for all joints (keeps the direction of the least-squares step, so the
+    task-space direction is kept and only the speed along the path drops)."""
+    s_v = float(np.min(v_max / np.maximum(np.abs(dq_raw), 1e-12)))
+    v = dq_raw * min(1.0, s_v)
+    dv = v - dq_prev
+    s_a = float(np.min(a_max * dt / np.maximum(np.abs(dv), 1e-12)))
+    return dq_prev + dv * min(1.0, s_a)
+
+
+class JointReplanner:
+    """Holds the joint reference while joint-level control is active.
+
+    Args:
+        kin: an object with ``tool_pose_and_jacobian(q) -> (p, R, J)``.
+        w1, w2: weights; v_max, a_max: limits [rad/s], [rad/s²] (6,).
+    """
+
+    def __init__(self, kin, w1: float, w2: float, v_max, a_max, residual_gain_per_s: float = 30.0,
+                 task_scale: float = 1000.0):
+        self._kin = kin
+        self.task_scale = task_scale
+        self.residual_gain_per_s = residual_gain_per_s
+        self.w1, self.w2 = w1, w2
+        self.v_max = np.asarray(v_max, dtype=float)
+        self.a_max = np.asarray(a_max, dtype=float)
+        self.active = False
+        self.q = np.zeros(6)
+        self.dq = np.zeros(6)
+        self.ddq = np.zeros(6)
+
+    def start(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """Begin at the measured state (velocity continuity on switching in)."""
+        self.q = np.array(q, dtype=float)
+        self.dq = np.array(dq, dtype=float)
+        self.ddq = np.zeros(6)
+        self.active = True
+
+    def stop(self) -> None:
+        self.active = False
+
+    def step(self, p_next: np.ndarray, R_next: np.ndarray, twist_next: np.ndarray, dt: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance one period towards the task target (p_next [m], R_next, twist [m/s; rad/s])
+        due at t + dt.
+
+        dx = ẋ^d dt + min(1, K dt) (x^d ⊖ x(q_r)): the path increment plus a share K [1/s] of the
+        residual (K dt = 1 is the text's full residual per step).
+
+        Returns:
+            (q_r [rad], q̇_r [rad/s], q̈_r [rad/s²]), each (6,).
+        """
+        import pinocchio as pin
+        p, R, J = self._kin.tool_pose_and_jacobian(self.q)
+        residual = np.concatenate([p_next - p, pin.log3(R_next @ R.T)])
+        dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual
+        c = self.task_scale
+        dq_step = weighted_least_squares_step(c * J, c * dx, self.w1, self.w2)
+        v = limit_velocity(self.dq, dq_step / dt, self.v_max, self.a_max, dt)
+        self.ddq = (v - self.dq) / dt
+        self.q = self.q + 0.5 * (self.dq + v) * dt
+        self.dq = v
+        return self.q, self.dq, self.ddq

@@ -107,7 +107,11 @@ class Simulation:
         if self.has_base_dofs:
             self._base_qadr = np.array([m.joint(n).qposadr[0] for n in BASE_JOINTS])
             self._base_vadr = np.array([m.joint(n).dofadr[0] for n in BASE_JOINTS])
-            self._base_act = np.array([m.actuator(n).id for n in BASE_JOINTS])
+            self._base_act = [int(m.actuator(n).id) for n in BASE_JOINTS]
+            # Diagonal of the CSR mass matrix d.M (lower triangle, diagonal last in each row).
+            self._base_madr = [int(m.M_rowadr[v] + m.M_rownnz[v] - 1) for v in self._base_vadr]
+            self._base_qadr = [int(v) for v in self._base_qadr]
+            self._base_vadr = [int(v) for v in self._base_vadr]
         self.has_cart = params.cart_enabled
         if self.has_cart:
             self._cart_qadr = np.array([m.joint(n).qposadr[0] for n in CART_JOINTS])
@@ -160,8 +164,8 @@ class Simulation:
         self.arm_hold_q = np.array(p.initial_arm_q, dtype=float)
         self.cmd_vel = np.zeros(3)
         self.cmd_vel_step = -1
-        self.base_vel_ref = np.zeros(3)
-        self.base_integ = np.zeros(3)
+        self.base_vel_ref = [0.0, 0.0, 0.0]
+        self.base_integ = [0.0, 0.0, 0.0]
         self.base_force_body = np.zeros(3)
         self.base_saturated = np.zeros(3, dtype=bool)
         self.base_saturation_steps = 0
@@ -278,34 +282,44 @@ class Simulation:
         dt = p.timestep_s
         stale = (self.cmd_vel_step < 0
                  or (self.step_count - self.cmd_vel_step) * dt > p.cmd_vel_timeout_s)
-        cmd = np.zeros(3) if stale else self.cmd_vel
-        amax = np.array([p.base_max_lin_acc_mps2, p.base_max_lin_acc_mps2,
-                         p.base_max_ang_acc_radps2]) * dt
-        prev = self.base_vel_ref
-        self.base_vel_ref = rate_limit(cmd, prev, amax)
-        a_ref = (self.base_vel_ref - prev) / dt
-        yaw = d.qpos[self._base_qadr[2]]
+        cmd = (0.0, 0.0, 0.0) if stale else self.cmd_vel
+        amax = (p.base_max_lin_acc_mps2 * dt, p.base_max_lin_acc_mps2 * dt,
+                p.base_max_ang_acc_radps2 * dt)
+        lim = (p.base_force_limit_n, p.base_force_limit_n, p.base_torque_limit_nm)
+        qa, va = self._base_qadr, self._base_vadr
+        yaw = d.qpos[qa[2]]
         c, s = math.cos(yaw), math.sin(yaw)
-        vw = d.qvel[self._base_vadr]
-        v_body = np.array([c * vw[0] + s * vw[1], -s * vw[0] + c * vw[1], vw[2]])
-        e = self.base_vel_ref - v_body
-        madr = self.model.dof_Madr[self._base_vadr]
-        m_eff = d.M[madr] if hasattr(d, 'M') else d.qM[madr]
-        m_eff = np.array([m_eff[0], m_eff[1], m_eff[2]])
-        f = m_eff * (a_ref + p.base_vel_kp_per_s * e + p.base_vel_ki_per_s2 * self.base_integ)
-        lim = np.array([p.base_force_limit_n, p.base_force_limit_n, p.base_torque_limit_nm])
-        sat = np.abs(f) >= lim
-        f = np.clip(f, -lim, lim)
-        # Anti-windup: integrate only where not saturated (or where the error unwinds it).
-        grow = ~sat | (np.sign(e) != np.sign(self.base_integ))
-        self.base_integ = self.base_integ + np.where(grow, e * dt, 0.0)
-        self.base_saturated = sat
-        if sat.any():
+        vx, vy, wz = d.qvel[va[0]], d.qvel[va[1]], d.qvel[va[2]]
+        v_body = (c * vx + s * vy, -s * vx + c * vy, wz)
+        M = d.M
+        madr = self._base_madr
+        ref, integ = self.base_vel_ref, self.base_integ
+        kp, ki = p.base_vel_kp_per_s, p.base_vel_ki_per_s2
+        f = [0.0, 0.0, 0.0]
+        sat = [False, False, False]
+        for i in range(3):
+            prev = ref[i]
+            r = prev + min(amax[i], max(-amax[i], float(cmd[i]) - prev))
+            ref[i] = r
+            e = r - v_body[i]
+            fi = M[madr[i]] * ((r - prev) / dt + kp * e + ki * integ[i])
+            if fi >= lim[i]:
+                fi, sat[i] = lim[i], True
+            elif fi <= -lim[i]:
+                fi, sat[i] = -lim[i], True
+            # Anti-windup: integrate only when not saturated or when the error unwinds it.
+            if not sat[i] or (e > 0) != (integ[i] > 0):
+                integ[i] += e * dt
+            f[i] = fi
+        self.base_saturated[:] = sat
+        if sat[0] or sat[1] or sat[2]:
             self.base_saturation_steps += 1
-        self.base_force_body = f
-        d.ctrl[self._base_act[0]] = c * f[0] - s * f[1]
-        d.ctrl[self._base_act[1]] = s * f[0] + c * f[1]
-        d.ctrl[self._base_act[2]] = f[2]
+        self.base_force_body[:] = f
+        ctrl = d.ctrl
+        act = self._base_act
+        ctrl[act[0]] = c * f[0] - s * f[1]
+        ctrl[act[1]] = s * f[0] + c * f[1]
+        ctrl[act[2]] = f[2]
 
     def _cart_wheel_forces(self) -> None:
         """Wheel-floor forces on the cart as generalized forces on its planar joints.
@@ -403,6 +417,11 @@ class Simulation:
         m.geom_size[gid] = half
         m.geom_rbound[gid] = float(np.linalg.norm(half))
         m.geom_aabb[gid] = np.concatenate([np.zeros(3), half])
+        # mj_multiRay culls with the body's compile-time bounding-volume hierarchy: resize it too.
+        body = self._obstacle_bodies[slot]
+        adr, num = m.body_bvhadr[body], m.body_bvhnum[body]
+        if adr >= 0:
+            m.bvh_aabb[adr:adr + num] = np.concatenate([np.zeros(3), half])
         mid = self._mocap_ids[slot]
         d.mocap_pos[mid] = (x, y, half[2])
         d.mocap_quat[mid] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
@@ -424,10 +443,10 @@ class Simulation:
             b1, b2 = self._gripper_body, self._cart_body
             R1 = d.xmat[b1].reshape(3, 3)
             R2 = d.xmat[b2].reshape(3, 3)
-            # relpose = pose of body1 in body2's frame; anchor = body2's point at body1's origin.
-            rel_pos = R2.T @ (d.xpos[b1] - d.xpos[b2])
+            # MuJoCo weld data: anchor (in body2), relpose = pose of body2 in body1's frame.
+            rel_pos = R1.T @ (d.xpos[b2] - d.xpos[b1])
             q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, (R2.T @ R1).reshape(-1))
+            mujoco.mju_mat2Quat(q, (R1.T @ R2).reshape(-1))
             eq = m.eq_data[self._grasp_eq]
             eq[0:3] = 0.0
             eq[3:6] = rel_pos

@@ -113,3 +113,22 @@ def executable_path(spec: NodeSpec) -> list[str]:
     raise ScenarioError(
         f'executable {spec.package}/{spec.executable} not found on AMENT_PREFIX_PATH; '
         'build the workspace (make build) and source scripts/env.sh')
+
+
+def declared_parameters(spec: NodeSpec) -> set[str]:
+    """Parameter names the node declares, from the frozen dataclass(es) in ``<package>.params``
+    (the one source of truth, STYLE.md §5); empty when the package has none (placeholders)."""
+    import dataclasses
+    import importlib
+    if not spec.package:
+        return set()
+    try:
+        mod = importlib.import_module(f'{spec.package}.params')
+    except Exception:  # noqa: BLE001 - no params module (yet): nothing known
+        return set()
+    names: set[str] = set()
+    for obj in vars(mod).values():
+        if (isinstance(obj, type) and dataclasses.is_dataclass(obj)
+                and obj.__module__ == mod.__name__):
+            names |= {f.name for f in dataclasses.fields(obj)}
+    return names

@@ -250,3 +250,26 @@ def read_metadata_record(mcap_path: Path, name: str = 'mm_run') -> dict[str, str
 
 def wall_ns() -> int:
     return time.time_ns()
+
+
+def rosbags_deserialize(typestore, raw: bytes, typename: str):
+    """Deserialize CDR with rosbags, accepting FastCDR's final alignment padding.
+
+    The recording keeps the bytes exactly as the publisher sent them (as rosbag2 does). The
+    serialized length rmw_fastrtps reports counts an alignment pad of up to 4 bytes for every
+    empty sequence of 8-byte elements (e.g. ``JointState.velocity = effort = []`` on every
+    named-vector ``/<node>/state`` topic: 8 trailing bytes); rosbags 0.11 accepts at most 3
+    trailing bytes and raises "CDR message size mismatch". This decodes with rosbags' own
+    generated deserializer and accepts up to 31 trailing bytes (such pads; Foxglove's reader
+    ignores final padding likewise); a longer remainder is still an error (schema mismatch).
+    """
+    from rosbags.serde import SerdeError
+    try:
+        return typestore.deserialize_cdr(raw, typename)
+    except SerdeError:
+        msgdef = typestore.get_msgdef(typename)
+        func = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
+        msg, pos = func(raw[4:], 0, msgdef.cls, typestore)
+        if len(raw) - (pos + 4) <= 31:
+            return msg
+        raise

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from .errors import ScenarioError
-from .graph import node_specs
+from .graph import declared_parameters, node_specs
 
 #: Keys a scenario file may have.
 SCENARIO_KEYS = {
@@ -297,8 +297,9 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
             if node not in specs:
                 raise ScenarioError(f'--set {key}: no node {node!r} in this scenario; nodes: '
                                     f'{", ".join(specs)}')
-            known = set(defaults[node] or {}) | set(params[node])
-            if strict_params and defaults[node] is not None and pname not in known:
+            declared = declared_parameters(specs[node]) if strict_params else set()
+            known = set(defaults[node] or {}) | set(params[node]) | declared | {'use_sim_time'}
+            if strict_params and (defaults[node] is not None or declared) and pname not in known:
                 raise ScenarioError(f'--set {key}: {node} has no parameter {pname!r}; '
                                     f'parameters: {", ".join(sorted(known))}')
             params[node][pname] = value

@@ -1,0 +1,19 @@
+name: smoke
+description: the bridge alone, free-running; checks that /clock advances and the sensors arrive at their rates
+duration_s: 3.0
+ci_duration_s: 2.0
+smoke: true
+nodes: [sim_bridge]
+settings:
+  rate_tolerance: 0.05        # accepted relative shortfall of a measured rate
+  min_sim_fraction: 0.95      # the last /clock must reach this fraction of the duration
+  expected_rates_hz:          # sim-time rates (DESIGN.md §4)
+    /clock: 1000
+    /joint_states: 1000
+    /wrist_ft: 1000
+    /odom: 100
+    /scan: 20
+    /sim/ground_truth/base_pose: 100
+parameters:
+  sim_bridge: {mode: lockstep, lockstep_inputs: [none]}
+evaluate: mm_bringup.evaluation.smoke:evaluate_smoke

@@ -368,16 +368,17 @@ class SimBridgeNode(Node):
         self._rtf_mark = (now, k)
         sim = self.sim
         c = sim.counters
+        # Worst first: warnings stay visible after the run finished.
         if self._fault:
             status = BridgeStatus.FAULT
-        elif not self._started.is_set():
-            status = BridgeStatus.WAITING_FOR_START
-        elif self._finished:
-            status = BridgeStatus.FINISHED
         elif sum(self.misses.values()) > 0:
             status = BridgeStatus.DEADLINE_MISSES
         elif c.arm_refused or c.arm_clamped or c.base_refused or c.base_clamped:
             status = BridgeStatus.BAD_COMMANDS
+        elif not self._started.is_set():
+            status = BridgeStatus.WAITING_FOR_START
+        elif self._finished:
+            status = BridgeStatus.FINISHED
         else:
             status = BridgeStatus.RUNNING
         st = sorted(self._step_times[-1000:])

@@ -1,0 +1,33 @@
+name: base_circle
+figure: "Fig. 3.4-3.5"
+description: circle of radius 0.5 m about the origin with the polar controller (3.28), s = atan2(y, x)
+duration_s: 22.0
+ci_duration_s: 14.0
+nodes: [sim_bridge, platform_controller]
+default_variant: non_time
+compare_variants: [non_time, time_based, pure_pursuit]
+settings:
+  radius_m: 0.5
+  centre_x_m: 0.0
+  centre_y_m: 0.0
+  speed_mps: 0.2
+  turns: 1.0
+  initial_x_m: 0.5           # start on the circle's +x point heading +y (set with radius/centre)
+  initial_y_m: 0.0
+  settle_turns: 0.25         # static error measured after this fraction of a turn
+  cross_track_limit_m: 0.001
+variants:
+  non_time: {platform_controller: {variant: non_time}}
+  time_based: {platform_controller: {variant: time_based}}
+  pure_pursuit: {platform_controller: {variant: pure_pursuit}}
+parameters:
+  sim_bridge: {lockstep_inputs: [cmd_vel], initial_base_pose: ["${initial_x_m}", "${initial_y_m}", 1.5707963268]}
+  platform_controller:
+    path_type: circle
+    path_radius_m: "${radius_m}"
+    path_centre_x_m: "${centre_x_m}"
+    path_centre_y_m: "${centre_y_m}"
+    path_turns: "${turns}"
+    nominal_speed_mps: "${speed_mps}"
+    use_laser_speed_law: false
+evaluate: mm_bringup.evaluation.base:evaluate_base_polar

@@ -181,6 +181,7 @@ class SimBridgeParams:
     cart_mass_kg: float = _f(45.0, 'cart mass [kg] (dissertation §6.4)', 1.0, 1000.0, read_only=True)
     cart_handle_length_m: float = _f(0.89, 'axle midpoint to handle [m] (dissertation §6.4)', 0.2, 3.0,
                                      read_only=True)
+    cart_handle_height_m: float = _f(1.0, 'handle bar height above the floor [m]', 0.3, 1.6, read_only=True)
     cart_mu_lateral: float = _f(0.8, 'fixed-wheel lateral friction coefficient', 0.0, 5.0)
     cart_rolling_coeff: float = _f(0.02, 'rolling resistance coefficient (force / normal load)', 0.0, 1.0)
     cart_static_coeff: float = _f(0.06, 'breakaway (static) resistance coefficient', 0.0, 2.0)

@@ -62,7 +62,8 @@ def scene_params_from(p: SimBridgeParams) -> SceneParams:
                        friction_scale=p.friction_scale, tool_offset_m=p.tool_offset_m,
                        ft_mass_kg=p.ft_mass_kg, gripper_mass_kg=p.gripper_mass_kg,
                        cart_enabled=p.cart_enabled, cart_mass_kg=p.cart_mass_kg,
-                       cart_handle_length_m=p.cart_handle_length_m, fixed_base=p.base_fixed,
+                       cart_handle_length_m=p.cart_handle_length_m,
+                       cart_handle_height_m=p.cart_handle_height_m, fixed_base=p.base_fixed,
                        fixed_base_pose=tuple(float(v) for v in p.initial_base_pose))
 
 

@@ -11,6 +11,9 @@ if [ -f "$_mm_root/ros2_ws/install/setup.bash" ]; then
   # colcon's setup scripts read unset variables
   set +u; . "$_mm_root/ros2_ws/install/setup.bash"
 fi
+# mm-scenario (the scenario runner) on PATH
+case ":$PATH:" in *":$_mm_root/ros2_ws/install/mm_bringup/lib/mm_bringup:"*) ;;
+  *) export PATH="$_mm_root/ros2_ws/install/mm_bringup/lib/mm_bringup:$PATH" ;; esac
 export MM_CONFIG_DIR="${MM_CONFIG_DIR:-$_mm_root/config}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 unset _mm_root

@@ -113,8 +113,10 @@ class SimBridgeNode(Node):
 
     # ------------------------------------------------------------------ publishers
     def _make_publishers(self, p: SimBridgeParams) -> None:
-        qos = T.sensor_qos(10)
-        clock_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+        # Deep writer history (reliable): a subscriber that falls behind for up to ~0.2 s of a
+        # 1 kHz stream (a recorder under load, a free-running bridge) still gets every sample.
+        qos = T.sensor_qos(200)
+        clock_qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE,
                                history=HistoryPolicy.KEEP_LAST)
         self._pub_clock = self.create_publisher(Clock, T.CLOCK, clock_qos)
         self._pub_js = self.create_publisher(JointState, T.JOINT_STATES, qos)

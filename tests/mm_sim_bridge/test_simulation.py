@@ -232,12 +232,12 @@ def test_cart_static_friction_then_rolls():
 def test_cart_fixed_axle_does_not_slip_sideways_until_friction_limit():
     """A lateral push at the axle below mu N does not move it sideways; above it (slip patch) it slips."""
     sim = _cart_sim()
-    _push_cart(sim, [0.0, 100.0, 0.0], 1000)        # mu N_axle = 0.8 * 233 N = 186 N
+    _push_cart(sim, [0.0, 100.0, 0.0], 1000)        # mu N_axle = 0.8 * 221 N = 177 N
     assert abs(sim.cart_twist()[1]) < 2e-2
     assert not sim.cart_slipping
     sim = _cart_sim(events='[{t: 0, action: set_slip_patch, x0: 2, y0: -1, x1: 4, y1: 1, mu: 0.1}]')
     _push_cart(sim, [0.0, 100.0, 0.0], 300)
-    assert sim.cart_slipping                     # limit 0.1 * 233 N = 23 N < 100 N
+    assert sim.cart_slipping                     # limit 0.1 * 221 N = 22 N < 100 N
     assert sim.cart_pose()[1] > 0.05
 
 

@@ -15,5 +15,7 @@ settings:
     /scan: 20
     /sim/ground_truth/base_pose: 100
 parameters:
-  sim_bridge: {mode: lockstep, lockstep_inputs: [none]}
+  # realtime: the bridge paces itself at wall-clock rate (free-running lockstep outruns the
+  # recorder on a loaded machine: it then loses samples of the 1 kHz streams)
+  sim_bridge: {mode: realtime, realtime_factor: 1.0}
 evaluate: mm_bringup.evaluation.smoke:evaluate_smoke

@@ -57,8 +57,10 @@ def _fields(m):
     """A message as nested plain values (comparable across the two readers' classes)."""
     if hasattr(m, 'get_fields_and_field_types'):
         names = list(m.get_fields_and_field_types())
-    elif hasattr(m, '__dataclass_fields__'):
-        names = [n for n in m.__dataclass_fields__ if n != '__msgtype__']
+    elif hasattr(m, '__dataclass_fields__'):      # rosbags; its constants (upper case) skipped
+        import dataclasses
+        names = [f.name for f in dataclasses.fields(m)
+                 if f.name != '__msgtype__' and not f.name.isupper()]
     elif hasattr(m, '__slots__'):
         names = [s.lstrip('_') for s in m.__slots__]
     else:

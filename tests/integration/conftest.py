@@ -1,0 +1,56 @@
+"""Fixtures for integration tests that start ROS 2 processes.
+
+``ros_processes``: a :class:`mm_bringup.processes.ProcessGroup` logging to ``tmp_path/logs``
+with this test run's ROS_DOMAIN_ID (set by tests/conftest.py); at the end every process is torn
+down by PID (SIGINT, SIGTERM, SIGKILL) and the FastDDS shared-memory files its processes left
+are removed, so a failing test leaves nothing behind::
+
+    def test_bridge_publishes(ros_processes):
+        p = ros_processes.start('sim_bridge', executable('sim_bridge') + ['--ros-args', ...])
+
+``executable(name)``: argv of an installed node executable (see mm_bringup.graph).
+``run_scenario(args, ...)``: runs ``mm-scenario`` as a subprocess and returns it.
+"""
+import os
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bringup_helpers import _Observed, fake_scenario  # noqa: E402
+from mm_bringup.processes import ShmJanitor  # noqa: E402
+
+
+@pytest.fixture
+def ros_processes(tmp_path):
+    """A ProcessGroup torn down (and its shared memory cleaned) after the test."""
+    domain = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    janitor = ShmJanitor(domain)
+    janitor.snapshot()
+    group = _Observed(tmp_path / 'logs', dict(os.environ), janitor)
+    try:
+        yield group
+    finally:
+        group.teardown()
+        janitor.cleanup()
+
+
+@pytest.fixture
+def fake_config(tmp_path):
+    """A config directory with the ``fake`` scenario (tests/integration/fake_bridge_node.py)
+    next to the repository's scenarios; returns the directory."""
+    from mm_bringup.scenario import config_dir
+    cfg = tmp_path / 'config'
+    (cfg / 'scenarios').mkdir(parents=True)
+    repo = config_dir()
+    for f in repo.glob('*.yaml'):
+        (cfg / f.name).write_text(f.read_text())
+    for f in (repo / 'scenarios').glob('*.yaml'):
+        (cfg / 'scenarios' / f.name).write_text(f.read_text())
+    (cfg / 'scenarios' / 'fake.yaml').write_text(yaml.safe_dump(fake_scenario()))
+    return cfg
+
+

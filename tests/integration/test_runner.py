@@ -1,0 +1,245 @@
+"""mm-scenario end to end: recording, metrics, events, compose, variants, repeat-from-file, and
+teardown without orphans or shared-memory leftovers when a node crashes, is killed, or the
+runner is interrupted. Most tests use the fake bridge (fast, no MuJoCo); the smoke tests use
+the real bridge."""
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mm_bringup.mcap_recorder import read_metadata_record, rosbags_deserialize
+from mm_bringup.processes import domain_port_range, mapped_shm, pid_alive, shm_family, shm_files
+
+from bringup_helpers import executable, fake_scenario, run_scenario, scenario_env, wait_for
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture
+def shm_guard():
+    """Fails the test when it leaves FastDDS shared memory of this run's domain, or new
+    segments nobody maps any more."""
+    before = shm_files()
+    t0 = time.time()
+    yield
+    ports = domain_port_range(int(os.environ['ROS_DOMAIN_ID']))
+    in_use = {shm_family(n) for n in mapped_shm()}
+    left = []
+    for n in shm_files() - before:
+        if shm_family(n) in in_use:
+            continue
+        fam = shm_family(n)
+        port = fam.removeprefix('fastrtps_port')
+        ours = port.isdigit() and int(port) in ports
+        try:
+            new = os.stat(f'/dev/shm/{n}').st_mtime >= t0 - 0.5
+        except FileNotFoundError:
+            continue
+        if ours or (new and not port.isdigit()):
+            left.append(n)
+    assert not left, f'shared-memory files left behind: {left}'
+
+
+def _pids(out: Path) -> dict:
+    return json.loads((out / 'processes.json').read_text())
+
+
+def _assert_all_gone(out: Path):
+    alive = {n: p for n, p in _pids(out).items() if pid_alive(p)}
+    assert not alive, f'processes left running: {alive}'
+
+
+def _fields(m):
+    if hasattr(m, 'get_fields_and_field_types'):
+        names = list(m.get_fields_and_field_types())
+    elif hasattr(m, '__dataclass_fields__'):      # rosbags; its constants (upper case) skipped
+        import dataclasses
+        names = [f.name for f in dataclasses.fields(m)
+                 if f.name != '__msgtype__' and not f.name.isupper()]
+    elif hasattr(m, '__slots__'):
+        names = [s.lstrip('_') for s in m.__slots__]
+    else:
+        if hasattr(m, 'tolist'):
+            return m.tolist()
+        if isinstance(m, (list, tuple)):
+            return [_fields(x) for x in m]
+        return m
+    return {n: _fields(getattr(m, n)) for n in names}
+
+
+def _both_readers(out: Path) -> tuple[dict, dict]:
+    from mcap_ros2.reader import read_ros2_messages
+    from rosbags.highlevel import AnyReader
+    a, b = {}, {}
+    for m in read_ros2_messages(str(out / 'run.mcap')):
+        a.setdefault(m.channel.topic, []).append((m.log_time_ns, _fields(m.ros_msg)))
+    with AnyReader([out]) as r:
+        for conn, t, raw in r.messages():
+            b.setdefault(conn.topic, []).append(
+                (t, _fields(rosbags_deserialize(r.typestore, raw, conn.msgtype))))
+    return a, b
+
+
+def test_fake_run_records_evaluates_and_cleans_up(tmp_path, fake_config, shm_guard):
+    """A run leaves run.mcap (read identically by mcap_ros2 and rosbags), metadata.yaml,
+    metrics.json with the generic fields, plots; events reach the node; nothing is left."""
+    out = tmp_path / 'run'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--seed', '3'], fake_config)
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads((out / 'metrics.json').read_text())
+    for key in ('scenario', 'variant', 'seed', 'sim_time_s', 'wall_time_s', 'real_time_factor',
+                'deadline_misses', 'checks'):
+        assert key in m
+    assert m['scenario'] == 'fake' and m['variant'] == 'slow' and m['seed'] == 3
+    assert m['sim_time_s'] >= 1.5 and m['real_time_factor'] > 0
+    assert m['checks']['rate_hz_clock']['ok'] and m['ok']
+    assert m['events_published'] == 1 + 4          # once at 0.5, then 0.6..0.9 at 10 Hz
+    assert m['exit_codes'] == {'fake_bridge': 0, 'recorder': 0}
+    assert (out / 'plots' / 'clock.png').stat().st_size > 0
+    a, b = _both_readers(out)
+    assert set(a) == set(b) and {'/clock', '/joint_states', '/diagnostics', '/estop',
+                                 '/fake/event'} <= set(a)
+    def order(msgs):   # readers may order messages with equal log times differently
+        return sorted(msgs, key=lambda x: (x[0], json.dumps(x[1], sort_keys=True, default=str)))
+    for topic in a:
+        assert order(a[topic]) == order(b[topic]), topic
+    assert len(a['/clock']) >= 1500
+    # the fake node counted the events it received and reported them on /diagnostics
+    received = [int(kv['value']) for _, d in a['/diagnostics'] for s in d['status']
+                for kv in s['values'] if kv['key'] == 'events_received']
+    assert max(received) == 5
+    misses = [int(kv['value']) for _, d in a['/diagnostics'] for s in d['status']
+              for kv in s['values'] if kv['key'] == 'deadline_misses']
+    assert m['deadline_misses'] == misses[-1]      # read from the recording, not made up
+    info = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == sum(len(v) for v in a.values())
+    rec = read_metadata_record(out / 'run.mcap', 'mm_run')
+    params = json.loads(rec['params'])
+    assert params['fake_bridge']['autostart'] is False and params['fake_bridge']['seed'] == 3
+    assert yaml.safe_load((out / 'params' / 'fake_bridge.yaml').read_text())[
+        'fake_bridge']['ros__parameters'] == params['fake_bridge']
+    _assert_all_gone(out)
+
+
+def test_node_crash_mid_run_fails_and_leaves_nothing(tmp_path, fake_config, shm_guard):
+    """--set makes the node crash at 0.6 s sim: the runner fails naming it, tears down, and no
+    process or shared-memory file of the run survives."""
+    out = tmp_path / 'crash'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--no-progress',
+                      '--set', 'fake_bridge.crash_at_s=0.6'], fake_config)
+    assert r.returncode == 1
+    assert 'fake_bridge' in r.stderr and 'exited with status 3' in r.stderr
+    assert 'crashing on purpose' in r.stderr            # the log tail is shown
+    m = json.loads((out / 'metrics.json').read_text())
+    assert not m['ok'] and m['exit_codes']['fake_bridge'] == 3
+    assert m['exit_codes']['recorder'] == 0             # the recording was still closed
+    _assert_all_gone(out)
+
+
+def test_node_killed_by_pid_and_runner_sigint(tmp_path, fake_config, shm_guard):
+    """SIGKILL to a node during a run: the runner fails; SIGINT to another runner: it stops,
+    the recording is finished; in both cases nothing is left behind."""
+    env = scenario_env(fake_config)
+    runs = {}
+    for name in ('killed', 'interrupted'):
+        out = tmp_path / name
+        p = subprocess.Popen(executable('mm-scenario') + [
+            'run', 'fake', '--out', str(out), '--no-progress', '--duration', '120'],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        runs[name] = (p, out)
+        try:
+            wait_for(lambda: (out / 'processes.json').exists(), 60, 'processes')
+            time.sleep(3.0)                            # startup, then some sim time
+            assert p.poll() is None, p.communicate()
+            if name == 'killed':
+                os.kill(_pids(out)['fake_bridge'], signal.SIGKILL)
+            else:
+                p.send_signal(signal.SIGINT)
+            stdout, stderr = p.communicate(timeout=60)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        assert p.returncode == 1, stdout + stderr
+        _assert_all_gone(out)
+        m = json.loads((out / 'metrics.json').read_text())
+        assert not m['ok']
+        if name == 'killed':
+            assert 'exited with status -9' in stderr
+        else:
+            assert any('interrupted' in f for f in m['failures'])
+            a, _ = _both_readers(out)                  # the recording was closed properly
+            assert len(a['/clock']) > 100
+
+
+def test_compose_variants_and_repeat(tmp_path, fake_config, shm_guard):
+    """--variant all runs each compare_variant into DIR/<variant>; --compose runs the nodes in
+    one process; --from repeats a run from its recording with the same parameters."""
+    out = tmp_path / 'all'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--variant', 'all', '--compose',
+                      '--no-progress', '--duration', '1.0'], fake_config)
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads((out / 'metrics.json').read_text())
+    assert set(m['variants']) == {'slow', 'fast'} and m['variant'] == 'slow'
+    for v in ('slow', 'fast'):
+        assert (out / v / 'run.mcap').is_file()
+        assert set(_pids(out / v)) == {'recorder', 'compose'}
+        _assert_all_gone(out / v)
+    steps = {v: json.loads(read_metadata_record(out / v / 'run.mcap')['params'])[
+        'fake_bridge']['steps_per_tick'] for v in ('slow', 'fast')}
+    assert steps == {'slow': 5, 'fast': 10}
+    again = tmp_path / 'again'
+    r = run_scenario(['run', '--from', str(out / 'fast'), '--out', str(again),
+                      '--no-progress'], fake_config)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert json.loads(read_metadata_record(again / 'run.mcap')['params']) == \
+        json.loads(read_metadata_record(out / 'fast' / 'run.mcap')['params'])
+    _assert_all_gone(again)
+
+
+def test_failed_check_exits_nonzero_naming_it(tmp_path, fake_config):
+    """A failing check makes mm-scenario exit 1 and name the check."""
+    sc = fake_scenario(settings={'expected_rates_hz': {'/joint_states': 5000}})
+    (fake_config / 'scenarios' / 'fake.yaml').write_text(yaml.safe_dump(sc))
+    out = tmp_path / 'failcheck'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--no-progress', '--duration', '0.5'],
+                     fake_config)
+    assert r.returncode == 1
+    assert 'failed checks: rate_hz_joint_states' in r.stderr
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['failed_checks'] == ['rate_hz_joint_states']
+
+
+def test_usage_errors(tmp_path, fake_config):
+    """Unknown scenario, variant or parameter: exit 2 with the valid names, nothing started."""
+    r = run_scenario(['run', 'nope', '--out', str(tmp_path / 'x')], fake_config)
+    assert r.returncode == 2 and 'available:' in r.stderr and 'fake' in r.stderr
+    r = run_scenario(['run', 'fake', '--out', str(tmp_path / 'x'), '--variant', 'turbo'],
+                     fake_config)
+    assert r.returncode == 2 and 'fast, slow' in r.stderr
+    r = run_scenario(['run', 'smoke', '--out', str(tmp_path / 'x'),
+                      '--set', 'sim_bridge.no_such_param=1'], fake_config)
+    assert r.returncode == 2 and 'has no parameter' in r.stderr
+    assert not (tmp_path / 'x').exists()
+    r = run_scenario(['list'], fake_config)
+    assert r.returncode == 0 and 'fake' in r.stdout and 'smoke' in r.stdout
+
+
+@pytest.mark.parametrize('compose', [False, True])
+def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
+    """The smoke scenario against the real bridge: sim time advances, sensors at their rates."""
+    out = tmp_path / ('composed' if compose else 'processes')
+    r = run_scenario(['run', 'smoke', '--out', str(out), '--ci', '--no-progress']
+                     + (['--compose'] if compose else []))
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['ok'] and m['sim_time_s'] >= 2.0
+    assert isinstance(m['deadline_misses'], int)     # the bridge's counter, from the recording
+    assert m['recording']['dropped'] == 0
+    assert (out / 'plots' / 'topic_rates.png').is_file()
+    _assert_all_gone(out)

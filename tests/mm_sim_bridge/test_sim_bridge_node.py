@@ -212,3 +212,16 @@ def test_invalid_parameters_refuse_to_start():
             SimBridgeNode(context=ctx, parameter_overrides=[Parameter('events', value='[{t: 1, action: fly}]')])
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_realtime_mode_steps_with_zero_order_hold(harness):
+    """realtime: physics runs on its own pace; the latest command is held between arrivals."""
+    h = harness({'mode': 'realtime', 'realtime_factor': 5.0, 'max_sim_time_s': 0.3,
+                 'base_fixed': True, 'arm_hold_without_command': False}, echo_base=False)
+    assert h.spin_until(lambda: h.bridge._finished, 60.0)
+    assert h.bridge.sim.step_count == 300
+    assert h.bridge.sim.counters.arm_received > 0          # the echo's commands were applied
+    assert not h.bridge.sim.arm_holding
+    js = h.msgs[T.JOINT_STATES]
+    assert len(js) >= 250                                   # published while pacing (some may be in flight)
+    assert abs(js[-1].position[1] - js[0].position[1]) < 0.05

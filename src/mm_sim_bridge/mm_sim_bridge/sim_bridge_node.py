@@ -94,6 +94,7 @@ class SimBridgeNode(Node):
         self._finished = False
         self._step_time_s = 0.0
         self._step_times: list[float] = []
+        self._step_parts: list[tuple] = []
         self._rtf = 0.0
         self._rtf_mark = (time.perf_counter(), 0)
         self._diag = DiagnosticsPublisher(self, hardware_id='mm_sim_bridge', rate_hz=p.diagnostics_rate_hz)
@@ -218,13 +219,16 @@ class SimBridgeNode(Node):
             with self._cv:
                 marks = (self._arm_count, self._cmd_count)
             self._publish_due(k)
+            t1 = time.perf_counter()
             if due:
                 self._wait_for(due, marks)
+            t2 = time.perf_counter()
             self._apply_pending()
             if self._at_end():
                 return
             sim.step()
-            self._record_step_time(time.perf_counter() - t0)
+            t3 = time.perf_counter()
+            self._record_step_time(t3 - t0, (t1 - t0, t2 - t1, t3 - t2))
 
     def _wait_for(self, due: list[str], marks: tuple[int, int]) -> None:
         timeout = self.params.lockstep_timeout_s
@@ -248,11 +252,13 @@ class SimBridgeNode(Node):
             k = sim.step_count
             t0 = time.perf_counter()
             self._publish_due(k)
+            t1 = time.perf_counter()
             self._apply_pending()
             if self._at_end():
                 return
             sim.step()
-            self._record_step_time(time.perf_counter() - t0)
+            t3 = time.perf_counter()
+            self._record_step_time(t3 - t0, (t1 - t0, 0.0, t3 - t1))
             target = wall0 + (sim.step_count - k0) * self.params.timestep_s / self.params.realtime_factor
             delay = target - time.perf_counter()
             if delay > 0:
@@ -268,12 +274,15 @@ class SimBridgeNode(Node):
             return True
         return False
 
-    def _record_step_time(self, dt: float) -> None:
+    def _record_step_time(self, dt: float, parts=(0.0, 0.0, 0.0)) -> None:
+        """One step's wall time [s] and its parts (publish, wait for inputs, apply + physics)."""
         self._step_time_s = dt
         st = self._step_times
         st.append(dt)
+        self._step_parts.append(parts)
         if len(st) > 2000:
             del st[:1000]
+            del self._step_parts[:1000]
 
     # ------------------------------------------------------------------ publishing
     def _publish_due(self, k: int) -> None:
@@ -396,6 +405,9 @@ class SimBridgeNode(Node):
                   'base_refused': c.base_refused, 'base_clamped': c.base_clamped,
                   'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
                   'events_applied': len(sim.event_log)}
+        parts = np.array(self._step_parts[-1000:]) if self._step_parts else np.zeros((1, 3))
+        for i, name in enumerate(('publish', 'wait', 'physics')):
+            values[f'{name}_p50_us'] = float(1e6 * np.median(parts[:, i]))
         values.update({f'base_{k2}': v for k2, v in sim.base_loop_status().items()})
         if self._fault:
             values['fault'] = self._fault

@@ -17,7 +17,7 @@ sim_bridge:
     initial_base_pose: [0.0, 0.0, 0.0]
     initial_arm_q: [0.0, 0.7853981633974483, -3.141592653589793, 0.0, 0.7853981633974483, 0.0]
     cart_enabled: false
-    initial_cart_pose: [1.5, 0.0, 0.0]
+    initial_cart_pose: [1.756, -0.15, 0.0]   # handle at the default tool point
     friction_scale: 1.0
     arm_hold_without_command: true
     base_fixed: false

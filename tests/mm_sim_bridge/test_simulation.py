@@ -307,3 +307,32 @@ def test_mujoco_state_is_finite_after_a_long_mixed_run():
         sim.step(10)
     assert np.all(np.isfinite(sim.data.qpos)) and np.all(np.isfinite(sim.data.qvel))
     assert sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+
+
+def test_estop_brakes_the_base_and_holds_the_arm():
+    """Emergency stop: the base comes to rest despite /cmd_vel, the arm is held despite zero torque."""
+    sim = Simulation(SimBridgeParams(arm_hold_without_command=False))
+    for _ in range(50):
+        sim.set_cmd_vel(0.5, 0.0, 0.0)
+        sim.set_arm_effort(np.zeros(6))
+        sim.step(10)
+    sim.set_estop(True)
+    q_stop = sim.joint_state()[0]
+    for _ in range(100):
+        sim.set_cmd_vel(0.5, 0.0, 0.0)
+        sim.set_arm_effort(np.zeros(6))
+        sim.step(10)
+    assert abs(sim.base_twist()[0]) < 1e-3
+    assert np.abs(sim.joint_state()[1]).max() < 1e-2
+    assert np.abs(sim.joint_state()[0] - q_stop).max() < 0.1
+    sim.set_estop(False)
+    for _ in range(100):
+        sim.set_cmd_vel(0.5, 0.0, 0.0)
+        sim.step(10)
+    assert sim.base_twist()[0] == pytest.approx(0.5, abs=0.02)
+
+
+def test_default_cart_handle_is_at_the_default_tool_point():
+    """With default poses the handle site coincides with the tool point (grasp at t = 0 works)."""
+    sim = Simulation(SimBridgeParams(cart_enabled=True))
+    np.testing.assert_allclose(sim.site_pose('cart_handle')[0], sim.ee_pose()[0], atol=2e-3)

@@ -132,8 +132,8 @@ class SimBridgeParams:
     initial_arm_q: tuple = _v((0.0, math.pi / 4, -math.pi, 0.0, math.pi / 4, 0.0), 'arm joint angles [rad] (standard DH)',
                               read_only=True)
     cart_enabled: bool = _v(False, 'include the cart in the scene', read_only=True)
-    initial_cart_pose: tuple = _v((1.5, 0.0, 0.0), 'cart axle midpoint x [m], y [m], heading [rad]',
-                                  read_only=True)
+    initial_cart_pose: tuple = _v((1.756, -0.150, 0.0), 'cart axle midpoint x [m], y [m], heading [rad] '
+                                  '(default: handle at the default tool point)', read_only=True)
     grasp_at_start: bool = _v(False, 'engage the gripper-handle weld at t = 0', read_only=True)
     events: str = _v('[]', 'YAML list of {t: sim s, action: place_obstacle|remove_obstacle|grasp|'
                      'set_slip_patch, ...}', read_only=True)
@@ -181,7 +181,8 @@ class SimBridgeParams:
     cart_mass_kg: float = _f(45.0, 'cart mass [kg] (dissertation §6.4)', 1.0, 1000.0, read_only=True)
     cart_handle_length_m: float = _f(0.89, 'axle midpoint to handle [m] (dissertation §6.4)', 0.2, 3.0,
                                      read_only=True)
-    cart_handle_height_m: float = _f(1.0, 'handle bar height above the floor [m]', 0.3, 1.6, read_only=True)
+    cart_handle_height_m: float = _f(1.035, 'handle bar height above the floor [m] (default: the '
+                                     'default tool height)', 0.3, 1.6, read_only=True)
     cart_mu_lateral: float = _f(0.8, 'fixed-wheel lateral friction coefficient', 0.0, 5.0)
     cart_rolling_coeff: float = _f(0.02, 'rolling resistance coefficient (force / normal load)', 0.0, 1.0)
     cart_static_coeff: float = _f(0.06, 'breakaway (static) resistance coefficient', 0.0, 2.0)

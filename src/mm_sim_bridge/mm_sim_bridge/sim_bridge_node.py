@@ -24,7 +24,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from mm_common import topics as T
@@ -51,6 +51,7 @@ class BridgeStatus(Status):
     DEADLINE_MISSES = ('WARN', 'stepping; some lockstep inputs were late (last command held)')
     BAD_COMMANDS = ('WARN', 'stepping; some commands were refused or clamped')
     FINISHED = ('OK', 'max_sim_time_s reached; not stepping')
+    ESTOP = ('WARN', 'emergency stop: base braked, arm held')
     FAULT = ('ERROR', 'the stepping thread stopped on an error')
 
 
@@ -87,6 +88,8 @@ class SimBridgeNode(Node):
         self.misses = {'arm_effort': 0, 'cmd_vel': 0}
         self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.sensor_qos(10))
         self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.sensor_qos(10))
+        self._pending_estop = None
+        self.create_subscription(Bool, T.ESTOP, self._on_estop, T.latched_qos())
         self._started = threading.Event()
         self.create_service(Trigger, '/sim_bridge/start', self._on_start)
         self._stop = threading.Event()
@@ -168,6 +171,10 @@ class SimBridgeNode(Node):
             self._cmd_count += 1
             self._cv.notify_all()
 
+    def _on_estop(self, msg: Bool) -> None:
+        with self._cv:
+            self._pending_estop = bool(msg.data)
+
     def _on_start(self, request, response):
         already = self._started.is_set()
         self._started.set()
@@ -194,8 +201,10 @@ class SimBridgeNode(Node):
 
     def _apply_pending(self) -> None:
         with self._cv:
-            arm, cmd = self._pending_arm, self._pending_cmd
-            self._pending_arm = self._pending_cmd = None
+            arm, cmd, estop = self._pending_arm, self._pending_cmd, self._pending_estop
+            self._pending_arm = self._pending_cmd = self._pending_estop = None
+        if estop is not None:
+            self.sim.set_estop(estop)
         if arm is not None:
             self.sim.set_arm_effort(arm)
         if cmd is not None:
@@ -384,6 +393,8 @@ class SimBridgeNode(Node):
             status = BridgeStatus.FAULT
         elif sum(self.misses.values()) > 0:
             status = BridgeStatus.DEADLINE_MISSES
+        elif sim.estop:
+            status = BridgeStatus.ESTOP
         elif c.arm_refused or c.arm_clamped or c.base_refused or c.base_clamped:
             status = BridgeStatus.BAD_COMMANDS
         elif not self._started.is_set():
@@ -404,6 +415,7 @@ class SimBridgeNode(Node):
                   'arm_clamped': c.arm_clamped, 'base_commands': c.base_received,
                   'base_refused': c.base_refused, 'base_clamped': c.base_clamped,
                   'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
+                  'estop': sim.estop,
                   'events_applied': len(sim.event_log)}
         parts = np.array(self._step_parts[-1000:]) if self._step_parts else np.zeros((1, 3))
         for i, name in enumerate(('publish', 'wait', 'physics')):

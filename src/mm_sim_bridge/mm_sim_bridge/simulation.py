@@ -165,6 +165,7 @@ class Simulation:
         self.arm_hold_q = np.array(p.initial_arm_q, dtype=float)
         self.cmd_vel = np.zeros(3)
         self.cmd_vel_step = -1
+        self.estop = False
         self.base_vel_ref = [0.0, 0.0, 0.0]
         self.base_integ = [0.0, 0.0, 0.0]
         self.base_force_body = np.zeros(3)
@@ -249,12 +250,25 @@ class Simulation:
             self.step_count += 1
             self._apply_due_events()
 
+    def set_estop(self, engaged: bool) -> None:
+        """Emergency stop, as hardware brakes: the base is commanded to rest and the arm held
+        (gravity-compensated PD at the pose it has when the stop engages) until released."""
+        engaged = bool(engaged)
+        if engaged and not self.estop:
+            self.arm_hold_q = self.data.qpos[self._arm_qadr].copy()
+        self.estop = engaged
+
     def _apply_arm_torques(self) -> None:
         p = self.params
         d = self.data
         stale = (self.arm_cmd_step < 0
                  or (self.step_count - self.arm_cmd_step) * p.timestep_s > p.arm_command_timeout_s)
-        if stale and p.arm_hold_without_command:
+        if self.estop:
+            q = d.qpos[self._arm_qadr]
+            dq = d.qvel[self._arm_vadr]
+            tau = np.clip(d.qfrc_bias[self._arm_vadr] + p.arm_hold_kp * (self.arm_hold_q - q)
+                          - p.arm_hold_kd * dq, -self.torque_limits, self.torque_limits)
+        elif stale and p.arm_hold_without_command:
             if not self.arm_holding:
                 self.arm_holding = True
                 self.arm_hold_q = d.qpos[self._arm_qadr].copy()
@@ -283,7 +297,7 @@ class Simulation:
         dt = p.timestep_s
         stale = (self.cmd_vel_step < 0
                  or (self.step_count - self.cmd_vel_step) * dt > p.cmd_vel_timeout_s)
-        cmd = (0.0, 0.0, 0.0) if stale else self.cmd_vel
+        cmd = (0.0, 0.0, 0.0) if (stale or self.estop) else self.cmd_vel
         amax = (p.base_max_lin_acc_mps2 * dt, p.base_max_lin_acc_mps2 * dt,
                 p.base_max_ang_acc_radps2 * dt)
         lim = (p.base_force_limit_n, p.base_force_limit_n, p.base_torque_limit_nm)

@@ -216,8 +216,11 @@ def test_invalid_parameters_refuse_to_start():
 
 def test_realtime_mode_steps_with_zero_order_hold(harness):
     """realtime: physics runs on its own pace; the latest command is held between arrivals."""
-    h = harness({'mode': 'realtime', 'realtime_factor': 5.0, 'max_sim_time_s': 0.3,
+    h = harness({'mode': 'realtime', 'realtime_factor': 5.0, 'max_sim_time_s': 0.3, 'autostart': False,
                  'base_fixed': True, 'arm_hold_without_command': False}, echo_base=False)
+    h.spin_until(lambda: h.bridge.count_subscribers(T.JOINT_STATES) >= 2, 10.0)
+    time.sleep(0.3)
+    h.bridge._started.set()
     assert h.spin_until(lambda: h.bridge._finished, 60.0)
     assert h.bridge.sim.step_count == 300
     assert h.bridge.sim.counters.arm_received > 0          # the echo's commands were applied
@@ -225,3 +228,13 @@ def test_realtime_mode_steps_with_zero_order_hold(harness):
     js = h.msgs[T.JOINT_STATES]
     assert len(js) >= 250                                   # published while pacing (some may be in flight)
     assert abs(js[-1].position[1] - js[0].position[1]) < 0.05
+
+
+def test_dynamic_parameters_reach_the_simulation_and_bad_values_are_rejected(harness):
+    """set_parameters: a valid change is applied to the running simulation; an invalid one refused."""
+    h = harness({'autostart': False, 'base_fixed': True}, echo_arm=False, echo_base=False)
+    ok = h.bridge.set_parameters([Parameter('scan_noise_std_m', value=0.03)])
+    assert ok[0].successful and h.bridge.sim.params.scan_noise_std_m == 0.03
+    bad = h.bridge.set_parameters([Parameter('scan_range_max_m', value=0.01)])
+    assert not bad[0].successful and 'scan_range_max_m' in bad[0].reason
+    assert h.bridge.sim.params.scan_range_max_m == 8.0

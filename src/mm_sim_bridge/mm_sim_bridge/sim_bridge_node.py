@@ -70,7 +70,7 @@ class SimBridgeNode(Node):
             # The bridge IS the clock: its own timers and diagnostics run on wall time.
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
             self.get_logger().warn('use_sim_time ignored: the sim bridge publishes /clock')
-        self._params = ParameterSnapshot(self, SimBridgeParams)
+        self._params = ParameterSnapshot(self, SimBridgeParams, on_change=self._on_params)
         p = self._params.value
         self.sim = Simulation(p)
         self._dt_ns = int(round(p.timestep_s * 1e9))
@@ -157,6 +157,11 @@ class SimBridgeNode(Node):
         self._m_gt = {k: PoseStamped() for k in ('base', 'ee', 'cart')}
         for m in self._m_gt.values():
             m.header.frame_id = T.WORLD_FRAME
+
+    def _on_params(self, value: SimBridgeParams) -> None:
+        """Dynamic update (validated by ParameterSnapshot): the simulation reads it next step."""
+        if hasattr(self, 'sim'):
+            self.sim.params = value
 
     # ------------------------------------------------------------------ callbacks (executor)
     def _on_arm(self, msg: Float64MultiArray) -> None:

@@ -1,5 +1,5 @@
 name: smoke
-description: the bridge alone, free-running; checks that /clock advances and the sensors arrive at their rates
+description: the bridge alone, paced at real time; checks that /clock advances and the sensors arrive at their rates
 duration_s: 3.0
 ci_duration_s: 2.0
 smoke: true

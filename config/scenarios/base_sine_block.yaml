@@ -18,6 +18,7 @@ settings:
   x_end_m: 6.0
   block_start_s: 10.0
   block_end_s: 20.0
+  impact_settle_s: 0.5       # the window "while blocked" starts this long after contact (rebound)
   block_ahead_m: 0.45        # block centre ahead of the base origin (base radius 0.3 m, block 0.1 m deep)
 variants:
   non_time: {platform_controller: {variant: non_time}}

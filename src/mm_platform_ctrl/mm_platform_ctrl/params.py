@@ -60,6 +60,10 @@ class PlatformControllerParams:
                                                0.01, 20.0)
     max_steering_rad: float = float_field(1.2, 'limit of the virtual steering angle phi [rad]',
                                           0.05, 1.5)
+    heading_rate_from_measured_speed: bool = field(
+        True, 'realise theta\' = u1 tan(phi) / l with the measured forward speed (odom twist) instead '
+        'of the commanded one: the virtual car only turns as far as it really rolls (a blocked base '
+        'does not spin in place)')
     use_laser_speed_law: bool = field(True, 'scale ds/dt with the laser distance d (§3.3.3)')
     speed_law_stop_distance_m: float = float_field(
         0.12, 'd at and below which s is frozen [m] (from the laser)', 0.0, 20.0)

@@ -90,13 +90,17 @@ class PlatformController:
             ss = np.linspace(self.s_start, self.s_end, n)
             self.polyline = PolylinePath(ss, self.path.point(ss))
 
-    def tick(self, t: float, pose, obstacle_distance_m: float = math.inf) -> TickResult:
+    def tick(self, t: float, pose, obstacle_distance_m: float = math.inf,
+             measured_speed_mps: float | None = None) -> TickResult:
         """One control step.
 
         Args:
             t: sim time [s] of the pose.
             pose: (x [m], y [m], theta [rad]) of the base frame origin in odom (finite).
             obstacle_distance_m: the laser's d [m] (inf: nothing ahead; NaN: unknown -> freeze).
+            measured_speed_mps: the base's measured forward speed [m/s] (odom twist); with
+                ``heading_rate_from_measured_speed`` the heading rate is v_meas tan(phi) / l
+                (resp. v_meas kappa), as for a real car whose rear wheels set the turning.
         """
         p = self.p
         x, y, th = (float(v) for v in pose)
@@ -134,9 +138,11 @@ class PlatformController:
         state = (x, y, th, self.phi)
         if p.variant == 'pure_pursuit':
             self.pp_index = self.polyline.closest((x, y), self.pp_index)
-            v, om, _ = pure_pursuit_command((x, y, th), self.polyline, self.pp_index,
-                                            p.nominal_speed_mps * sigma, self.pp)
-            ch['s'] = float(self.polyline.s[self.pp_index])
+            s_pp = float(self.polyline.s[self.pp_index])
+            v_path = ds * float(self.path.tangent_speed_factor(s_pp))   # same nominal path speed
+            v, om, _ = pure_pursuit_command((x, y, th), self.polyline, self.pp_index, v_path,
+                                            self.pp)
+            ch['s'] = gamma                 # the same projection as the non-time controller
             foot = self.polyline.p[self.pp_index]
             ch.update(e_x_m=x - foot[0], e_y_m=y - foot[1])
             u2 = 0.0
@@ -156,11 +162,16 @@ class PlatformController:
             v, u2, saturated = 0.0, 0.0, True
         if abs(v) > p.max_linear_vel_mps:
             v, saturated = math.copysign(p.max_linear_vel_mps, v), True
+        v_turn = v
+        if p.heading_rate_from_measured_speed and measured_speed_mps is not None \
+                and math.isfinite(measured_speed_mps):
+            v_turn = measured_speed_mps
         if p.variant == 'pure_pursuit':
-            v_cmd, om_cmd = v, om
+            v_cmd, om_cmd = v, (om / v * v_turn if abs(v) > 1e-9 else 0.0)
         else:
             self.phi = integrate_steering(self.phi, u2, dt, p.max_steering_rad)
-            v_cmd, om_cmd = body_twist(v, self.phi, p.wheelbase_m)
+            v_cmd = v
+            om_cmd = body_twist(v_turn, self.phi, p.wheelbase_m)[1]
         if abs(om_cmd) > p.max_angular_vel_radps:
             om_cmd, saturated = math.copysign(p.max_angular_vel_radps, om_cmd), True
         ch.update(v_cmd_mps=v_cmd, omega_cmd_radps=om_cmd, u2_radps=u2, phi_rad=self.phi,

@@ -108,7 +108,7 @@ class PlatformControllerNode(Node):
             return
         d, scan_stale = self._obstacle_distance(t, p)
         try:
-            res = self._core.tick(t, pose, d)
+            res = self._core.tick(t, pose, d, msg.twist.twist.linear.x)
         except (ArithmeticError, ValueError) as exc:
             self._publish_twist(0.0, 0.0)
             self._faults += 1

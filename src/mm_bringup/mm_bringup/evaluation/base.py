@@ -169,7 +169,9 @@ def evaluate_base_sine_block(run: RunData) -> Evaluation:
     after = np.where((t >= tb0) & (ratio < 0.2))[0]
     t_contact = float(t[after[0]]) if after.size else float('nan')
     ev = Evaluation()
-    blocked = _window(tr, t_contact, tb1) if math.isfinite(t_contact) else np.zeros(len(tr), bool)
+    settle = float(st.get('impact_settle_s', 0.5))     # the impact rebound is not "blocked"
+    blocked = (_window(tr, t_contact + settle, tb1) if math.isfinite(t_contact)
+               else np.zeros(len(tr), bool))
     s_change = float(np.ptp(s[blocked])) if np.any(blocked) else float('nan')
     # reference error |p_gt - x_d(s)|
     s_at_gt = _interp(t, tr, s)
@@ -209,7 +211,8 @@ def evaluate_base_sine_block(run: RunData) -> Evaluation:
             _max(post_cmd), 2.0, '>=', note='commanded / nominal path speed after release'
             + (' (saturated at max_linear_vel_mps)' if saturated else ''))
     else:
-        ev.checks['s_change_while_blocked_m'] = Check(s_change, 0.001, '<')
+        ev.checks['s_change_while_blocked_m'] = Check(
+            s_change, 0.001, '<', note=f'from {settle} s after contact (impact rebound) to release')
         ev.checks['post_release_speed_ratio'] = Check(
             post_speed_ratio, 1.2, '<=', note='max after release / median before, of the forward '
             'speed normalised by v0 sqrt(1 + y\'^2)')

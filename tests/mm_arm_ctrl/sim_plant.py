@@ -12,7 +12,7 @@ from mm_common.puma560 import build_model
 
 class ArmPlant:
     def __init__(self, q0, dt: float = 1e-3, friction: bool = True):
-        self.model = build_model(with_armature=True)
+        self.model = build_model(with_armature=True, payload_mass_kg=0.3, payload_com_m=0.082)
         self.data = self.model.createData()
         self.q = np.array(q0, dtype=float)
         self.dq = np.zeros(6)

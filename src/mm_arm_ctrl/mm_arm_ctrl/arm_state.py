@@ -20,6 +20,7 @@ import pinocchio as pin
 from mm_common.puma560 import DEFAULT_TOOL_OFFSET_M, build_model
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_LOWER = np.tril_indices(6, -1)
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -53,10 +54,13 @@ class ArmKinematics:
     Args:
         tool_offset_m: tool point along flange z [m].
         with_armature: include the reflected motor inertia in D (the simulator has it).
+        payload_mass_kg, payload_com_m: tool payload point mass on link 6 at this distance
+            along the flange z axis (identified, as on hardware).
     """
 
-    def __init__(self, tool_offset_m: float = DEFAULT_TOOL_OFFSET_M, with_armature: bool = True):
-        self.model = build_model(tool_offset_m, with_armature)
+    def __init__(self, tool_offset_m: float = DEFAULT_TOOL_OFFSET_M, with_armature: bool = True,
+                 payload_mass_kg: float = 0.0, payload_com_m: float = 0.0):
+        self.model = build_model(tool_offset_m, with_armature, payload_mass_kg, payload_com_m)
         self.data = self.model.createData()
         self.tool_id = self.model.getFrameId('tool')
         self.wc_id = self.model.getFrameId('wrist_center')
@@ -79,8 +83,9 @@ class ArmKinematics:
         out.J_w = out.J.copy()
         out.J_w[:3] = pin.getFrameJacobian(m, d, self.wc_id, _LWA)[:3]
         out.dJdq = pin.getFrameClassicalAcceleration(m, d, self.tool_id, _LWA).vector.copy()
-        M = pin.crba(m, d, q)
-        out.D = np.triu(M) + np.triu(M, 1).T
+        M = pin.crba(m, d, q).copy()
+        M[_LOWER] = M.T[_LOWER]          # crba fills the upper triangle
+        out.D = M
         out.h = pin.nonLinearEffects(m, d, q, dq).copy()
         out.twist = out.J @ dq
         return out

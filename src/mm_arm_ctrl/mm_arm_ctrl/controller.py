@@ -48,6 +48,7 @@ STATE_CHANNELS = (
     'p_x', 'p_y', 'p_z', 'pd_x', 'pd_y', 'pd_z', 'tick_us')
 
 STATUS_CODES = {s: i for i, s in enumerate(ControllerStatus)}
+_CODE_BY_NAME = {s.name: i for s, i in STATUS_CODES.items()}
 
 
 @dataclass
@@ -63,8 +64,7 @@ class TaskTarget:
     a: np.ndarray
 
     def finite(self) -> bool:
-        return bool(np.all(np.isfinite(self.p)) and np.all(np.isfinite(self.R))
-                    and np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.a)))
+        return bool(np.isfinite(self.p.sum() + self.R.sum() + self.v.sum() + self.a.sum()))
 
 
 def extrapolate_target(tg: TaskTarget, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -107,7 +107,9 @@ class ArmController:
     def __init__(self, params: ArmControllerParams, dt: float = 1e-3):
         self.params = params
         self.dt = dt
-        self.kin = ArmKinematics(params.tool_offset_m, with_armature=True)
+        self.kin = ArmKinematics(params.tool_offset_m, with_armature=True,
+                                 payload_mass_kg=params.payload_mass_kg,
+                                 payload_com_m=params.payload_com_m)
         self._tick = ArmTick()
         self.limits = P.TORQUE_LIMITS_NM * params.torque_limit_scale
         self.viscous = P.viscous_friction()
@@ -116,6 +118,7 @@ class ArmController:
                                         params.max_joint_acc_rps2,
                                         params.replan_residual_gain_per_s,
                                         params.replan_task_scale)
+        self._gains = self._gain_arrays(params)
         self.m7 = 0.0
         self.m8 = 0.0
         self._blend = None         # (t0, e0, de0) after a switch out
@@ -127,9 +130,15 @@ class ArmController:
         self.status = ControllerStatus.WAITING
         self.switch_count = 0
 
+    @staticmethod
+    def _gain_arrays(p: ArmControllerParams):
+        return (np.asarray(p.kp_task), np.asarray(p.kv_task), np.asarray(p.kp_joint),
+                np.asarray(p.kv_joint))
+
     def set_params(self, params: ArmControllerParams) -> None:
         """Swap the parameter snapshot (tool offset is read-only)."""
         self.params = params
+        self._gains = self._gain_arrays(params)
         self.limits = P.TORQUE_LIMITS_NM * params.torque_limit_scale
         self.replanner.w1, self.replanner.w2 = params.w1, params.w2
         self.replanner.v_max = np.asarray(params.max_joint_vel_rps)
@@ -147,10 +156,9 @@ class ArmController:
         """
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
-        if q.shape != (6,) or dq.shape != (6,) or not (np.all(np.isfinite(q))
-                                                       and np.all(np.isfinite(dq))):
+        if q.shape != (6,) or dq.shape != (6,) or not math.isfinite(q.sum() + dq.sum()):
             self.status = ControllerStatus.INVALID_STATE
-            self.state[STATE_CHANNELS.index('status')] = STATUS_CODES[self.status]
+            self.state[STATE_CHANNELS.index('status')] = _CODE_BY_NAME[self.status.name]
             tau, _ = clamp_torque(self._last_gravity, self.limits)
             return tau
         k = self.kin.compute(q, dq, self._tick)
@@ -182,8 +190,7 @@ class ArmController:
 
     def _track(self, t, q, dq, k: ArmTick, gam, target: TaskTarget) -> np.ndarray:
         p = self.params
-        kpx, kvx = np.asarray(p.kp_task), np.asarray(p.kv_task)
-        kpq, kvq = np.asarray(p.kp_joint), np.asarray(p.kv_joint)
+        kpx, kvx, kpq, kvq = self._gains
         p_d, R_d, v_d, a_d = extrapolate_target(target, t)
         status = ControllerStatus.OK
         ms1 = switching.m_s1(gam, p.betas)
@@ -228,7 +235,12 @@ class ArmController:
         e2 = v_ref - k.twist
         a_task = task_acceleration(a_ref, e1, e2, k.dJdq, kpx, kvx)
 
-        if p.variant in ('hybrid', 'dls'):
+        if p.variant in ('hybrid', 'dls') and ms1 == 0.0 and not ms2.any():
+            # Ω0: J^# = J⁻¹ exactly ((4.11) with m_s1 = 0); one solve for both right-hand sides.
+            sol = np.linalg.solve(k.J, np.column_stack((a_task, v_ref)))
+            u = k.D @ sol[:, 0] + k.h
+            dq_des = sol[:, 1]
+        elif p.variant in ('hybrid', 'dls'):
             z1 = self.kin.data.oMi[2].rotation[:, 2]
             Jws, lam6 = damped_wrist_centre_inverse(k.J_w, z1, k.p_wc, lambdas, ms1)
             J_sharp = task_damped_inverse(Jws, lever_transform_inverse(k.p - k.p_wc))
@@ -295,21 +307,15 @@ class ArmController:
 
     def _fill_state(self, k, gam, ms1, lambdas, e1, cond, scale, sat, p_d, replanning,
                     ms2max=0.0):
-        s = self.state
-        s[0] = float(region(gam, self.params.alphas, self.params.betas))
-        s[1], s[2], s[3], s[4] = self.m7, self.m8, ms1, ms2max
-        s[5:8] = gam
-        s[8] = manipulability_ratio(gam)
-        s[9] = float(np.linalg.norm(e1[:3]))
-        s[10] = float(np.linalg.norm(e1[3:]))
-        s[11] = cond
-        s[12] = scale
-        s[13:16] = lambdas
-        s[16] = replanning
-        s[17] = 1.0 if sat else 0.0
-        s[18] = STATUS_CODES[self.status]
-        s[19:22] = k.p
-        s[22:25] = p_d
+        gb, gi, gw = float(gam[0]), float(gam[1]), float(gam[2])
+        e = e1.tolist()
+        self.state[:25] = (
+            float(region(gam, self.params.alphas, self.params.betas)),
+            self.m7, self.m8, ms1, ms2max, gb, gi, gw, manipulability_ratio(gam),
+            math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]),
+            math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]),
+            cond, scale, lambdas[0], lambdas[1], lambdas[2], replanning, 1.0 if sat else 0.0,
+            _CODE_BY_NAME[self.status.name], k.p[0], k.p[1], k.p[2], p_d[0], p_d[1], p_d[2])
 
     def region_of(self, q) -> Region:
         return region(singular_conditions(np.asarray(q)), self.params.alphas, self.params.betas)

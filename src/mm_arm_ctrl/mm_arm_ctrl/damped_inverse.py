@@ -35,8 +35,8 @@ def damping_factors(gammas: np.ndarray, betas, k0) -> np.ndarray:
     Returns:
         (λ_b, λ_i, λ_w), shape (3,), each >= 0.
     """
-    g = np.abs(np.asarray(gammas, dtype=float))
-    return np.maximum(np.asarray(k0) * (1.0 - g / np.asarray(betas)), 0.0)
+    return np.array([max(k * (1.0 - abs(float(g)) / b), 0.0)
+                     for g, b, k in zip(gammas, betas, k0)])
 
 
 def _damped_from_svd(U, s, Vt, lam) -> np.ndarray:
@@ -52,17 +52,16 @@ def damped_block_inverse(J11: np.ndarray, lam: np.ndarray) -> np.ndarray:
 def arm_block_damping(U11: np.ndarray, z1: np.ndarray, p_wc: np.ndarray, lam_b: float,
                       lam_i: float) -> np.ndarray:
     """λ per singular direction of J11 (columns of U11, descending σ), shape (3,)."""
-    lam = np.zeros(3)
+    lam = [0.0, 0.0, 0.0]
     radial = p_wc - (p_wc @ z1) * z1
-    n = np.linalg.norm(radial)
-    radial = radial / n if n > 1e-9 else radial
-    j_i = int(np.argmax(np.abs(U11.T @ z1)))
+    ai = np.abs(z1 @ U11).tolist()
+    ab = np.abs(radial @ U11).tolist()
+    j_i = ai.index(max(ai))
+    ab[j_i] = -1.0
+    j_b = ab.index(max(ab))
     lam[j_i] = lam_i
-    rest = [j for j in range(3) if j != j_i]
-    scores = np.abs(U11[:, rest].T @ radial)
-    j_b = rest[int(np.argmax(scores))]
     lam[j_b] = lam_b
-    return lam
+    return np.array(lam)
 
 
 def damped_wrist_centre_inverse(J_w: np.ndarray, z1: np.ndarray, p_wc: np.ndarray,
@@ -81,19 +80,18 @@ def damped_wrist_centre_inverse(J_w: np.ndarray, z1: np.ndarray, p_wc: np.ndarra
         (J_w^# (6, 6), Λ per direction (6,): the three J11 values then the three J22 values,
         each in the order of that block's descending singular values).
     """
-    J11 = J_w[:3, :3]
     J21 = J_w[3:, :3]
-    J22 = J_w[3:, 3:]
-    U1, s1, Vt1 = np.linalg.svd(J11)
-    U2, s2, Vt2 = np.linalg.svd(J22)
-    lam1 = arm_block_damping(U1, z1, p_wc, lambdas[0], lambdas[1]) * m_s1
-    lam2 = np.array([0.0, 0.0, lambdas[2]]) * m_s1
     if m_s1 == 0.0:
-        J11s = np.linalg.inv(J11)
-        J22s = np.linalg.inv(J22)
+        J11s = np.linalg.inv(J_w[:3, :3])
+        J22s = np.linalg.inv(J_w[3:, 3:])
+        lam1 = lam2 = np.zeros(3)
     else:
-        J11s = _damped_from_svd(U1, s1, Vt1, lam1)
-        J22s = _damped_from_svd(U2, s2, Vt2, lam2)
+        blocks = np.stack([J_w[:3, :3], J_w[3:, 3:]])
+        U, S, Vt = np.linalg.svd(blocks)          # both 3x3 SVDs in one call
+        lam1 = arm_block_damping(U[0], z1, p_wc, lambdas[0], lambdas[1]) * m_s1
+        lam2 = np.array([0.0, 0.0, lambdas[2] * m_s1])
+        J11s = _damped_from_svd(U[0], S[0], Vt[0], lam1)
+        J22s = _damped_from_svd(U[1], S[1], Vt[1], lam2)
     out = np.zeros((6, 6))
     out[:3, :3] = J11s
     out[3:, 3:] = J22s

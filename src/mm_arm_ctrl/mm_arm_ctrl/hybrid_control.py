@@ -52,7 +52,8 @@ def friction_torque(dq: np.ndarray, dq_desired: np.ndarray, viscous: np.ndarray,
 
 def clamp_torque(u: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, bool]:
     """Clip to ±limits; non-finite entries become 0. Returns (torque, saturated_or_invalid)."""
-    bad = ~np.isfinite(u)
-    v = np.where(bad, 0.0, u)
-    out = np.clip(v, -limits, limits)
-    return out, bool(bad.any() or np.any(out != v))
+    if not np.isfinite(u.sum()):
+        v = np.where(np.isfinite(u), u, 0.0)
+        return np.clip(v, -limits, limits), True
+    out = np.clip(u, -limits, limits)
+    return out, bool((out != u).any())

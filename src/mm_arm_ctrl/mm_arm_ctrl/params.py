@@ -36,6 +36,10 @@ class ArmControllerParams:
     tool_offset_m: float = float_field(DEFAULT_TOOL_OFFSET_M,
                                        'tool point offset along the flange z axis [m]', 0.0, 0.5,
                                        read_only=True)
+    payload_mass_kg: float = float_field(0.3, 'tool payload (gripper + F/T sensor) in the model '
+                                         '[kg]', 0.0, 20.0, read_only=True)
+    payload_com_m: float = float_field(0.082, 'payload centre of mass along the flange z axis '
+                                       '[m]', 0.0, 0.5, read_only=True)
     # Regions (4.6)/(4.7) of §4.2.4.
     alpha_b_m: float = float_field(0.08, 'Omega2 threshold alpha_b on |gamma_b| [m]', 0.0, 1.0)
     alpha_i_m: float = float_field(0.08, 'Omega2 threshold alpha_i on |gamma_i| [m]', 0.0, 1.0)

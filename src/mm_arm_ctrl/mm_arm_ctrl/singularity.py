@@ -84,10 +84,10 @@ def region(gammas: np.ndarray, alphas, betas) -> Region:
         gammas: (γ_b, γ_i, γ_w), shape (3,).
         alphas: (α_b, α_i, α_w); betas: (β_b, β_i, β_w), with 0 < α < β.
     """
-    a = np.abs(gammas)
-    if np.any(a < np.asarray(alphas)):
+    a = [abs(float(g)) for g in gammas]
+    if any(x < al for x, al in zip(a, alphas)):
         return Region.OMEGA2
-    if np.any(a <= np.asarray(betas)):
+    if any(x <= be for x, be in zip(a, betas)):
         return Region.OMEGA1
     return Region.OMEGA0
 

@@ -35,12 +35,15 @@ MOUNT_YAW_IN_BASE = 0.0
 
 
 def build_model(tool_offset_m: float = DEFAULT_TOOL_OFFSET_M,
-                with_armature: bool = True) -> pin.Model:
+                with_armature: bool = True, payload_mass_kg: float = 0.0,
+                payload_com_m: float = 0.0) -> pin.Model:
     """Build the 6-DOF PUMA 560 Pinocchio model.
 
     Args:
         tool_offset_m: tool frame offset along flange z [m].
         with_armature: add the reflected motor inertia Jm G^2 (``model.armature``).
+        payload_mass_kg: tool payload (gripper, F/T sensor) rigidly on link 6 [kg], a point
+            mass at ``payload_com_m`` along the flange z axis [m] (0: none, the default).
 
     Returns:
         The model with frames ``arm_base``, ``link1``..``link6``, ``wrist_center``, ``flange``,
@@ -74,6 +77,10 @@ def build_model(tool_offset_m: float = DEFAULT_TOOL_OFFSET_M,
     model.addFrame(pin.Frame('flange', j6, 0, m6, pin.FrameType.OP_FRAME))
     tool = m6 * pin.SE3(np.eye(3), np.array([0.0, 0.0, tool_offset_m]))
     model.addFrame(pin.Frame('tool', j6, 0, tool, pin.FrameType.OP_FRAME))
+    if payload_mass_kg > 0.0:
+        com = m6.act(pin.SE3(np.eye(3), np.array([0.0, 0.0, payload_com_m]))).translation
+        model.appendBodyToJoint(j6, pin.Inertia(payload_mass_kg, com, np.zeros((3, 3))),
+                                pin.SE3.Identity())
     if with_armature:
         model.armature = P.armature()
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0.0, 0.0, 0.0]))

@@ -1,0 +1,37 @@
+# Defaults of the arm_controller node (mm_arm_ctrl.params.ArmControllerParams holds the same
+# defaults and the checks; docs/mm_arm_ctrl.md has the table). Gains and thresholds: §4.5.
+arm_controller:
+  ros__parameters:
+    variant: "hybrid"    # controller variant: hybrid | dls | task_inverse | servo_scaling
+    tool_offset_m: 0.17    # tool point offset along the flange z axis [m]
+    alpha_b_m: 0.08    # Omega2 threshold alpha_b on |gamma_b| [m]
+    alpha_i_m: 0.08    # Omega2 threshold alpha_i on |gamma_i| [m]
+    alpha_w: 0.03    # Omega2 threshold alpha_w on |gamma_w| = |s5| [-]
+    beta_b_m: 0.25    # Omega1 threshold beta_b on |gamma_b| [m]
+    beta_i_m: 0.15    # Omega1 threshold beta_i on |gamma_i| [m]
+    beta_w: 0.15    # Omega1 threshold beta_w on |gamma_w| [-]
+    delta: 0.04    # dwell band width delta (4.7), same units as each gamma
+    k_b0: 1.0    # boundary damping k_b0 of (4.9) [m^2]
+    k_i0: 0.2    # interior damping k_i0 of (4.9) [m^2]
+    k_w0: 0.2    # wrist damping k_w0 of (4.9) [-]
+    kp_task: [4800.0, 6000.0, 4800.0, 200.0, 200.0, 280.0]    # K_Px: task stiffness (x, y, z [1/s^2]; rotation vector [1/s^2])
+    kv_task: [80.0, 88.1, 88.2, 22.0, 24.0, 25.6]    # K_Vx: task damping [1/s]
+    kp_joint: [2400.0, 2400.0, 2400.0, 1100.0, 1100.0, 1100.0]    # K_Pq: joint stiffness [1/s^2]
+    kv_joint: [50.2, 50.5, 50.1, 36.0, 36.0, 36.0]    # K_Vq: joint damping [1/s]
+    w1: 1.0    # replanning weight w1 on the task residual [-]
+    w2: 1.0    # replanning weight w2 on the joint step [-]
+    max_joint_vel_rps: [2.0, 2.0, 2.0, 4.0, 4.0, 4.0]    # replanned joint velocity limits [rad/s]
+    max_joint_acc_rps2: [6.0, 6.0, 6.0, 12.0, 12.0, 12.0]    # replanned joint acceleration limits [rad/s^2]
+    replan_residual_gain_per_s: 30.0    # replanning: fraction of the task residual x^d - x(q_r) taken per second (the text takes all of it each step; with acceleration limits that becomes bang-bang) [1/s]
+    replan_task_scale: 1000.0    # replanning: task rows expressed in mm and mrad for the weighted least squares (multiplies J and dx) [1/m]
+    switch_out_blend_rate_per_s: 8.0    # rate of the critically damped blend of the task reference after leaving joint level (keeps the task velocity continuous) [1/s]
+    servo_lower_condition: 17.0    # servo_scaling: start slowing at cond(J) [-]
+    servo_hard_stop_condition: 30.0    # servo_scaling: stop at cond(J) [-]
+    servo_position_gain_per_s: 20.0    # servo_scaling: task position feedback on the integrated reference [1/s]
+    use_friction_compensation: true    # add the nominal viscous + Coulomb friction of the parameter table to the torque
+    friction_sign_from: "desired"    # velocity whose sign the Coulomb compensation follows: 'measured' or 'desired' (the controller's joint velocity reference)
+    friction_velocity_width_rps: 0.02    # Coulomb term tanh(dq/width) width [rad/s]
+    torque_limit_scale: 1.0    # fraction of the PUMA peak torques used as the clamp [-]
+    joint_state_timeout_s: 0.05    # stale /joint_states after this [s]
+    target_timeout_s: 0.1    # stale /ee_target after this [s] (sim time)
+    state_publish_every: 1    # publish /arm_controller/state every N ticks

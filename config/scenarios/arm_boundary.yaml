@@ -1,0 +1,46 @@
+name: arm_boundary
+figure: "Fig. 4.6–4.7"
+description: "x 0.7 -> 0.9 m at y = 0.15, z = -0.297 (arm_base): reaches and stays at the boundary singularity (gamma_b = 0 at the end); DLS only vs hybrid"
+# Frame: arm_base = DH frame 0 of the PUMA 560 (origin on the shoulder, d1 dropped, z up), the
+# seed's experiment frame. Tool point: 0.17 m along the flange z axis (gripper + F/T sensor,
+# mm_common.puma560.DEFAULT_TOOL_OFFSET_M), same in the bridge and the controller.
+# Orientation: the wrist centre ends on the full-extension sphere: tool axis in the arm plane, 65 deg from the straight arm, pointing down and out (mm_arm_ctrl.scenario_design.boundary_design).
+# initial_arm_q: IK of the path start (python -m mm_arm_ctrl.scenario_design prints it); the
+# coordinator first moves from the measured pose to the start when --set moves the start.
+duration_s: 6.5
+ci_duration_s: 6.5
+nodes: [sim_bridge, coordinator, arm_controller]
+default_variant: hybrid
+compare_variants: [dls, hybrid]     # dls first: the hybrid's evaluation compares against it
+settings:
+  start_xyz_m: [0.700000, 0.150000, -0.297000]
+  end_xyz_m: [0.900000, 0.150000, -0.297000]
+  orientation_rpy_rad: [2.865893, -0.000000, 1.901149]
+  speed_mps: 0.05
+  accel_mps2: 0.5
+  start_delay_s: 0.3
+  initial_arm_q: [0.428758, 0.488855, -2.903740, -0.061144, -0.453012, 1.720497]
+  target_singularity: boundary     # boundary | interior | wrist | interior_wrist (evaluation)
+  final_error_limit_m: 0.005            # "completes the path": position error at the end
+variants:
+  hybrid: {arm_controller: {variant: hybrid}}
+  dls: {arm_controller: {variant: dls}}
+  task_inverse: {arm_controller: {variant: task_inverse}}
+  servo_scaling: {arm_controller: {variant: servo_scaling}}
+parameters:
+  sim_bridge:
+    lockstep_inputs: [arm_effort]
+    base_fixed: true
+    initial_arm_q: "${initial_arm_q}"
+  coordinator:
+    task: line
+    start_xyz_m: "${start_xyz_m}"
+    end_xyz_m: "${end_xyz_m}"
+    orientation_rpy_rad: "${orientation_rpy_rad}"
+    speed_mps: "${speed_mps}"
+    accel_mps2: "${accel_mps2}"
+    start_delay_s: "${start_delay_s}"
+    publish_every_n: 5              # 200 Hz targets; the arm extrapolates them by stamp
+  arm_controller:
+    target_timeout_s: 0.5           # the coordinator is not in lockstep: ride out its gaps
+evaluate: mm_bringup.evaluation.arm:evaluate_arm

@@ -1,0 +1,334 @@
+"""Checks and plots of the arm scenarios (Ch. 4): arm_boundary, arm_interior, arm_interior_wrist,
+arm_wrist.
+
+Every number comes from the recording:
+
+* singular conditions γ_b, γ_i, γ_w from the recorded /joint_states (computed from q here, not
+  taken from the controller);
+* switches (m7, m8 and the γ at each switch) from /arm_controller/state;
+* task error: /sim/ground_truth/ee_pose (world) brought into arm_base with
+  /sim/ground_truth/base_pose and the arm mount, against the commanded path /ee_target at the
+  same sim stamp;
+* torques from /arm_effort_controller/commands; the gravity part g(q) from the model at the
+  matching joint state.
+
+"During the passage" means while the recorded configuration is within β of the targeted
+singularity (|γ| ≤ β for its condition). A hybrid run evaluated after a dls run of the same
+``--variant all`` directory (compare_variants lists dls first) also gets the side-by-side checks.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .api import Check, Evaluation, RunData
+
+GT_EE = '/sim/ground_truth/ee_pose'
+GT_BASE = '/sim/ground_truth/base_pose'
+TARGET = '/ee_target'
+STATE = '/arm_controller/state'
+CMD = '/arm_effort_controller/commands'
+COORD_STATE = '/coordinator/state'
+
+#: Which conditions each scenario targets (indices into Γ = (γ_b, γ_i, γ_w)).
+TARGETS = {'boundary': (0,), 'interior': (1,), 'wrist': (2,), 'interior_wrist': (1, 2)}
+COND_NAMES = ('gamma_b', 'gamma_i', 'gamma_w')
+
+
+def _arm_params(run: RunData):
+    import dataclasses
+    from mm_arm_ctrl.params import ArmControllerParams
+    raw = dict(run.params.get('arm_controller', {}))
+    fields = {f.name: f for f in dataclasses.fields(ArmControllerParams)}
+    kw = {}
+    for k, v in raw.items():
+        if k in fields:
+            d = fields[k].default
+            if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
+                v = float(v)
+            kw[k] = tuple(v) if isinstance(d, tuple) else v
+    return ArmControllerParams(**kw)
+
+
+def _quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+    d = np.abs(np.sum(qa * qb, axis=1)) / (np.linalg.norm(qa, axis=1) * np.linalg.norm(qb, axis=1))
+    return 2.0 * np.arccos(np.clip(d, -1.0, 1.0))
+
+
+def _yaw(q: np.ndarray) -> np.ndarray:
+    return np.arctan2(2 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2))
+
+
+def _nearest(t_src: np.ndarray, t_query: np.ndarray) -> np.ndarray:
+    i = np.clip(np.searchsorted(t_src, t_query), 1, max(len(t_src) - 1, 1))
+    left = t_src[i - 1]
+    right = t_src[np.minimum(i, len(t_src) - 1)]
+    return np.where(np.abs(t_query - left) <= np.abs(right - t_query), i - 1, i)
+
+
+def ee_in_arm_base(run: RunData):
+    """(t, p (N, 3), quat xyzw (N, 4)) of the ground-truth tool point in arm_base."""
+    from mm_common.frames import matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_z
+    from mm_common.puma560 import MOUNT_XYZ_IN_BASE, MOUNT_YAW_IN_BASE
+    t, p, q = run.poses(GT_EE)
+    if t.size < 3:
+        raise ValueError(f'{GT_EE} has {t.size} messages: nothing to evaluate')
+    tb, pb, qb = run.poses(GT_BASE)
+    if tb.size:
+        j = _nearest(tb, t)
+        bx, by, byaw = pb[j, 0], pb[j, 1], _yaw(qb[j])
+    else:
+        bx = by = byaw = np.zeros(t.size)
+    mount = np.array(MOUNT_XYZ_IN_BASE)
+    out_p = np.zeros_like(p)
+    out_q = np.zeros_like(q)
+    for k in range(t.size):
+        R_wa = rot_z(byaw[k]) @ rot_z(MOUNT_YAW_IN_BASE)
+        o_wa = np.array([bx[k], by[k], 0.0]) + rot_z(byaw[k]) @ mount
+        out_p[k] = R_wa.T @ (p[k] - o_wa)
+        out_q[k] = quat_xyzw_from_matrix(R_wa.T @ matrix_from_quat_xyzw(q[k]))
+    return t, out_p, out_q
+
+
+def switch_events(t: np.ndarray, ch: dict, name: str) -> list[dict]:
+    """Transitions of the switching variable ``name`` (m7 or m8) with the γ's at that tick."""
+    m = ch.get(name)
+    if m is None or m.size < 2:
+        return []
+    idx = np.nonzero(np.diff(m) != 0)[0] + 1
+    return [{'t_s': float(t[i]), 'to': int(round(m[i])), 'var': name,
+             **{c: float(ch[c][i]) for c in COND_NAMES}} for i in idx]
+
+
+def evaluate_arm(run: RunData) -> Evaluation:
+    """Checks of DESIGN.md §6 / issue 5 for one arm run (hybrid or a baseline)."""
+    from mm_arm_ctrl.singularity import singular_conditions
+    from mm_common import puma560_params as P
+    from mm_common.puma560 import build_model
+    import pinocchio as pin
+
+    ev = Evaluation()
+    S = run.settings
+    target = str(S.get('target_singularity', 'boundary'))
+    conds = TARGETS[target]
+    prm = _arm_params(run)
+    alphas, betas, delta = prm.alphas, prm.betas, prm.delta
+    variant = run.variant or prm.variant
+
+    # --- configuration from the recorded joint states
+    tj, qj, _, _ = run.joint_states()
+    if tj.size < 10:
+        raise ValueError('/joint_states has too few messages to evaluate')
+    gam = np.array([singular_conditions(q) for q in qj])               # (N, 3)
+    for c in conds:
+        mn = float(np.min(np.abs(gam[:, c])))
+        ev.checks[f'enters_region_{COND_NAMES[c]}'] = Check(
+            mn, alphas[c], '<', f'min |{COND_NAMES[c]}| from /joint_states below alpha')
+        ev.metrics[f'min_abs_{COND_NAMES[c]}'] = mn
+    near = np.all([np.abs(gam[:, c]) <= betas[c] for c in conds], axis=0) if len(conds) == 1 \
+        else np.any([np.abs(gam[:, c]) <= betas[c] for c in conds], axis=0)
+    if near.any():
+        t_pass = (float(tj[near][0]), float(tj[near][-1]))
+    else:
+        t_pass = (float(tj[0]), float(tj[-1]))
+    ev.metrics['passage_window_s'] = list(t_pass)
+
+    # --- task error: ground truth vs commanded path
+    te, pe, qe = ee_in_arm_base(run)
+    tt, pt, qt = run.poses(TARGET)
+    if tt.size < 2:
+        raise ValueError(f'{TARGET} has {tt.size} messages: no commanded path')
+    j = np.clip(np.searchsorted(tt, te, side='right') - 1, 0, tt.size - 1)
+    pd = pt[j].copy()
+    tw_t, tw = run.twists(TARGET + '/twist')
+    if tw_t.size:            # the commanded path at the ground-truth stamp (targets may be decimated)
+        k = _nearest(tw_t, tt[j])
+        same = np.abs(tw_t[k] - tt[j]) < 1e-6
+        pd += np.where(same[:, None], tw[k, :3] * (te - tt[j])[:, None], 0.0)
+    valid = te >= tt[0]
+    err = np.linalg.norm(pe - pd, axis=1)
+    rerr = _quat_angle(qe, qt[j])
+    in_pass = valid & (te >= t_pass[0]) & (te <= t_pass[1])
+    if not in_pass.any():
+        in_pass = valid
+    ev.metrics['max_pos_err_m'] = float(np.max(err[valid]))
+    ev.metrics['max_pos_err_passage_m'] = float(np.max(err[in_pass]))
+    ev.metrics['max_rot_err_rad'] = float(np.max(rerr[valid]))
+    ev.metrics['max_rot_err_passage_rad'] = float(np.max(rerr[in_pass]))
+    ev.metrics['final_pos_err_m'] = float(err[-1])
+    ev.metrics['final_rot_err_rad'] = float(rerr[-1])
+    ev.metrics['rms_pos_err_m'] = float(np.sqrt(np.mean(err[valid] ** 2)))
+
+    # --- torques
+    tc, tau = run.float_arrays(CMD)
+    lim = P.TORQUE_LIMITS_NM * prm.torque_limit_scale
+    if tau.size == 0:
+        raise ValueError(f'{CMD} has no messages')
+    finite = bool(np.all(np.isfinite(tau)))
+    ratio = float(np.max(np.abs(np.nan_to_num(tau, nan=np.inf)) / lim))
+    ev.checks['torques_finite'] = Check(1.0 if finite else 0.0, 1.0, '==', 'every command finite')
+    ev.checks['torques_within_limits'] = Check(ratio, 1.0 + 1e-9, '<=',
+                                               'max |tau_i| / limit_i over the run')
+    model = build_model(prm.tool_offset_m, True, prm.payload_mass_kg, prm.payload_com_m)
+    data = model.createData()
+    jc = _nearest(tj, tc)
+    g = np.array([pin.computeGeneralizedGravity(model, data, qj[i]) for i in jc])
+    dyn = tau - g
+    cp = (tc >= t_pass[0]) & (tc <= t_pass[1])
+    if not cp.any():
+        cp = np.ones(tc.size, bool)
+    ev.metrics['peak_torque_nm'] = np.round(np.max(np.abs(tau), axis=0), 3).tolist()
+    ev.metrics['peak_torque_passage_nm'] = float(np.max(np.abs(tau[cp])))
+    ev.metrics['peak_torque_ratio'] = ratio
+    ev.metrics['peak_nongravity_torque_passage_nm'] = float(np.max(np.abs(dyn[cp])))
+    ev.metrics['rms_nongravity_torque_passage_nm'] = float(np.sqrt(np.mean(dyn[cp] ** 2)))
+
+    # --- switching (controller state)
+    ts, ch = run.named(STATE)
+    switches = switch_events(ts, ch, 'm7') + switch_events(ts, ch, 'm8') if ts.size else []
+    switches.sort(key=lambda e: e['t_s'])
+    ev.metrics['switches'] = switches
+    if ts.size and 'tick_us' in ch:
+        tick = ch['tick_us'][ch['tick_us'] > 0]
+        if tick.size:
+            ev.metrics['node_tick_us'] = {'p50': float(np.percentile(tick, 50)),
+                                          'p99': float(np.percentile(tick, 99)),
+                                          'max': float(np.max(tick))}
+    if variant == 'hybrid':
+        ins = [e for e in switches if e['to'] == 1]
+        outs = [e for e in switches if e['to'] == 0]
+        ev.checks['switches_to_joint_level'] = Check(len(ins), 1, '>=',
+                                                     'at least one switch into joint level')
+        if ins:
+            margin_in = max(min(abs(e[COND_NAMES[c]]) / alphas[c] for c in range(3)) for e in ins)
+            ev.checks['switch_in_inside_alpha'] = Check(
+                margin_in, 1.0, '<', 'max over switch-ins of min_c |gamma_c|/alpha_c (< 1: in Omega2)')
+        if outs:
+            margin_out = min(_out_margin(e, alphas, delta) for e in outs)
+            ev.checks['switch_out_beyond_dwell_band'] = Check(
+                margin_out, -1e-9, '>=', 'min over switch-outs of |gamma| - (alpha + delta) of the '
+                'released condition(s) (>= 0: hysteresis of the dwell band)')
+        per_var = {}
+        for e in switches:
+            per_var.setdefault(e['var'], []).append(e['t_s'])
+        most = max((len(v) for v in per_var.values()), default=0)
+        ev.checks['at_most_two_switches_per_passage'] = Check(most, 2, '<=',
+                                                              'transitions of m7 and of m8')
+        gaps = [b - a for v in per_var.values() for a, b in zip(v[:-1], v[1:])]
+        ev.checks['no_chattering'] = Check(min(gaps) if gaps else math.inf, 0.05, '>=',
+                                           'shortest time between two switches of one variable [s]')
+        ev.checks['completes_path'] = Check(float(err[-1]), float(S.get('final_error_limit_m', 0.005)),
+                                            '<=', 'position error at the end of the run [m]')
+        _compare_with_dls(run, ev)
+    _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
+           variant)
+    return ev
+
+
+def _out_margin(e: dict, alphas, delta) -> float:
+    if e['var'] == 'm7':
+        return min(abs(e['gamma_b']) - (alphas[0] + delta), abs(e['gamma_i']) - (alphas[1] + delta))
+    return abs(e['gamma_w']) - (alphas[2] + delta)
+
+
+def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
+    other = Path(run.plots_dir).parent.parent / 'dls' / 'metrics.json'
+    if not other.is_file():
+        ev.metrics['comparison_with_dls'] = 'no dls run in this directory (run --variant all)'
+        return
+    m = json.loads(other.read_text()).get('metrics', {})
+    h = ev.metrics
+    side = {}
+    for k in ('max_pos_err_passage_m', 'max_rot_err_passage_rad', 'final_pos_err_m',
+              'peak_torque_passage_nm', 'peak_nongravity_torque_passage_nm',
+              'rms_nongravity_torque_passage_nm'):
+        if k in m:
+            side[k] = {'hybrid': h.get(k), 'dls': m[k]}
+    ev.metrics['comparison_with_dls'] = side
+    if 'max_pos_err_passage_m' in m:
+        ev.checks['lower_passage_error_than_dls'] = Check(
+            h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']), '<',
+            'max task position error during the passage [m], hybrid vs dls')
+    if 'peak_nongravity_torque_passage_nm' in m:
+        ev.checks['lower_peak_torque_than_dls'] = Check(
+            h['peak_nongravity_torque_passage_nm'], float(m['peak_nongravity_torque_passage_nm']),
+            '<', 'peak |tau - g(q)| during the passage [N m], hybrid vs dls (the gravity part '
+            'depends only on where each arm is)')
+
+
+def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
+           variant) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    out = Path(run.plots_dir)
+    joint = None
+    if ts.size and 'm_s2' in ch:
+        joint = ch['m_s2'] > 0.5
+
+    def shade(ax):
+        if joint is None or not joint.any():
+            return
+        edges = np.diff(np.concatenate([[0], joint.astype(int), [0]]))
+        for a, b in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]):
+            ax.axvspan(ts[a], ts[min(b, len(ts) - 1)], color='orange', alpha=0.15, lw=0)
+
+    # Fig. 4.6–4.11 style: desired (dashed) and actual (solid) x, y, z.
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
+    for i, lab in enumerate('xyz'):
+        ax = axes[i]
+        ax.plot(tt, pt[:, i], 'k--', lw=1, label='desired')
+        ax.plot(te, pe[:, i], 'b-', lw=1, label='actual')
+        ax.set_ylabel(f'{lab} [m]')
+        shade(ax)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='best', fontsize=8)
+    axes[3].plot(te, 1000 * np.linalg.norm(pe - pd, axis=1), 'r-', lw=1)
+    axes[3].set_ylabel('|error| [mm]')
+    axes[3].set_xlabel('t [s]')
+    shade(axes[3])
+    axes[3].grid(True, alpha=0.3)
+    fig.suptitle(f'{run.scenario.get("scenario", "arm")} [{variant}]: tool point in arm_base '
+                 '(shaded: joint level)', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / 'ee_path.png', dpi=100)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8), sharex=True)
+    for c in range(3):
+        ax = axes[c]
+        ax.plot(tj, gam[:, c], 'b-', lw=1)
+        for v, st in ((alphas[c], 'r--'), (alphas[c] + delta, 'm:'), (betas[c], 'g-.')):
+            ax.axhline(v, color=st[0], ls=st[1:], lw=0.8)
+            ax.axhline(-v, color=st[0], ls=st[1:], lw=0.8)
+        ax.set_ylabel(COND_NAMES[c] + (' [m]' if c < 2 else ''))
+        shade(ax)
+        ax.grid(True, alpha=0.3)
+    if ts.size:
+        axes[3].plot(ts, ch.get('m7', np.zeros(ts.size)), 'r-', label='m7')
+        axes[3].plot(ts, ch.get('m8', np.zeros(ts.size)) * 0.9, 'b-', label='m8 (x0.9)')
+        axes[3].plot(ts, ch.get('m_s1', np.zeros(ts.size)) * 0.8, 'g-', label='m_s1 (x0.8)')
+        axes[3].legend(loc='best', fontsize=8)
+    axes[3].set_ylabel('switching')
+    axes[3].set_xlabel('t [s]')
+    fig.suptitle('singular conditions from /joint_states (alpha red, alpha+delta magenta, '
+                 'beta green)', fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / 'singular_conditions.png', dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(1, 1, figsize=(7, 3.5))
+    for i in range(6):
+        ax.plot(tc, tau[:, i] / lim[i], lw=0.8, label=f'joint{i + 1}')
+    ax.axhline(1, color='k', lw=0.6)
+    ax.axhline(-1, color='k', lw=0.6)
+    ax.set_ylabel('tau / limit')
+    ax.set_xlabel('t [s]')
+    ax.legend(ncol=6, fontsize=7, loc='lower center')
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'torques.png', dpi=100)
+    plt.close(fig)

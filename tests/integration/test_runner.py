@@ -240,6 +240,6 @@ def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
     m = json.loads((out / 'metrics.json').read_text())
     assert m['ok'] and m['sim_time_s'] >= 2.0
     assert isinstance(m['deadline_misses'], int)     # the bridge's counter, from the recording
-    assert m['recording']['dropped'] == 0
+    assert m['recording']['dropped'] == 0 and isinstance(m['recording']['lost'], dict)
     assert (out / 'plots' / 'topic_rates.png').is_file()
     _assert_all_gone(out)

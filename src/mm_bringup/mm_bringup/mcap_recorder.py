@@ -20,6 +20,7 @@ Recording never blocks the caller: :meth:`McapRecorder.write` puts the bytes on 
 """
 from __future__ import annotations
 
+import json
 import queue
 import threading
 import time
@@ -89,6 +90,7 @@ class RecorderStats:
     first_ns: int | None = None
     last_ns: int | None = None
     dropped: int = 0
+    lost: dict[str, int] = field(default_factory=dict)   # samples DDS reports as lost
 
     @property
     def message_count(self) -> int:
@@ -159,7 +161,8 @@ class McapRecorder:
             raise RuntimeError(f'MCAP writer failed: {self._error}') from self._error
         bag = rosbag2_metadata(self.stats, self.path.name)
         bag['rosbag2_bagfile_information']['custom_data'] = {
-            'mm_dropped': str(self.stats.dropped)}
+            'mm_dropped': str(self.stats.dropped),
+            'mm_lost': json.dumps(dict(self.stats.lost), sort_keys=True)}
         for name, rec in (metadata or {}).items():
             self._writer.add_metadata(name, {str(k): str(v) for k, v in rec.items()})
         self._writer.add_metadata('rosbag2', {

@@ -118,8 +118,13 @@ def recording_summary(out_dir: Path) -> dict:
     topics = {t['topic_metadata']['name']: t['message_count']
               for t in info.get('topics_with_message_count', [])}
     custom = info.get('custom_data') or {}
+    try:
+        lost = json.loads(custom.get('mm_lost') or '{}')
+    except ValueError:
+        lost = {}
     return {'message_count': info.get('message_count', 0), 'topics': len(topics),
-            'per_topic': topics, 'dropped': int(custom.get('mm_dropped', 0) or 0)}
+            'per_topic': topics, 'dropped': int(custom.get('mm_dropped', 0) or 0),
+            'lost': lost}
 
 
 def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]]:

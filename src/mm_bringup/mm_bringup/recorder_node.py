@@ -22,6 +22,7 @@ import struct
 import sys
 import time
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -126,8 +127,17 @@ class RecorderNode(Node):
         else:
             def cb(data, _rec=rec, _topic=topic):
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())
-        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True)
+        events = SubscriptionEventCallbacks(
+            message_lost=lambda info, _t=topic: self._on_lost(_t, info))
+        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True,
+                                                     event_callbacks=events)
         self.get_logger().debug(f'recording {topic} [{type_name}]')
+
+    def _on_lost(self, topic: str, info) -> None:
+        """DDS reported samples the recorder never received (e.g. the publisher's history
+        overwrote them before the recorder took them): counted per topic, in metadata.yaml."""
+        self.recorder.stats.lost[topic] = self.recorder.stats.lost.get(topic, 0) + int(
+            info.total_count_change)
 
     @property
     def topics(self) -> list[str]:
@@ -146,7 +156,8 @@ class RecorderNode(Node):
                 print(f'[recorder] run_info {self.params.run_info}: {exc}', file=sys.stderr)
         stats = self.recorder.close(meta)
         print(f'[recorder] wrote {stats.message_count} messages on {len(stats.topics)} topics to '
-              f'{self.params.output} (dropped {stats.dropped})', flush=True)
+              f'{self.params.output} (dropped {stats.dropped}, lost in DDS '
+              f'{sum(stats.lost.values())})', flush=True)
 
 
 def main(args=None):

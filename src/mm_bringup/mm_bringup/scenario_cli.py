@@ -109,6 +109,12 @@ def _report(m: dict, out: Path) -> None:
     for name, c in m['checks'].items():
         print(f'  {"PASS" if c["ok"] else "FAIL"} {name}: {c["value"]} {c.get("op", "<=")} '
               f'{c["limit"]}')
+    rec = m.get('recording') or {}
+    lost = sum((rec.get('lost') or {}).values()) + int(rec.get('dropped') or 0)
+    if lost:
+        print(f'[mm-scenario] WARNING: the recording misses {lost} messages '
+              f'(lost in DDS: {rec.get("lost")}, dropped by the recorder: {rec.get("dropped")}); '
+              'the machine is too loaded for the recorder at this rate', file=sys.stderr)
     for f in m['failures']:
         print(f'[mm-scenario] FAILURE: {f}', file=sys.stderr)
     if m['failed_checks']:

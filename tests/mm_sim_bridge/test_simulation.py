@@ -294,6 +294,11 @@ def test_parameter_checks():
         SimBridgeParams(initial_arm_q=(0.0, 0.0, 3.0, 0.0, 0.0, 0.0))
     with pytest.raises(InvalidParameter):
         SimBridgeParams(mode='fast')
+    with pytest.raises(InvalidEvent):
+        SimBridgeParams(events='[{t: 1, action: grasp, engage: true}]')      # no cart
+    many = ', '.join(f'{{t: 0, action: place_obstacle, name: o{i}, x: 5, y: {i}}}' for i in range(9))
+    with pytest.raises(InvalidEvent):
+        SimBridgeParams(events=f'[{many}]')                                   # pool of 8
     assert SimBridgeParams(lockstep_inputs=('arm_effort', 'cmd_vel')).sync_inputs == ('arm_effort', 'cmd_vel')
     assert SimBridgeParams().sync_inputs == ()
 

@@ -106,7 +106,7 @@ class SceneParams:
     cart_izz_kgm2: float = 0.0
     cart_height_m: float = 0.80
     cart_handle_height_m: float = 1.035
-    n_obstacles: int = 8
+    n_obstacles: int = 8              # = params.OBSTACLE_POOL
     laser_xyz_in_base: tuple = (0.28, 0.0, 0.30)
     fixed_base: bool = False
     fixed_base_pose: tuple = (0.0, 0.0, 0.0)

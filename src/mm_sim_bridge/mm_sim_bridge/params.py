@@ -18,6 +18,7 @@ from mm_common.errors import InvalidParameter
 LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel')
 MODES = ('lockstep', 'realtime')
 EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch')
+OBSTACLE_POOL = 8   # mocap boxes in the scene (model.SceneParams.n_obstacles)
 
 
 def _f(default: float, description: str, lo: float | None = None, hi: float | None = None,
@@ -233,7 +234,13 @@ class SimBridgeParams:
             raise InvalidParameter('scan_range_max_m must exceed scan_range_min_m')
         if self.tool_offset_m <= 0.05:
             raise InvalidParameter('tool_offset_m must exceed the F/T sensor offset 0.05 m')
-        parse_events(self.events)  # raises InvalidEvent
+        events = parse_events(self.events)  # raises InvalidEvent
+        if not self.cart_enabled and (self.grasp_at_start or any(e['action'] == 'grasp' for e in events)):
+            raise InvalidEvent('grasp events and grasp_at_start need cart_enabled: true')
+        names = {e['name'] for e in events if e['action'] == 'place_obstacle'}
+        if len(names) > OBSTACLE_POOL:
+            raise InvalidEvent(f'{len(names)} distinct obstacle names; the pool holds {OBSTACLE_POOL} '
+                               '(reuse names, or remove and place again)')
 
     @property
     def sync_inputs(self) -> tuple:

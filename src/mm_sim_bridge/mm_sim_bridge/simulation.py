@@ -22,7 +22,6 @@ Conventions:
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import mujoco
@@ -582,6 +581,3 @@ class Simulation:
                 'torque_z_nm': float(self.base_force_body[2]),
                 'saturation_steps': self.base_saturation_steps}
 
-
-def default_render_dir() -> str:
-    return os.environ.get('MM_RENDER_DIR', '')

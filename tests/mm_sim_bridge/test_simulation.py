@@ -341,3 +341,14 @@ def test_default_cart_handle_is_at_the_default_tool_point():
     """With default poses the handle site coincides with the tool point (grasp at t = 0 works)."""
     sim = Simulation(SimBridgeParams(cart_enabled=True))
     np.testing.assert_allclose(sim.site_pose('cart_handle')[0], sim.ee_pose()[0], atol=2e-3)
+
+
+def test_place_obstacle_ahead_of_the_base_front():
+    """ahead_m: the box's near face sits that far in front of the base's front; the laser agrees."""
+    ev = '[{t: 0, action: place_obstacle, name: b, ahead_m: 0.05, size: [0.2, 0.6, 0.6]}]'
+    sim = Simulation(SimBridgeParams(initial_base_pose=(1.0, 0.0, 0.0), events=ev, **QUIET))
+    bid = sim.model.body('obstacle0').id
+    assert sim.data.xpos[bid][0] == pytest.approx(1.0 + 0.3 + 0.05 + 0.1)
+    assert sim.scan_true()[180] == pytest.approx(0.3 + 0.05 - 0.28, abs=1e-4)
+    with pytest.raises(InvalidEvent):
+        parse_events('[{t: 0, action: place_obstacle, name: b, ahead_m: 0.05, x: 1.0}]')

@@ -70,9 +70,18 @@ def parse_events(text: str) -> list[dict]:
             raise InvalidEvent(f'event {i}: unknown action {action!r}; valid: {EVENT_ACTIONS}')
         ev = dict(ev, t=t)
         if action == 'place_obstacle':
+            if 'ahead_m' in ev:
+                # Near face ahead_m in front of the base's front (frame base, centred on y).
+                if ev.get('frame', 'base') != 'base' or 'x' in ev:
+                    raise InvalidEvent(f'event {i}: ahead_m is relative to the base front: use it '
+                                       'with frame: base and without x')
+                ev['frame'] = 'base'
+                ev['ahead_m'] = float(ev['ahead_m'])
+                ev.setdefault('y', 0.0)
+                ev['x'] = 0.0
             for k in ('name', 'x', 'y'):
                 if k not in ev:
-                    raise InvalidEvent(f'event {i} (place_obstacle) needs {k}')
+                    raise InvalidEvent(f'event {i} (place_obstacle) needs {k} (or ahead_m)')
             size = ev.get('size', [0.3, 0.3, 0.5])
             if (not isinstance(size, (list, tuple)) or len(size) != 3
                     or not all(isinstance(s, (int, float)) and s > 0 for s in size)):

@@ -400,7 +400,10 @@ class Simulation:
         """Apply one validated event now (see :func:`mm_sim_bridge.params.parse_events`)."""
         a = ev['action']
         if a == 'place_obstacle':
-            self.place_obstacle(ev['name'], ev['x'], ev['y'], ev.get('yaw', 0.0), ev['size'],
+            x = ev['x']
+            if 'ahead_m' in ev:
+                x = self.scene.base_radius_m + ev['ahead_m'] + 0.5 * ev['size'][0]
+            self.place_obstacle(ev['name'], x, ev['y'], ev.get('yaw', 0.0), ev['size'],
                                 ev.get('frame', 'world'))
         elif a == 'remove_obstacle':
             self.remove_obstacle(ev['name'])

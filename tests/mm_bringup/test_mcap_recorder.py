@@ -188,3 +188,19 @@ def test_empty_metadata():
     info = rosbag2_metadata(RecorderStats())['rosbag2_bagfile_information']
     assert info['message_count'] == 0 and info['duration']['nanoseconds'] == 0
     assert Path(info['relative_file_paths'][0]).name == 'run.mcap'
+
+
+def test_rundata_lazy_equals_eager(bag, tmp_path):
+    """RunData(lazy=True) lists the same topics and returns the same series as the eager one."""
+    from mm_bringup.evaluation.api import RunData
+    d, _, _ = bag
+    eager = RunData(d / 'run.mcap', {}, {}, 'v', tmp_path / 'p1')
+    lazy = RunData(d / 'run.mcap', {}, {}, 'v', tmp_path / 'p2', lazy=True)
+    assert lazy.topics == eager.topics
+    for topic in eager.topics:
+        assert [(t, _fields(m)) for t, m in lazy.messages(topic)] == \
+            [(t, _fields(m)) for t, m in eager.messages(topic)]
+    t1, q1, _ = eager.poses('/sim/ground_truth/base_pose')
+    t2, q2, _ = lazy.poses('/sim/ground_truth/base_pose')
+    assert (t1 == t2).all() and (q1 == q2).all()
+    assert lazy.messages('/not/recorded') == []

@@ -149,7 +149,7 @@ def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]
         return Evaluation(), errors + [f'cannot load evaluate {run.evaluate}: {exc}']
     try:
         data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots,
-                       scenario=run.to_json())
+                       scenario=run.to_json(), lazy=True)
         ev = fn(data)
         if not isinstance(ev, Evaluation):
             raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')

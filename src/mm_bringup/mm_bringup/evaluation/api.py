@@ -78,10 +78,12 @@ class RunData:
         variant: the variant that ran.
         plots_dir: where plots go (created).
         topics: read only these topics (all when None).
+        lazy: decode a topic only when it is first asked for (same results; a run's 1 kHz
+            streams are then decoded only if the evaluation uses them).
     """
 
     def __init__(self, mcap_path: Path, settings: dict, params: dict, variant: str,
-                 plots_dir: Path, scenario: dict | None = None, topics=None):
+                 plots_dir: Path, scenario: dict | None = None, topics=None, lazy: bool = False):
         self.mcap_path = Path(mcap_path)
         self.settings = settings
         self.params = params
@@ -90,7 +92,23 @@ class RunData:
         self.plots_dir = Path(plots_dir)
         self.plots_dir.mkdir(parents=True, exist_ok=True)
         self._msgs: dict[str, list[tuple[float, Any]]] = {}
-        self._load(topics)
+        self._lazy = bool(lazy) and topics is None
+        self._all_topics: list[str] | None = None
+        if self._lazy:
+            from mcap.reader import make_reader
+            with open(self.mcap_path, 'rb') as f:
+                summary = make_reader(f).get_summary()
+            counts = summary.statistics.channel_message_counts if summary is not None and \
+                summary.statistics is not None else {}
+            self._all_topics = sorted({c.topic for cid, c in summary.channels.items()
+                                       if counts.get(cid, 0) > 0}) if summary is not None else []
+        else:
+            self._load(topics)
+
+    def _ensure(self, topic: str) -> None:
+        if self._lazy and topic not in self._msgs and topic in (self._all_topics or []):
+            self._msgs[topic] = []
+            self._load([topic])
 
     def _load(self, topics) -> None:
         from mcap_ros2.reader import read_ros2_messages
@@ -100,11 +118,14 @@ class RunData:
 
     @property
     def topics(self) -> list[str]:
+        if self._lazy:
+            return list(self._all_topics or [])
         return sorted(self._msgs)
 
     def messages(self, topic: str) -> list[tuple[float, Any]]:
         """(time [s], message) pairs in recording order; time is the header stamp when the
         message has one, else the recorder's log time (sim time)."""
+        self._ensure(topic)
         out = []
         for t_log, msg in self._msgs.get(topic, []):
             t = _stamp(msg)

@@ -202,6 +202,19 @@ def test_compose_variants_and_repeat(tmp_path, fake_config, shm_guard):
     _assert_all_gone(again)
 
 
+def test_paper_runs_every_non_smoke_scenario(tmp_path, fake_config):
+    """`paper --only` runs the scenario's compare_variants into OUT/<name>/<variant>/."""
+    (fake_config / 'scenarios' / 'fake.yaml').write_text(yaml.safe_dump(
+        fake_scenario(smoke=False, duration_s=0.5)))
+    out = tmp_path / 'paper'
+    r = run_scenario(['paper', '--only', 'fake', 'smoke', '--out', str(out), '--no-progress'],
+                     fake_config)
+    assert r.returncode == 0, r.stdout + r.stderr
+    m = json.loads((out / 'fake' / 'metrics.json').read_text())
+    assert set(m['variants']) == {'slow', 'fast'} and m['ok']
+    assert not (out / 'smoke').exists()               # smoke scenarios are not paper figures
+
+
 def test_failed_check_exits_nonzero_naming_it(tmp_path, fake_config):
     """A failing check makes mm-scenario exit 1 and name the check."""
     sc = fake_scenario(settings={'expected_rates_hz': {'/joint_states': 5000}})

@@ -12,8 +12,9 @@ Every number comes from the recording:
 * torques from /arm_effort_controller/commands; the gravity part g(q) from the model at the
   matching joint state.
 
-"During the passage" means while the recorded configuration is within β of the targeted
-singularity (|γ| ≤ β for its condition). A hybrid run evaluated after a dls run of the same
+"During the passage" means from the first time the recorded configuration comes within α + δ of
+the targeted singularity (Ω2 and its dwell band, where the hybrid and dls differ; in Ω1 they run
+the same law) to 0.3 s after it last leaves it (or the end of the run). A hybrid run evaluated after a dls run of the same
 ``--variant all`` directory (compare_variants lists dls first) also gets the side-by-side checks.
 """
 from __future__ import annotations
@@ -36,6 +37,7 @@ COORD_STATE = '/coordinator/state'
 #: Which conditions each scenario targets (indices into Γ = (γ_b, γ_i, γ_w)).
 TARGETS = {'boundary': (0,), 'interior': (1,), 'wrist': (2,), 'interior_wrist': (1, 2)}
 COND_NAMES = ('gamma_b', 'gamma_i', 'gamma_w')
+PASSAGE_TAIL_S = 0.3
 
 
 def _arm_params(run: RunData):
@@ -128,10 +130,11 @@ def evaluate_arm(run: RunData) -> Evaluation:
         ev.checks[f'enters_region_{COND_NAMES[c]}'] = Check(
             mn, alphas[c], '<', f'min |{COND_NAMES[c]}| from /joint_states below alpha')
         ev.metrics[f'min_abs_{COND_NAMES[c]}'] = mn
-    near = np.all([np.abs(gam[:, c]) <= betas[c] for c in conds], axis=0) if len(conds) == 1 \
-        else np.any([np.abs(gam[:, c]) <= betas[c] for c in conds], axis=0)
+    # The passage: while a targeted |γ| is inside α + δ (Ω2 and its dwell band), until the end
+    # of the run when the path ends there, plus PASSAGE_TAIL_S after leaving (switch-out transient).
+    near = np.any([np.abs(gam[:, c]) < alphas[c] + delta for c in conds], axis=0)
     if near.any():
-        t_pass = (float(tj[near][0]), float(tj[near][-1]))
+        t_pass = (float(tj[near][0]), min(float(tj[near][-1]) + PASSAGE_TAIL_S, float(tj[-1])))
     else:
         t_pass = (float(tj[0]), float(tj[-1]))
     ev.metrics['passage_window_s'] = list(t_pass)

@@ -1,0 +1,161 @@
+"""The arm_controller node in-process (tier 2): one command per /joint_states, the state vector,
+a target in the wrong frame or with NaNs gives a hold with an ERROR status, bad parameters refuse."""
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseStamped, TwistStamped  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from mm_common import topics  # noqa: E402
+from mm_common.errors import InvalidParameter  # noqa: E402
+from mm_common.frames import quat_xyzw_from_matrix  # noqa: E402
+
+pytestmark = pytest.mark.node
+
+Q0 = np.array([0.0, 0.6, -2.9, 0.0, 0.6, 0.0])
+
+
+@pytest.fixture
+def ctx():
+    c = rclpy.Context()
+    rclpy.init(context=c)
+    yield c
+    rclpy.shutdown(context=c)
+
+
+def _stamp(msg, t):
+    msg.header.stamp.sec = int(t)
+    msg.header.stamp.nanosec = int(round((t - int(t)) * 1e9))
+
+
+def _js(t, q, names=topics.ARM_JOINT_NAMES):
+    m = JointState()
+    _stamp(m, t)
+    m.name = list(names)
+    m.position = [float(v) for v in q]
+    m.velocity = [0.0] * len(q)
+    m.effort = [0.0] * len(q)
+    return m
+
+
+def _pose(t, p, R, frame='arm_base'):
+    m = PoseStamped()
+    _stamp(m, t)
+    m.header.frame_id = frame
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in p)
+    x, y, z, w = quat_xyzw_from_matrix(R)
+    m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w = \
+        float(x), float(y), float(z), float(w)
+    return m
+
+
+def _setup(ctx, **params):
+    from mm_arm_ctrl.arm_controller_node import ArmControllerNode
+    node = ArmControllerNode(context=ctx,
+                             parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+    probe = rclpy.create_node('probe', context=ctx)
+    got = {'cmd': [], 'state': [], 'diag': []}
+    probe.create_subscription(Float64MultiArray, topics.ARM_EFFORT_CMD, got['cmd'].append,
+                              topics.sensor_qos(100))
+    probe.create_subscription(JointState, '/arm_controller/state', got['state'].append,
+                              topics.sensor_qos(100))
+    probe.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, got['diag'].append, 10)
+    pubs = {'js': probe.create_publisher(JointState, topics.JOINT_STATES, topics.sensor_qos(100)),
+            'pose': probe.create_publisher(PoseStamped, topics.EE_TARGET, topics.sensor_qos(100)),
+            'twist': probe.create_publisher(TwistStamped, topics.EE_TARGET_TWIST,
+                                            topics.sensor_qos(100))}
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(probe)
+    t0 = time.monotonic()
+    while (pubs['js'].get_subscription_count() == 0 or pubs['pose'].get_subscription_count() == 0
+           or node.count_publishers(topics.ARM_EFFORT_CMD) == 0
+           or probe.count_subscribers(topics.ARM_EFFORT_CMD) == 0):
+        ex.spin_once(timeout_sec=0.05)
+        assert time.monotonic() - t0 < 10.0, 'discovery timed out'
+    return node, pubs, ex, got
+
+
+def _spin_until(ex, cond, timeout=10.0):
+    t0 = time.monotonic()
+    while not cond() and time.monotonic() - t0 < timeout:
+        ex.spin_once(timeout_sec=0.01)
+    return cond()
+
+
+def test_one_command_per_joint_state_and_state_channels(ctx):
+    """Each /joint_states gets exactly one finite 6-torque command; state has the documented
+    channels; without a target the command is the gravity hold."""
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    from mm_arm_ctrl.controller import STATE_CHANNELS
+    node, pubs, ex, got = _setup(ctx)
+    for k in range(5):
+        pubs['js'].publish(_js(0.001 * k, Q0))
+        assert _spin_until(ex, lambda: len(got['cmd']) == k + 1)
+    assert len(got['cmd']) == 5
+    g = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082).gravity(Q0)
+    np.testing.assert_allclose(got['cmd'][-1].data, g, atol=1e-6)
+    assert _spin_until(ex, lambda: len(got['state']) >= 5)
+    assert tuple(got['state'][-1].name) == STATE_CHANNELS
+    node.destroy_node()
+
+
+def test_tracks_a_target_and_rejects_wrong_frame(ctx):
+    """A target in arm_base is tracked (status OK); one in another frame is refused (hold + ERROR
+    diagnostics 'BAD_TARGET'); commands stay finite and within limits."""
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    from mm_common import puma560_params as P
+    node, pubs, ex, got = _setup(ctx)
+    kin = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082)
+    p, R = kin.tool_pose(Q0)
+    pubs['pose'].publish(_pose(0.0, p + np.array([0.001, 0, 0]), R))
+    time.sleep(0.05)
+    ex.spin_once(timeout_sec=0.05)
+    pubs['js'].publish(_js(0.001, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 1)
+    assert _spin_until(ex, lambda: len(got['state']) >= 1)
+    st = dict(zip(got['state'][-1].name, got['state'][-1].position))
+    assert st['task_pos_err_m'] == pytest.approx(0.001, abs=1e-6)
+    tau_track = np.array(got['cmd'][-1].data)
+    assert not np.allclose(tau_track, kin.gravity(Q0), atol=1e-3)
+    pubs['pose'].publish(_pose(0.002, p, R, frame='odom'))
+    time.sleep(0.05)
+    ex.spin_once(timeout_sec=0.05)
+    pubs['js'].publish(_js(0.003, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 2)
+    tau = np.array(got['cmd'][-1].data)
+    assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= P.TORQUE_LIMITS_NM)
+    assert node._status.name == 'BAD_TARGET'
+    node._publish_diagnostics(force=True)
+    assert _spin_until(ex, lambda: any(s.values[0].value == 'BAD_TARGET'
+                                       for d in got['diag'] for s in d.status))
+    node.destroy_node()
+
+
+def test_malformed_joint_state_gives_a_finite_command(ctx):
+    """Missing joints or NaN positions: one finite command per message, BAD_JOINT_STATE."""
+    node, pubs, ex, got = _setup(ctx)
+    pubs['js'].publish(_js(0.0, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 1)
+    pubs['js'].publish(_js(0.001, Q0[:5], names=topics.ARM_JOINT_NAMES[:5]))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 2)
+    pubs['js'].publish(_js(0.002, [np.nan] * 6))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 3)
+    assert all(np.all(np.isfinite(c.data)) for c in got['cmd'])
+    assert node._status.name == 'BAD_JOINT_STATE'
+    node.destroy_node()
+
+
+def test_invalid_parameters_refuse_to_start(ctx):
+    """alpha >= beta is refused with InvalidParameter (main_for turns it into exit status 2)."""
+    from mm_arm_ctrl.arm_controller_node import ArmControllerNode
+    with pytest.raises(InvalidParameter, match='alpha_i_m'):
+        ArmControllerNode(context=ctx, parameter_overrides=[Parameter('alpha_i_m', value=0.2)])

@@ -36,6 +36,7 @@ from mm_common.ros.params import ParameterSnapshot
 from .params import SimBridgeParams
 from .simulation import Simulation
 
+WRITER_DEPTH = 1000
 STATE_CHANNELS = ('step', 'sim_time_s', 'rtf', 'step_time_us', 'deadline_misses',
                   'deadline_misses_arm', 'deadline_misses_cmd_vel', 'base_saturated',
                   'base_force_x_n', 'base_force_y_n', 'base_torque_z_nm', 'arm_holding',
@@ -117,10 +118,11 @@ class SimBridgeNode(Node):
 
     # ------------------------------------------------------------------ publishers
     def _make_publishers(self, p: SimBridgeParams) -> None:
-        # Deep writer history (reliable): a subscriber that falls behind for up to ~0.2 s of a
-        # 1 kHz stream (a recorder under load, a free-running bridge) still gets every sample.
-        qos = T.sensor_qos(200)
-        clock_qos = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE,
+        # Deep writer history (reliable, keep-last: the writer never blocks): a subscriber that
+        # falls behind by up to 1 s of a 1 kHz stream (a recorder on a loaded machine, a
+        # free-running bridge) still gets every sample. Costs memory only (~1000 samples).
+        qos = T.sensor_qos(WRITER_DEPTH)
+        clock_qos = QoSProfile(depth=WRITER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                                history=HistoryPolicy.KEEP_LAST)
         self._pub_clock = self.create_publisher(Clock, T.CLOCK, clock_qos)
         self._pub_js = self.create_publisher(JointState, T.JOINT_STATES, qos)

@@ -34,15 +34,22 @@ def test_every_package_is_installed():
         installed_executables())
 
 
-def test_colcon_list_sees_the_packages():
-    """colcon discovers every package of the workspace (what `make build` builds)."""
+def test_workspace_builds_from_scratch(tmp_path):
+    """colcon builds every package into fresh build/install directories (the shared workspace
+    is not touched) and installs the executables."""
     colcon = Path(sys.executable).parent / 'colcon'
     if not colcon.exists():
         pytest.skip('colcon is not in the venv')
-    out = subprocess.run([str(colcon), 'list', '--names-only'], cwd=ROOT / 'ros2_ws',
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    assert len(set(out.stdout.split()) & {'mm_common', 'mm_bringup', 'mm_sim_bridge'}) == 3
+    out = subprocess.run(
+        [str(colcon), '--log-base', str(tmp_path / 'log'), 'build', '--build-base',
+         str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install'),
+         '--event-handlers', 'console_direct-'],
+        cwd=ROOT / 'ros2_ws', capture_output=True, text=True, timeout=500)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert 'packages finished' in out.stdout and 'failed' not in out.stdout.lower()
+    for pkg, exe in [('mm_sim_bridge', 'sim_bridge'), ('mm_bringup', 'mm-scenario'),
+                     ('mm_cart_pushing', 'cart_pusher')]:
+        assert (tmp_path / 'install' / pkg / 'lib' / pkg / exe).is_file()
 
 
 def _args_for(name: str, tmp_path: Path) -> list[str]:

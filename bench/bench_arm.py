@@ -1,0 +1,145 @@
+"""Benchmark of the arm controller (make bench).
+
+1. Controller compute per tick (ROS-free ``ArmController.tick``), p50 / p99 / max [µs], for the
+   hybrid and dls variants (and the other baselines with --all), over joint states replayed along
+   the arm_boundary and arm_wrist paths (IK of the path at 1 kHz), so Ω0, Ω1 and Ω2 ticks are all
+   included; split by region. Target: p99 under 200 µs (a fifth of the 1 ms period).
+2. The arm loop against the bridge in lockstep: ``mm-scenario run arm_wrist`` for a short sim
+   duration with separate processes and with ``--compose``; prints the real-time factor and the
+   bridge's deadline misses from the run's metrics.json, and the node's own tick times.
+
+Run: ``python bench/bench_arm.py [--ticks N] [--sim-seconds S] [--skip-lockstep] [--all]`` with the
+project environment sourced. Uses ROS_DOMAIN_ID from the environment, else one from the pid.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def replay_states(name: str, n: int):
+    """(t, q, dq, target) along a scenario path from IK at 1 kHz (kinematic replay)."""
+    from mm_arm_ctrl import scenario_design as sd
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    from mm_arm_ctrl.controller import TaskTarget
+    from mm_arm_ctrl.ik import solve_ik
+    from mm_coordinator.path_task import line_task
+    kin = ArmKinematics()
+    if name == 'boundary':
+        s, e, R = sd.boundary_design()
+        seed = [0.4288, 0.4889, -2.9037, -0.0611, -0.4530, 1.7205]
+        speed = 0.05
+    else:
+        s, e, R, seed = sd.wrist_design(kin)
+        speed = 0.2
+    task = line_task(s, e, R, speed, 2.0, 0.0)
+    q = sd.wrap_into_limits(solve_ik(kin, s, R, seed))
+    ts = np.linspace(0.0, task.duration, n)
+    out = []
+    q_prev = q.copy()
+    for t in ts:
+        smp = task.sample(t)
+        try:
+            q = solve_ik(kin, smp.p, smp.R, q, tol=1e-7, max_iter=50)
+        except Exception:  # noqa: BLE001 - at the exact singularity keep the last solution
+            pass
+        dq = (q - q_prev) / max(ts[1] - ts[0], 1e-9)
+        q_prev = q.copy()
+        out.append((t, q.copy(), dq, TaskTarget(t, smp.p, smp.R, smp.twist, smp.accel)))
+    return out
+
+
+def bench_compute(variants, ticks: int) -> dict:
+    from mm_arm_ctrl.controller import STATE_CHANNELS, ArmController
+    from mm_arm_ctrl.params import ArmControllerParams
+    i_region = STATE_CHANNELS.index('region')
+    res = {}
+    for path in ('boundary', 'wrist'):
+        states = replay_states(path, ticks)
+        for v in variants:
+            ctl = ArmController(ArmControllerParams(variant=v))
+            for t, q, dq, tg in states[:50]:          # warm-up
+                ctl.tick(t, q, dq, tg)
+            ctl = ArmController(ArmControllerParams(variant=v))
+            dts, regions = [], []
+            for t, q, dq, tg in states:
+                t0 = time.perf_counter()
+                ctl.tick(t, q, dq, tg)
+                dts.append(time.perf_counter() - t0)
+                regions.append(int(ctl.state[i_region]))
+            dts = np.array(dts) * 1e6
+            regions = np.array(regions)
+            entry = {'all': _stats(dts)}
+            for r in (0, 1, 2):
+                if (regions == r).any():
+                    entry[f'omega{r}'] = _stats(dts[regions == r])
+            res[f'{path}/{v}'] = entry
+    return res
+
+
+def _stats(x: np.ndarray) -> dict:
+    return {'n': int(x.size), 'p50_us': float(np.percentile(x, 50)),
+            'p99_us': float(np.percentile(x, 99)), 'max_us': float(np.max(x))}
+
+
+def bench_lockstep(sim_seconds: float, compose: bool) -> dict:
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('ROS_DOMAIN_ID', str(130 + os.getpid() % 100))
+    with tempfile.TemporaryDirectory(prefix='bench_arm_') as d:
+        cmd = [sys.executable, '-m', 'mm_bringup.scenario_cli', 'run', 'arm_wrist', '--out', d,
+               '--duration', str(sim_seconds), '--no-progress']
+        if compose:
+            cmd.append('--compose')
+        t0 = time.monotonic()
+        r = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True,
+                           timeout=120 + 40 * sim_seconds)
+        wall = time.monotonic() - t0
+        mpath = Path(d) / 'metrics.json'
+        if not mpath.is_file():
+            return {'error': f'no metrics.json (exit {r.returncode}): {r.stderr[-400:]}'}
+        m = json.loads(mpath.read_text())
+        return {'real_time_factor': m.get('real_time_factor'),
+                'deadline_misses': m.get('deadline_misses'),
+                'sim_time_s': m.get('sim_time_s'), 'run_wall_s': round(wall, 1),
+                'node_tick_us': m.get('metrics', {}).get('node_tick_us'),
+                'checks_ok': m.get('ok')}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--ticks', type=int, default=3000, help='replayed ticks per path')
+    ap.add_argument('--sim-seconds', type=float, default=3.0, help='lockstep run length [s]')
+    ap.add_argument('--skip-lockstep', action='store_true')
+    ap.add_argument('--all', action='store_true', help='also task_inverse and servo_scaling')
+    ap.add_argument('--json', action='store_true')
+    a = ap.parse_args(argv)
+    variants = ['hybrid', 'dls'] + (['task_inverse', 'servo_scaling'] if a.all else [])
+    out = {'compute': bench_compute(variants, a.ticks)}
+    print('controller compute per tick [us] (ArmController.tick, no ROS), target p99 < 200:')
+    for k, e in out['compute'].items():
+        line = '  '.join(f'{r}: p50 {s["p50_us"]:.0f} p99 {s["p99_us"]:.0f} max {s["max_us"]:.0f} '
+                         f'(n {s["n"]})' for r, s in e.items())
+        print(f'  {k:22s} {line}')
+    if not a.skip_lockstep:
+        for compose in (False, True):
+            key = 'lockstep_compose' if compose else 'lockstep_processes'
+            out[key] = bench_lockstep(a.sim_seconds, compose)
+            print(f'{key}: {out[key]}')
+    if a.json:
+        print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

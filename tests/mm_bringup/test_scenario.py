@@ -73,6 +73,7 @@ def test_default_variant_duration_seed(cfg):
     assert r.variant == 'non_time'
     assert r.duration_s == 1.5
     assert r.seed == 7 and r.params['sim_bridge']['seed'] == 7
+    assert r.params['sim_bridge']['max_sim_time_s'] == 1.5      # the bridge stops there
 
 
 def test_set_run_keys_and_events(cfg):

@@ -325,6 +325,11 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
             params[n]['autostart'] = False
             if f'{n}.seed' not in explicit:
                 params[n]['seed'] = int(run_values['seed'])
+            if f'{n}.max_sim_time_s' not in explicit and (
+                    'max_sim_time_s' in params[n] or
+                    'max_sim_time_s' in declared_parameters(spec)):
+                # the bridge stops stepping exactly at the duration, the runner then tears down
+                params[n]['max_sim_time_s'] = float(run_values['duration_s'])
         params[n] = {k: ros_param_value(v, f'{n}.{k}') for k, v in params[n].items()}
     events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
                    for i, e in enumerate(sc.get('events') or []))

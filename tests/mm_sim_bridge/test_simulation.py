@@ -8,7 +8,7 @@ import pytest
 from mm_common.errors import InvalidParameter
 from mm_common.puma560 import Puma560
 from mm_sim_bridge.params import InvalidEvent, SimBridgeParams, parse_events
-from mm_sim_bridge.simulation import Simulation
+from mm_sim_bridge.simulation import Simulation, stiction_force, stribeck_limit
 
 Q_DOWN = (0.0, math.pi / 4, -math.pi, 0.0, -math.pi / 4, 0.0)   # flange z pointing down
 QUIET = dict(ft_noise_force_std_n=0.0, ft_noise_torque_std_nm=0.0, scan_noise_std_m=0.0)
@@ -224,7 +224,8 @@ def test_cart_static_friction_then_rolls():
     """A push below the breakaway force leaves the cart at rest; above it the cart rolls forward."""
     sim = _cart_sim()
     _push_cart(sim, [15.0, 0.0, 0.0], 1000)        # breakaway 0.06 * 45 * 9.81 = 26.5 N
-    assert abs(sim.cart_twist()[0]) < 5e-3
+    assert abs(sim.cart_twist()[0]) < 1e-4
+    assert abs(sim.cart_pose()[0] - 3.0) < 1e-4     # contact deflection only, no creep
     _push_cart(sim, [60.0, 0.0, 0.0], 1000)
     assert sim.cart_twist()[0] > 0.3
 
@@ -232,8 +233,9 @@ def test_cart_static_friction_then_rolls():
 def test_cart_fixed_axle_does_not_slip_sideways_until_friction_limit():
     """A lateral push at the axle below mu N does not move it sideways; above it (slip patch) it slips."""
     sim = _cart_sim()
-    _push_cart(sim, [0.0, 100.0, 0.0], 1000)        # mu N_axle = 0.8 * 221 N = 177 N
-    assert abs(sim.cart_twist()[1]) < 2e-2
+    _push_cart(sim, [0.0, 100.0, 0.0], 2000)        # mu N_axle = 0.8 * 221 N = 177 N
+    assert abs(sim.cart_twist()[1]) < 1e-4
+    assert abs(sim.cart_pose()[1]) < 1e-3           # (6.6) holds: no sideways creep of the axle
     assert not sim.cart_slipping
     sim = _cart_sim(events='[{t: 0, action: set_slip_patch, x0: 2, y0: -1, x1: 4, y1: 1, mu: 0.1}]')
     _push_cart(sim, [0.0, 100.0, 0.0], 300)
@@ -352,3 +354,25 @@ def test_place_obstacle_ahead_of_the_base_front():
     assert sim.scan_true()[180] == pytest.approx(0.3 + 0.05 - 0.28, abs=1e-4)
     with pytest.raises(InvalidEvent):
         parse_events('[{t: 0, action: place_obstacle, name: b, ahead_m: 0.05, x: 1.0}]')
+
+
+@pytest.mark.parametrize('v, drift, limit, f_expected, drift_expected', [
+    ([0.0], [0.0], 10.0, [0.0], [0.0]),                  # at rest, no load
+    ([0.0], [1e-5], 10.0, [-2.0], [1e-5]),               # sticking: spring force k d
+    ([0.0], [1e-3], 10.0, [-10.0], [5e-5]),              # would exceed: slides at the limit
+    ([1.0], [0.0], 10.0, [-10.0], [-(-10.0 + 5e3) / 2e5]),
+    ([0.3, 0.4], [0.0, 0.0], 10.0, [-6.0, -8.0], None),  # 2-D: opposes the velocity, |f| = limit
+])
+def test_stiction_force_table(v, drift, limit, f_expected, drift_expected):
+    """Elastoplastic contact: spring-damper below the limit, sliding at the limit above it."""
+    f, d = stiction_force(np.array(v), np.array(drift), 2e5, 5e3, limit)
+    np.testing.assert_allclose(f, f_expected, atol=1e-9)
+    if drift_expected is not None:
+        np.testing.assert_allclose(d, drift_expected, atol=1e-12)
+
+
+def test_stribeck_limit_falls_from_static_to_rolling():
+    """The friction bound is the static level at rest and the rolling level at speed."""
+    assert stribeck_limit(0.0, 2.0, 6.0, 0.02) == pytest.approx(6.0)
+    assert stribeck_limit(0.2, 2.0, 6.0, 0.02) == pytest.approx(2.0)
+    assert 2.0 < stribeck_limit(0.02, 2.0, 6.0, 0.02) < 6.0

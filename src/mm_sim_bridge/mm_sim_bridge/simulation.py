@@ -35,6 +35,10 @@ from .params import SimBridgeParams, parse_events
 
 G = 9.81
 PARK_Z = -50.0
+#: Wheel-floor contact of the cart's stiction model: stiffness [N/m] and damping [N s/m]
+#: (natural frequency sqrt(k / m_c) = 67 rad/s for 45 kg, damping ratio 0.8; stable at 1 ms).
+CART_CONTACT_STIFFNESS = 2.0e5
+CART_CONTACT_DAMPING = 5.0e3
 
 
 class SimulationError(MMError):
@@ -66,19 +70,29 @@ def scene_params_from(p: SimBridgeParams) -> SceneParams:
                        fixed_base_pose=tuple(float(v) for v in p.initial_base_pose))
 
 
-def rate_limit(target: np.ndarray, current: np.ndarray, max_step: np.ndarray) -> np.ndarray:
-    """Move ``current`` toward ``target`` by at most ``max_step`` per component (same shapes)."""
-    return current + np.clip(target - current, -max_step, max_step)
+def stiction_force(v: np.ndarray, drift: np.ndarray, stiffness: float, damping: float,
+                   limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Elastoplastic (Dahl-like) friction contact: force and the drift it leaves.
 
+    While sticking, the contact is a stiff spring-damper on the accumulated slip ``drift`` [m]
+    (zero steady-state creep under any load below ``limit``); when the force would exceed
+    ``limit`` [N] it slides at the limit and the drift is reset to the spring's limit deflection.
 
-def saturating_friction(v: float, viscous: float, limit: float) -> float:
-    """Friction force opposing velocity ``v`` [m/s]: -viscous v clamped to +-limit [N].
+    Args:
+        v: contact-point velocity [m/s], shape (n,) (1 or 2 components).
+        drift: accumulated slip [m], same shape; integrate it with ``drift += v dt`` afterwards.
+        stiffness, damping: contact stiffness [N/m] and damping [N s/m].
+        limit: friction force bound [N] (>= 0).
 
-    A stiff viscous slope near zero velocity stands in for stiction: it opposes small driving
-    forces completely (the body stays put) until they exceed ``limit`` (breakaway).
+    Returns:
+        (force [N] opposing the motion, the drift to keep), both shape (n,).
     """
-    f = -viscous * v
-    return max(-limit, min(limit, f))
+    f = -(stiffness * drift + damping * v)
+    mag = float(np.sqrt(np.dot(f, f)))
+    if mag > limit:
+        f = f * (limit / mag)
+        drift = -(f + damping * v) / stiffness
+    return f, drift
 
 
 def stribeck_limit(speed: float, rolling: float, static: float, v_s: float) -> float:
@@ -173,6 +187,8 @@ class Simulation:
         self.slip_patch = None             # (x0, y0, x1, y1, mu)
         self.grasp_engaged = False
         self.cart_slipping = False
+        self._cart_drift = np.zeros(2)      # fixed-axle contact: (along heading, lateral) [m]
+        self._caster_drift = np.zeros(2)    # caster contact, world frame [m]
         self.obstacle_slots: dict[str, int] = {}
         for i, mid in enumerate(self._mocap_ids):
             d.mocap_pos[mid] = (100.0 + 3.0 * i, 100.0, PARK_Z)
@@ -338,14 +354,19 @@ class Simulation:
     def _cart_wheel_forces(self) -> None:
         """Wheel-floor forces on the cart as generalized forces on its planar joints.
 
-        Fixed axle (cart frame origin): lateral grip -c_lat v_lat clamped to mu N_axle (slips when
-        exceeded, mu from the slip patch when the axle is on it); rolling/static resistance along
-        the heading. Casters at the handle: free-swivel, so only rolling/static resistance along
-        the handle point's velocity.
+        Each wheel contact is an elastoplastic stiction element (:func:`stiction_force`).
+        Fixed axle (cart frame origin): lateral grip bounded by mu N_axle. Below the bound this
+        enforces the nonholonomic constraint (6.6) of §6.2 with no steady creep (the contact
+        deflects by at most mu N / k, under 1 mm); above it the cart slips (mu from the slip patch
+        when the axle is on it). Rolling/static resistance along the heading. Casters at the handle: free
+        swivel, so only rolling/static resistance along the handle point's velocity. The cart's
+        motion under the handle force then follows (6.7) (m_c v1' = f1 - friction, I theta'' =
+        L f2 with I about the axle) without being integrated here: MuJoCo integrates it.
         """
         p = self.params
         d = self.data
         sc = self.scene
+        dt = p.timestep_s
         x, y, th = d.qpos[self._cart_qadr]
         vx, vy, w = d.qvel[self._cart_vadr]
         c, s = math.cos(th), math.sin(th)
@@ -358,30 +379,33 @@ class Simulation:
             x0, y0, x1, y1, mu_patch = self.slip_patch
             if min(x0, x1) <= x <= max(x0, x1) and min(y0, y1) <= y <= max(y0, y1):
                 mu = mu_patch
+        k_c, c_c = CART_CONTACT_STIFFNESS, CART_CONTACT_DAMPING
+        # Fixed axle: lateral grip (6.6) and rolling/static resistance along the heading.
         v_long = c * vx + s * vy
         v_lat = -s * vx + c * vy
-        c_lat = 5000.0
-        f_lat = saturating_friction(v_lat, c_lat, mu * n_axle)
-        self.cart_slipping = abs(c_lat * v_lat) > mu * n_axle
-        lim_axle = stribeck_limit(abs(v_long), p.cart_rolling_coeff * n_axle,
+        lim_lat = mu * n_axle
+        f_lat, self._cart_drift[1:2] = stiction_force(np.array([v_lat]), self._cart_drift[1:2],
+                                                      k_c, c_c, lim_lat)
+        self.cart_slipping = abs(abs(f_lat[0]) - lim_lat) < 1e-9 * max(1.0, lim_lat) and abs(v_lat) > 1e-4
+        lim_long = stribeck_limit(abs(v_long), p.cart_rolling_coeff * n_axle,
                                   p.cart_static_coeff * n_axle, p.cart_breakaway_speed_mps)
-        f_long = saturating_friction(v_long, 3000.0, lim_axle)
-        fx = c * f_long - s * f_lat
-        fy = s * f_long + c * f_lat
-        # Casters at the handle point r = -L (c, s): velocity v + w x r.
+        f_long, self._cart_drift[0:1] = stiction_force(np.array([v_long]), self._cart_drift[0:1],
+                                                       k_c, c_c, lim_long)
+        self._cart_drift[0] += v_long * dt
+        self._cart_drift[1] += v_lat * dt
+        fl, ft = f_long[0], f_lat[0]
+        fx = c * fl - s * ft
+        fy = s * fl + c * ft
+        # Casters at the handle point r = -L (c, s): free swivel, resistance along its velocity.
         rx, ry = -L * c, -L * s
-        hvx, hvy = vx - w * ry, vy + w * rx
-        hspeed = math.hypot(hvx, hvy)
-        lim_c = stribeck_limit(hspeed, p.cart_rolling_coeff * n_caster,
+        hv = np.array([vx - w * ry, vy + w * rx])
+        lim_c = stribeck_limit(float(np.hypot(hv[0], hv[1])), p.cart_rolling_coeff * n_caster,
                                p.cart_static_coeff * n_caster, p.cart_breakaway_speed_mps)
-        fc = saturating_friction(hspeed, 3000.0, lim_c)
-        if hspeed > 1e-12:
-            cfx, cfy = fc * hvx / hspeed, fc * hvy / hspeed
-        else:
-            cfx = cfy = 0.0
-        tz = rx * cfy - ry * cfx
-        d.qfrc_applied[self._cart_vadr[0]] = fx + cfx
-        d.qfrc_applied[self._cart_vadr[1]] = fy + cfy
+        fc, self._caster_drift = stiction_force(hv, self._caster_drift, k_c, c_c, lim_c)
+        self._caster_drift = self._caster_drift + hv * dt
+        tz = rx * fc[1] - ry * fc[0]
+        d.qfrc_applied[self._cart_vadr[0]] = fx + fc[0]
+        d.qfrc_applied[self._cart_vadr[1]] = fy + fc[1]
         d.qfrc_applied[self._cart_vadr[2]] = tz
 
     # ------------------------------------------------------------------ events

@@ -85,7 +85,6 @@ class ArmControllerNode(Node):
         self._bad_joint_states = 0
         self._bad_targets = 0
         self._saturated = 0
-        self._max_switches_logged = 0
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)

@@ -272,8 +272,6 @@ class ArmController:
         if sat:
             status = ControllerStatus.SATURATED
         self.status = status
-        if np.isnan(cond) and p.variant in ('hybrid', 'dls'):
-            cond = np.nan  # not computed on the hybrid path (saves an SVD of J)
         self._fill_state(k, gam, ms1, lambdas, e1, cond, scale, sat, p_d,
                          1.0 if self.replanner.active else 0.0, ms2.max() if ms2.size else 0.0)
         return tau

@@ -1,0 +1,51 @@
+"""The arm scenarios through mm-scenario against the MuJoCo bridge in lockstep: the hybrid's checks
+pass (region entered from /joint_states, switching with the dwell band, path completed, torques
+finite and within limits), also for untuned variations (another speed, another place); and
+arm_interior --variant all puts the side-by-side numbers against dls into metrics.json."""
+import json
+
+import pytest
+
+from bringup_helpers import run_scenario
+
+pytestmark = pytest.mark.integration
+
+
+def _run(tmp_path, args, timeout=500):
+    out = tmp_path / 'run'
+    p = run_scenario(['run', *args, '--out', str(out), '--ci', '--no-progress'], timeout=timeout)
+    metrics = json.loads((out / 'metrics.json').read_text()) if (out / 'metrics.json').exists() \
+        else None
+    return p, metrics
+
+
+@pytest.mark.parametrize('args', [
+    ['arm_boundary'],
+    ['arm_interior'],
+    ['arm_interior_wrist'],
+    ['arm_wrist'],
+    ['arm_boundary', '--set', 'speed_mps=0.1'],
+    ['arm_wrist', '--set', 'start_xyz_m=[0.58,-0.15005,-0.3]', '--set',
+     'end_xyz_m=[0.58,-0.15005,0.3]'],
+], ids=lambda a: '_'.join(a).replace('--set_', '').replace('=', '').replace(',', '_'))
+def test_hybrid_arm_scenario_checks_pass(tmp_path, args):
+    """Every check of the hybrid run passes, with at least one switch into joint level."""
+    p, m = _run(tmp_path, args)
+    assert m is not None, p.stdout + p.stderr
+    assert m['variant'] == 'hybrid'
+    assert p.returncode == 0 and m['ok'], json.dumps(m.get('checks'), indent=1)
+    assert m['checks']['switches_to_joint_level']['value'] >= 1
+
+
+def test_interior_side_by_side_with_dls(tmp_path):
+    """--variant all: dls and hybrid both enter the interior region; the hybrid has the lower
+    passage error and peak torque, and metrics.json carries both sides."""
+    p, m = _run(tmp_path, ['arm_interior', '--variant', 'all'], timeout=900)
+    assert m is not None, p.stdout + p.stderr
+    assert set(m['variants']) == {'dls', 'hybrid'}
+    h = m['variants']['hybrid']
+    assert h['ok'], json.dumps(h['checks'], indent=1)
+    assert h['checks']['lower_passage_error_than_dls']['ok']
+    assert h['checks']['lower_peak_torque_than_dls']['ok']
+    assert 'dls' in json.dumps(h['metrics']['comparison_with_dls'])
+    assert m['variants']['dls']['checks']['enters_region_gamma_i']['ok']

@@ -238,3 +238,16 @@ def test_dynamic_parameters_reach_the_simulation_and_bad_values_are_rejected(har
     bad = h.bridge.set_parameters([Parameter('scan_range_max_m', value=0.01)])
     assert not bad[0].successful and 'scan_range_max_m' in bad[0].reason
     assert h.bridge.sim.params.scan_range_max_m == 8.0
+
+
+def test_estop_topic_engages_and_releases(harness):
+    """A latched /estop true reaches the simulation (status ESTOP); false releases it."""
+    from std_msgs.msg import Bool
+    h = harness({'max_sim_time_s': 0.0}, echo_arm=False, echo_base=False)
+    pub = h.node.create_publisher(Bool, T.ESTOP, T.latched_qos())
+    pub.publish(Bool(data=True))
+    assert h.spin_until(lambda: h.bridge.sim.estop, 10.0)
+    assert h.spin_until(lambda: any(kv.key == 'status' and kv.value == 'ESTOP'
+                                    for d in h.msgs[T.DIAGNOSTICS] for kv in d.status[0].values), 5.0)
+    pub.publish(Bool(data=False))
+    assert h.spin_until(lambda: not h.bridge.sim.estop, 10.0)

@@ -95,6 +95,12 @@ class FrameWriter:
         self.written.append(path)
         return path
 
+    def close(self) -> None:
+        """Release the GL context (call from the thread that rendered)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
 
 def main(argv=None) -> int:
     """``python -m mm_sim_bridge.render OUT_DIR [--cart] [--seconds S]``: a demo clip of the scene."""

@@ -17,6 +17,7 @@ import threading
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -201,6 +202,9 @@ class SimBridgeNode(Node):
         except Exception as exc:  # noqa: BLE001 - reported on /diagnostics, node keeps serving
             self._fault = f'{type(exc).__name__}: {exc}'
             self.get_logger().error(f'stepping stopped: {self._fault}')
+        finally:
+            if self._renderer is not None:  # its GL context belongs to this thread
+                self._renderer.close()
 
     @property
     def params(self) -> SimBridgeParams:
@@ -380,7 +384,6 @@ class SimBridgeNode(Node):
                 c.base_clamped, len(sim.event_log)]
 
     def _publish_state(self, k: int) -> None:
-        from builtin_interfaces.msg import Time
         stamp = Time()
         _set_stamp(stamp, k, self._dt_ns)
         self._state.publish(self._state_values(), stamp=stamp)

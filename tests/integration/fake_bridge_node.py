@@ -5,7 +5,8 @@ then advances a sim clock by 1 ms per step, ``steps_per_tick`` steps per wall ti
 /clock every step, /joint_states (stamped, positions = sin of sim time) every 10 steps,
 /diagnostics with a ``deadline_misses`` counter at 2 Hz sim, and a latched /estop once.
 ``crash_at_s`` > 0 makes the process die (exit status 3, no cleanup) at that sim time, which is
-how the tests exercise the runner's failure path. Run as a script: ``python fake_bridge_node.py
+how the tests exercise the runner's failure path; ``stall_at_s`` > 0 stops the clock there
+while the node stays alive. Run as a script: ``python fake_bridge_node.py
 --ros-args --params-file f.yaml``.
 """
 import math
@@ -27,6 +28,7 @@ class FakeBridgeNode(Node):
         super().__init__('fake_bridge', **kwargs)
         self.autostart = self.declare_parameter('autostart', True).value
         self.crash_at_s = self.declare_parameter('crash_at_s', -1.0).value
+        self.stall_at_s = self.declare_parameter('stall_at_s', -1.0).value
         self.steps_per_tick = self.declare_parameter('steps_per_tick', 5).value
         self.seed = self.declare_parameter('seed', 0).value
         self.step = 0
@@ -45,6 +47,8 @@ class FakeBridgeNode(Node):
 
     def on_start(self, _req, res):
         self.running = True
+        sys.stderr.write('fake_bridge: started\n')
+        sys.stderr.flush()
         res.success = True
         res.message = 'started'
         return res
@@ -56,6 +60,8 @@ class FakeBridgeNode(Node):
         if not self.running:
             return
         for _ in range(self.steps_per_tick):
+            if 0 < self.stall_at_s <= self.step * 1e-3:
+                return                      # alive, serving, but the clock no longer advances
             self.step += 1
             t = self.step * 1e-3
             if 0 < self.crash_at_s <= t:

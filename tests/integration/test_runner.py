@@ -141,6 +141,17 @@ def test_node_crash_mid_run_fails_and_leaves_nothing(tmp_path, fake_config, shm_
     _assert_all_gone(out)
 
 
+def test_stalled_simulation_fails(tmp_path, fake_config, shm_guard):
+    """A clock that stops advancing (node alive) fails the run after stall_timeout_s."""
+    out = tmp_path / 'stall'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--no-progress',
+                      '--set', 'fake_bridge.stall_at_s=0.5', '--set', 'stall_timeout_s=2'],
+                     fake_config)
+    assert r.returncode == 1 and 'the simulation stalled' in r.stderr
+    assert json.loads((out / 'metrics.json').read_text())['exit_codes']['fake_bridge'] == 0
+    _assert_all_gone(out)
+
+
 def test_node_killed_by_pid_and_runner_sigint(tmp_path, fake_config, shm_guard):
     """SIGKILL to a node during a run: the runner fails; SIGINT to another runner: it stops,
     the recording is finished; in both cases nothing is left behind."""
@@ -153,8 +164,10 @@ def test_node_killed_by_pid_and_runner_sigint(tmp_path, fake_config, shm_guard):
             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         runs[name] = (p, out)
         try:
-            wait_for(lambda: (out / 'processes.json').exists(), 60, 'processes')
-            time.sleep(3.0)                            # startup, then some sim time
+            log = out / 'logs' / 'fake_bridge.log'
+            wait_for(lambda: log.exists() and 'started' in log.read_text(), 60,
+                     '/sim_bridge/start')
+            time.sleep(1.0)                            # some sim time
             assert p.poll() is None, p.communicate()
             if name == 'killed':
                 os.kill(_pids(out)['fake_bridge'], signal.SIGKILL)

@@ -264,6 +264,7 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         bar = _Progress(run.duration_s) if progress else None
         janitor.observe(group.pids() + [os.getpid()])
         last_observe = 0.0
+        last_count, last_progress = 0, 0.0
         while True:
             executor.spin_once(timeout_sec=0.02)
             wall = time.monotonic() - t0
@@ -271,8 +272,14 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             player.update(sim)
             if bar:
                 bar.update(sim, wall)
-            if sim >= run.duration_s:
+            if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
                 break
+            if watcher.clock_msgs != last_count:
+                last_count, last_progress = watcher.clock_msgs, wall
+            elif watcher.clock_msgs and wall - last_progress > run.stall_timeout_s:
+                raise RunFailed(f'the simulation stalled: no /clock for {run.stall_timeout_s:g} s '
+                                f'(wall) at sim {sim:.3f} s of {run.duration_s:g}; see '
+                                f'{out_dir / "logs"}')
             dead = group.dead()
             if dead:
                 p = dead[0]

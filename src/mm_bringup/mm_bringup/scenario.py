@@ -31,10 +31,10 @@ from .graph import declared_parameters, node_specs
 SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
-    'custom_nodes', 'smoke', 'wall_timeout_s',
+    'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s',
 }
 #: Top-level run settings reachable with ``--set name=value`` besides the scenario's settings.
-RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s')
+RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s', 'stall_timeout_s')
 
 _REF = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 
@@ -246,13 +246,15 @@ class ResolvedRun:
     smoke: bool
     wall_timeout_s: float
     definition: dict        # the scenario file as loaded
+    stall_timeout_s: float = 30.0   # wall [s] without a new /clock before the run fails
 
     def to_json(self) -> dict:
         return {'scenario': self.scenario, 'variant': self.variant,
                 'duration_s': self.duration_s, 'seed': self.seed, 'settings': self.settings,
                 'params': self.params, 'nodes': list(self.nodes), 'evaluate': self.evaluate,
                 'events': [e.__dict__ for e in self.events], 'smoke': self.smoke,
-                'wall_timeout_s': self.wall_timeout_s, 'definition': self.definition}
+                'wall_timeout_s': self.wall_timeout_s, 'stall_timeout_s': self.stall_timeout_s,
+                'definition': self.definition}
 
 
 def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | None = None,
@@ -282,7 +284,8 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                             f'{", ".join(sorted(variants)) or "(none)"}')
     settings = dict(sc.get('settings') or {})
     run_values = {'duration_s': float(sc['duration_s']), 'seed': int(sc.get('seed', 0)),
-                  'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0))}
+                  'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0)),
+                  'stall_timeout_s': float(sc.get('stall_timeout_s', 30.0))}
     defaults = {n: node_defaults(n, cfg) for n in specs}
     params: dict[str, dict] = {n: dict(defaults[n] or {}) for n in specs}
     for n, p in (sc.get('parameters') or {}).items():
@@ -339,7 +342,7 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                        seed=int(run_values['seed']), settings=settings, params=params,
                        nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
                        smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
-                       definition=sc)
+                       definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
 
 
 def ros_param_value(v: Any, where: str) -> Any:

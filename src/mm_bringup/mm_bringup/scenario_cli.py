@@ -90,7 +90,8 @@ def resolved_from_file(path: Path) -> ResolvedRun:
                                                  'latched': e['latched']})
                                     for e in d['events']),
                        evaluate=d['evaluate'], smoke=bool(d['smoke']),
-                       wall_timeout_s=float(d['wall_timeout_s']), definition=d['definition'])
+                       wall_timeout_s=float(d['wall_timeout_s']), definition=d['definition'],
+                       stall_timeout_s=float(d.get('stall_timeout_s', 30.0)))
 
 
 def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool) -> dict:

@@ -204,3 +204,15 @@ def test_rundata_lazy_equals_eager(bag, tmp_path):
     t2, q2, _ = lazy.poses('/sim/ground_truth/base_pose')
     assert (t1 == t2).all() and (q1 == q2).all()
     assert lazy.messages('/not/recorded') == []
+
+
+def test_header_stamp_for_log_time():
+    """Stamped types give their header stamp (the recorder's log time); others have none."""
+    from geometry_msgs.msg import Twist
+    from mm_bringup.recorder_node import has_header, stamp_ns_from_cdr
+    from sensor_msgs.msg import JointState
+    js = JointState()
+    js.header.stamp.sec, js.header.stamp.nanosec = 3, 250_000_000
+    assert has_header(JointState) and not has_header(Twist)
+    assert stamp_ns_from_cdr(serialize_message(js)) == 3_250_000_000
+    assert stamp_ns_from_cdr(serialize_message(JointState())) == 0

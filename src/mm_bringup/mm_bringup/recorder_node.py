@@ -66,6 +66,18 @@ def clock_ns_from_cdr(data: bytes) -> int | None:
     return sec * 1_000_000_000 + nsec
 
 
+def has_header(cls) -> bool:
+    """True when the message type's first field is a std_msgs/Header."""
+    fields = iter(cls.get_fields_and_field_types().items())
+    return next(fields, None) == ('header', 'std_msgs/Header')
+
+
+def stamp_ns_from_cdr(data: bytes) -> int:
+    """Header stamp [ns] of a serialized message whose first field is std_msgs/Header (0 when
+    unset): the CDR body starts with the stamp (int32 sec, uint32 nanosec)."""
+    return clock_ns_from_cdr(data) or 0
+
+
 def _policy_name(p) -> str:
     return p.name.lower()
 
@@ -124,6 +136,10 @@ class RecorderNode(Node):
                 if t is not None:
                     self._clock_ns = t
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())
+        elif has_header(cls):
+            def cb(data, _rec=rec, _topic=topic):
+                t = stamp_ns_from_cdr(data)
+                _rec.write(_topic, data, t if t else self._clock_ns, time.time_ns())
         else:
             def cb(data, _rec=rec, _topic=topic):
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())

@@ -268,4 +268,9 @@ def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
     assert isinstance(m['deadline_misses'], int)     # the bridge's counter, from the recording
     assert m['recording']['dropped'] == 0 and isinstance(m['recording']['lost'], dict)
     assert (out / 'plots' / 'topic_rates.png').is_file()
+    if not compose:      # the bridge's real message types read back identically by both readers
+        a, b = _both_readers(out)
+        assert {'/scan', '/odom', '/wrist_ft', '/sim_bridge/state'} <= set(a) == set(b)
+        for topic in ('/scan', '/odom', '/wrist_ft', '/sim_bridge/state', '/diagnostics'):
+            assert a[topic] == b[topic], topic
     _assert_all_gone(out)

@@ -1,8 +1,8 @@
 name: base_ellipse
 figure: "Fig. 3.6-3.7"
 description: ellipse a = 0.6 m, b = 0.5 m about the origin, polar controller (3.28), s = psi = atan2(y, x) (not the ellipse parameter); --set initial_x_m=0.7 gives the 0.1 m initial error of Fig. 3.7
-duration_s: 24.0
-ci_duration_s: 14.0
+duration_s: 32.0
+ci_duration_s: 22.0
 nodes: [sim_bridge, platform_controller]
 default_variant: non_time
 compare_variants: [non_time, time_based, pure_pursuit]
@@ -12,10 +12,10 @@ settings:
   centre_x_m: 0.0
   centre_y_m: 0.0
   speed_mps: 0.2
-  turns: 1.0
+  turns: 1.5
   initial_x_m: 0.6           # start on the circle's +x point heading +y (set with radius/centre)
   initial_y_m: 0.0
-  settle_turns: 0.25         # static error measured after this fraction of a turn
+  settle_turns: 0.6          # static error measured after this fraction of a turn (e_r decays at k2 = 0.4 /s)
   cross_track_limit_m: 0.005
 variants:
   non_time: {platform_controller: {variant: non_time}}

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -97,8 +98,9 @@ def bench_lockstep(sim_seconds: float, compose: bool) -> dict:
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(130 + os.getpid() % 100))
     with tempfile.TemporaryDirectory(prefix='bench_arm_') as d:
-        cmd = [sys.executable, '-m', 'mm_bringup.scenario_cli', 'run', 'arm_wrist', '--out', d,
-               '--duration', str(sim_seconds), '--no-progress']
+        exe = shutil.which('mm-scenario') or 'mm-scenario'
+        cmd = [exe, 'run', 'arm_wrist', '--out', d, '--duration', str(sim_seconds),
+               '--no-progress']
         if compose:
             cmd.append('--compose')
         t0 = time.monotonic()

@@ -78,6 +78,8 @@ class ArmControllerNode(Node):
         self._twists: deque = deque(maxlen=16)     # recent feed-forwards: matched by stamp
         self._accels: deque = deque(maxlen=16)
         self._index: list[int] | None = None
+        self._target = None
+        self._target_key = None
         self._index_names: tuple = ()
         self._last_js_wall: float | None = None
         self._status = NodeStatus.WAITING_FOR_JOINT_STATES
@@ -126,10 +128,15 @@ class ArmControllerNode(Node):
         target = None
         fresh = True
         if self._pose is not None:
-            target = target_from_messages(self._pose, self._twists, self._accels)
-            frame = self._pose.header.frame_id
-            if frame not in ('', topics.ARM_BASE_FRAME):
-                target.p = np.full(3, np.nan)  # wrong frame: treated as an invalid target
+            key = (id(self._pose), id(self._twists[-1]) if self._twists else 0,
+                   id(self._accels[-1]) if self._accels else 0)
+            if key != self._target_key:          # rebuild only when a new message arrived
+                target = target_from_messages(self._pose, self._twists, self._accels)
+                frame = self._pose.header.frame_id
+                if frame not in ('', topics.ARM_BASE_FRAME):
+                    target.p = np.full(3, np.nan)  # wrong frame: treated as an invalid target
+                self._target, self._target_key = target, key
+            target = self._target
             fresh = (t - target.stamp_s) <= p.target_timeout_s
         tau = self._core.tick(t, q, dq, target, fresh)
         self._cmd.data = tau.tolist()

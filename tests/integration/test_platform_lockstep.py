@@ -5,7 +5,6 @@ in-process observer records /odom, /cmd_vel, the ground truth and the controller
 the sim clock passes the end. Checks: one /cmd_vel per /odom (the lockstep reply), the base follows
 y = sin x (geometric error against the ground truth), and stops once the path is complete.
 """
-import math
 import time
 
 import numpy as np

@@ -10,8 +10,6 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from mm_common.errors import InvalidParameter
 from mm_common.ros.params import field, float_field
 

@@ -19,12 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mm_common.frames import wrap_angle
-
 from .car_model import body_twist, integrate_steering
 from .curve_tracker import curve_tracker_law
 from .params import PlatformControllerParams
-from .paths import PolarPath, SinePath
+from .paths import SinePath
 from .polar_tracker import polar_tracker_law
 from .pure_pursuit import PolylinePath, pure_pursuit_command
 from .reference_projection import AngleUnwrapper
@@ -178,6 +176,4 @@ class PlatformController:
                   saturated=float(saturated))
         status = TickStatus.FROZEN if (sigma == 0.0 and p.use_laser_speed_law) else \
             TickStatus.TRACKING
-        if status is TickStatus.FROZEN and p.variant != 'time_based':
-            pass
         return TickResult(v_cmd, om_cmd, status, ch)

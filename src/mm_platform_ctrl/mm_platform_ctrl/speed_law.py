@@ -58,8 +58,7 @@ def obstacle_speed_scale(distance_m: float, stop_distance_m: float, slow_distanc
 
 
 def nearest_obstacle_ahead(ranges, angle_min: float, angle_increment: float, range_min: float,
-                           range_max: float, corridor_half_width_m: float,
-                           laser_x_in_base_m: float = 0.0) -> float:
+                           range_max: float, corridor_half_width_m: float) -> float:
     """Distance d [m] along the base's x axis from the laser to the nearest return inside the
     corridor |y| <= corridor_half_width_m ahead of the base (the "distance to the obstacle in the
     moving direction" of §2.2). Returns inf when nothing is in the corridor.
@@ -68,8 +67,6 @@ def nearest_obstacle_ahead(ranges, angle_min: float, angle_increment: float, ran
         ranges: (n,) LaserScan ranges [m]; values outside [range_min, range_max) or non-finite are
             "no return".
         angle_min, angle_increment: beam angles [rad] in the laser frame (x forward).
-        laser_x_in_base_m: unused for the distance (measured from the laser), kept for callers that
-            want the base-origin distance: add it themselves.
     """
     r = np.asarray(ranges, dtype=float)
     a = angle_min + angle_increment * np.arange(r.size)

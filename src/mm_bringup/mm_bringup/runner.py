@@ -216,9 +216,11 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
                                                      'argv': argv or sys.argv,
                                                      'domain_id': domain_id}), indent=1))
     mcap_path = out_dir / 'run.mcap'
-    for stale in (mcap_path, out_dir / 'metadata.yaml', out_dir / 'metrics.json'):
-        if stale.exists():
-            stale.unlink()
+    stale = [mcap_path, out_dir / 'metadata.yaml', out_dir / 'metrics.json',
+             out_dir / 'processes.json'] + list((out_dir / 'logs').glob('*.log'))
+    for f in stale:            # a re-used run directory holds only this run's results
+        if f.exists():
+            f.unlink()
 
     janitor = ShmJanitor(domain_id)
     janitor.snapshot()

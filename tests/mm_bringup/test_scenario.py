@@ -20,7 +20,7 @@ SCENARIO = {
     'parameters': {
         'sim_bridge': {'lockstep_inputs': ['cmd_vel'], 'initial_base_pose': [0, -0.3, 0.0]},
         'platform_controller': {'path_amplitude_m': '${amplitude_m}',
-                                'path_name': 'path_${label}_${amplitude_m}'}},
+                                'path_type': 'path_${label}_${amplitude_m}'}},
     'evaluate': 'mm_bringup.evaluation.smoke:evaluate_smoke',
     'events': [{'t': 5, 'topic': '/joy', 'type': 'sensor_msgs/msg/Joy',
                 'data': {'axes': ['${speed_mps}', 0.0]}, 'rate_hz': 20, 'until': 6}],
@@ -34,7 +34,8 @@ def cfg(tmp_path):
     (tmp_path / 'scenarios' / 'demo.yaml').write_text(yaml.safe_dump(SCENARIO))
     (tmp_path / 'platform_controller.yaml').write_text(yaml.safe_dump(
         {'platform_controller': {'ros__parameters': {
-            'variant': 'non_time', 'path_amplitude_m': 0.5, 'path_name': 'x', 'gain': 3.0}}}))
+            'variant': 'non_time', 'path_amplitude_m': 0.5, 'path_type': 'x',
+            'curve_x_gain': 3.0}}}))
     return tmp_path
 
 
@@ -53,13 +54,13 @@ def test_unknown_scenario_lists_available(cfg):
 def test_merge_order(cfg):
     """defaults < scenario parameters < variant < --set; templating after the merge."""
     sc = load_scenario('demo', cfg)
-    r = resolve(sc, 'time_based', parse_set(['platform_controller.gain=7',
+    r = resolve(sc, 'time_based', parse_set(['platform_controller.curve_x_gain=7',
                                              'amplitude_m=2.5']), cfg=cfg)
     pc = r.params['platform_controller']
-    assert pc['gain'] == 7                      # --set beats the default 3.0
+    assert pc['curve_x_gain'] == 7              # --set beats the default 3.0
     assert pc['variant'] == 'time_based'        # variant beats the default
     assert pc['path_amplitude_m'] == 2.5        # whole-value ref keeps the setting's type
-    assert pc['path_name'] == 'path_sine_2.5'   # refs inside strings are formatted in
+    assert pc['path_type'] == 'path_sine_2.5'   # refs inside strings are formatted in
     assert pc['use_sim_time'] is True
     sb = r.params['sim_bridge']
     assert sb['use_sim_time'] is False and sb['autostart'] is False
@@ -88,13 +89,21 @@ def test_set_run_keys_and_events(cfg):
 
 @pytest.mark.parametrize('item, message', [
     ('nosuchnode.x=1', "no node 'nosuchnode'"),
-    ('platform_controller.gian=1', "no parameter 'gian'.*gain"),
+    ('platform_controller.curve_x_gian=1', "no parameter 'curve_x_gian'.*curve_x_gain"),
     ('amplitude=1', "not a setting.*amplitude_m"),
 ])
 def test_set_errors_list_valid_names(cfg, item, message):
     """Bad --set keys fail with the valid names."""
     with pytest.raises(ScenarioError, match=message):
         resolve(load_scenario('demo', cfg), sets=parse_set([item]), cfg=cfg)
+
+
+def test_scenario_parameter_typo_is_refused(cfg):
+    """A scenario parameter the node's dataclass does not declare is an error, not ignored."""
+    sc = load_scenario('demo', cfg)
+    sc['parameters']['sim_bridge']['lockstep_input'] = ['cmd_vel']
+    with pytest.raises(ScenarioError, match="sim_bridge declares no parameter lockstep_input"):
+        resolve(sc, cfg=cfg)
 
 
 def test_unknown_variant(cfg):
@@ -186,4 +195,5 @@ def test_repo_scenarios_are_valid():
     from mm_bringup.scenario import config_dir
     for name in scenario_names(config_dir()):
         sc = load_scenario(name)
-        resolve(sc, strict_params=False)
+        for variant in list(sc.get('variants') or {}) or [None]:
+            resolve(sc, variant)        # strict: every parameter is one the node declares

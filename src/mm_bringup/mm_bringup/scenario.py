@@ -268,8 +268,8 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
         sets: parsed ``--set`` items (:func:`parse_set`).
         duration_s: overrides the scenario's duration [sim s].
         seed: random seed given to the bridge (default: the scenario's ``seed``, else 0).
-        strict_params: reject ``--set node.param`` for a param absent from the node's defaults
-            file (only when that file exists).
+        strict_params: reject a parameter the node does not declare (its parameter dataclass,
+            or for ``--set`` also its defaults file), when that is known.
 
     Raises:
         ScenarioError: unknown variant, node, parameter or setting (the message lists valid ones).
@@ -322,6 +322,15 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
     _positive(run_values['duration_s'], 'duration_s')
     settings = substitute(settings, settings, 'settings')   # settings may refer to each other
     params = {n: substitute(p, settings, n) for n, p in params.items()}
+    if strict_params:
+        for n, p in params.items():
+            declared = declared_parameters(specs[n])
+            unknown = sorted(set(p) - declared - {'use_sim_time'}) if declared else []
+            if unknown:
+                raise ScenarioError(
+                    f'{sc["name"]}: {n} declares no parameter {", ".join(unknown)} (from '
+                    f'config/{n}.yaml, the scenario or its variant); parameters: '
+                    f'{", ".join(sorted(declared))}')
     for n, spec in specs.items():
         params[n]['use_sim_time'] = bool(spec.use_sim_time)
         if spec.clock_source:

@@ -4,6 +4,8 @@ arm_controller:
   ros__parameters:
     variant: "hybrid"    # controller variant: hybrid | dls | task_inverse | servo_scaling
     tool_offset_m: 0.17    # tool point offset along the flange z axis [m]
+    payload_mass_kg: 0.3    # tool payload (gripper + F/T sensor) in the model [kg]
+    payload_com_m: 0.082    # payload centre of mass along the flange z axis [m]
     alpha_b_m: 0.08    # Omega2 threshold alpha_b on |gamma_b| [m]
     alpha_i_m: 0.08    # Omega2 threshold alpha_i on |gamma_i| [m]
     alpha_w: 0.03    # Omega2 threshold alpha_w on |gamma_w| = |s5| [-]
@@ -23,8 +25,8 @@ arm_controller:
     max_joint_vel_rps: [2.0, 2.0, 2.0, 4.0, 4.0, 4.0]    # replanned joint velocity limits [rad/s]
     max_joint_acc_rps2: [6.0, 6.0, 6.0, 12.0, 12.0, 12.0]    # replanned joint acceleration limits [rad/s^2]
     replan_residual_gain_per_s: 30.0    # replanning: fraction of the task residual x^d - x(q_r) taken per second (the text takes all of it each step; with acceleration limits that becomes bang-bang) [1/s]
-    replan_task_scale: 1000.0    # replanning: task rows expressed in mm and mrad for the weighted least squares (multiplies J and dx) [1/m]
-    switch_out_blend_rate_per_s: 8.0    # rate of the critically damped blend of the task reference after leaving joint level (keeps the task velocity continuous) [1/s]
+    replan_task_scale: 30.0    # replanning: scale of the task rows (J and dx) in the weighted least squares, so that w1 = w2 = 1 damp only singular values below 1/scale [m/rad] (1: SI units) [1/m]
+    switch_out_blend_rate_per_s: 8.0    # rate of the critically damped blend of the task reference after each switch (starts at the measured pose and twist, keeps velocities continuous) [1/s]
     servo_lower_condition: 17.0    # servo_scaling: start slowing at cond(J) [-]
     servo_hard_stop_condition: 30.0    # servo_scaling: stop at cond(J) [-]
     servo_position_gain_per_s: 20.0    # servo_scaling: task position feedback on the integrated reference [1/s]

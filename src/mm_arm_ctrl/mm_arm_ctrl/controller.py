@@ -205,12 +205,14 @@ class ArmController:
             self.m7, self.m8 = switching.step_switching((self.m7, self.m8), gam, p.alphas, p.delta)
             ms2 = switching.m_s2_diag(self.m7, self.m8)
             now_joint = self.m7 > 0.0 or self.m8 > 0.0
-            if now_joint and not was_joint:
-                self.replanner.start(q, dq)
-                self._blend = None
-                self.switch_count += 1
-            elif was_joint and not now_joint:
-                self.replanner.stop()
+            if now_joint != was_joint:
+                # Velocity continuity at each switch (§4.3.3): the reference restarts at the
+                # measured pose and twist ẋ = J q̇ and merges into the path (critically damped),
+                # so neither law is asked to remove the error of the other at once.
+                if now_joint:
+                    self.replanner.start(q, dq)
+                else:
+                    self.replanner.stop()
                 e0 = np.concatenate([k.p - p_d, rotation_error(k.R, R_d)])
                 self._blend = (t, e0, k.twist - v_d)
                 self.switch_count += 1
@@ -249,7 +251,9 @@ class ArmController:
             dq_des = np.linalg.solve(k.J.T @ k.J + 1e-4 * np.eye(6), k.J.T @ v_ref)
             if ms2.any():
                 status = ControllerStatus.JOINT_LEVEL
-                q_r, dq_r, ddq_r = self.replanner.step(*self._next_pose(target, t), self.dt)
+                p_n = p_ref + v_ref[:3] * self.dt
+                R_n = pin.exp3(v_ref[3:] * self.dt) @ R_ref
+                q_r, dq_r, ddq_r = self.replanner.step(p_n, R_n, v_ref, self.dt)
                 u1 = joint_computed_torque(k.D, k.h, q, dq, q_r, dq_r, ddq_r, kpq, kvq)
                 u = composite_torque(u1, u3, ms2)
                 dq_des = (1.0 - ms2) * dq_des + ms2 * dq_r

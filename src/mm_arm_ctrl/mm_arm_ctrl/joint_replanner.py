@@ -7,10 +7,12 @@ Each tick the reference (q_r, q̇_r) takes the weighted least-squares step
 (the minimiser of w1 ||dx − J dq||² + w2 ||dq||²), with J the tool Jacobian at q_r and dx the
 path increment ẋ^d dt plus a share K dt of the residual x^d ⊖ x(q_r) (position difference;
 rotation vector log(R^d R(q_r)ᵀ)); the text takes the whole residual each step (K dt = 1),
-which under acceleration limits becomes a bang-bang limit cycle. The task rows are expressed in
-mm and mrad (``task_scale`` 1000) for this step, so w1 = w2 = 1 of §4.5 damps only within about
-1 mm/rad of the singular value's zero, as in a controller working in mm; the velocity and
-acceleration limits then slow the path down near the singularity. All six joints
+which under acceleration limits becomes a bang-bang limit cycle. The task rows are scaled by
+``task_scale`` (default 30 /m) for this step, so w1 = w2 = 1 of §4.5 damp only singular values
+below about 1/30 m/rad (≈ 3 cm/rad): in SI units (scale 1) they damp everything below 1 m/rad and
+the boundary path stalls at γ_b ≈ −0.06; in mm (scale 1000) the interior crossing makes q1 twitch
+at the acceleration limit. The velocity and acceleration limits then slow the path down near the
+singularity. All six joints
 come from this minimisation: the joints that inverse kinematics can give converge to their IK
 values because dx is the full residual each tick, and the joints it cannot give (q4, q6 at the
 wrist singularity; q2, q3 at the boundary; q1, q2 at the interior) move only as far as the
@@ -51,7 +53,7 @@ class JointReplanner:
     """
 
     def __init__(self, kin, w1: float, w2: float, v_max, a_max, residual_gain_per_s: float = 30.0,
-                 task_scale: float = 1000.0):
+                 task_scale: float = 30.0):
         self._kin = kin
         self.task_scale = task_scale
         self.residual_gain_per_s = residual_gain_per_s

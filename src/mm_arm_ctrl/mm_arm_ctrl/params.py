@@ -72,11 +72,12 @@ class ArmControllerParams:
         'takes all of it each step; with acceleration limits that becomes bang-bang) [1/s]',
         0.1, 1000.0)
     replan_task_scale: float = float_field(
-        1000.0, 'replanning: task rows expressed in mm and mrad for the weighted least squares '
-        '(multiplies J and dx) [1/m]', 1e-3, 1e6)
+        30.0, 'replanning: scale of the task rows (J and dx) in the weighted least squares, so '
+        'that w1 = w2 = 1 damp only singular values below 1/scale [m/rad] (1: SI units) [1/m]',
+        1e-3, 1e6)
     switch_out_blend_rate_per_s: float = float_field(
-        8.0, 'rate of the critically damped blend of the task reference after leaving joint '
-        'level (keeps the task velocity continuous) [1/s]', 0.1, 1000.0)
+        8.0, 'rate of the critically damped blend of the task reference after each switch '
+        '(starts at the measured pose and twist, keeps velocities continuous) [1/s]', 0.1, 1000.0)
     # Baseline servo_scaling (MoveIt Servo): slow down from, stop at these condition numbers.
     servo_lower_condition: float = float_field(17.0, 'servo_scaling: start slowing at cond(J) [-]',
                                                1.0, 1e6)

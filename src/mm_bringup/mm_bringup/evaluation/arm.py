@@ -251,15 +251,19 @@ def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
         if k in m:
             side[k] = {'hybrid': h.get(k), 'dls': m[k]}
     ev.metrics['comparison_with_dls'] = side
+    # Not higher than dls (within 1e-6 relative): where both maxima fall before the switch (in
+    # the part of the passage where the two run the same law) they are equal by construction.
+    tol = 1.0 + 1e-6
     if 'max_pos_err_passage_m' in m:
         ev.checks['lower_passage_error_than_dls'] = Check(
-            h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']), '<',
-            'max task position error during the passage [m], hybrid vs dls')
+            h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']) * tol, '<=',
+            'max task position error during the passage [m], hybrid vs dls (limit = dls)')
     if 'peak_nongravity_torque_passage_nm' in m:
         ev.checks['lower_peak_torque_than_dls'] = Check(
-            h['peak_nongravity_torque_passage_nm'], float(m['peak_nongravity_torque_passage_nm']),
-            '<', 'peak |tau - g(q)| during the passage [N m], hybrid vs dls (the gravity part '
-            'depends only on where each arm is)')
+            h['peak_nongravity_torque_passage_nm'],
+            float(m['peak_nongravity_torque_passage_nm']) * tol, '<=',
+            'peak |tau - g(q)| during the passage [N m], hybrid vs dls (limit = dls; the gravity '
+            'part depends only on where each arm is)')
 
 
 def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,

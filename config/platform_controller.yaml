@@ -27,6 +27,7 @@ platform_controller:
     max_angular_vel_radps: 3.0
     max_steering_rad: 1.2
     heading_rate_from_measured_speed: true
+    initialise_steering_from_law: true
     use_laser_speed_law: true
     speed_law_stop_distance_m: 0.12
     speed_law_slow_distance_m: 0.6

@@ -62,6 +62,9 @@ class PlatformControllerParams:
         True, 'realise theta\' = u1 tan(phi) / l with the measured forward speed (odom twist) instead '
         'of the commanded one: the virtual car only turns as far as it really rolls (a blocked base '
         'does not spin in place)')
+    initialise_steering_from_law: bool = field(
+        True, 'start the virtual steering angle phi at the law\'s own demand (polar: g_2; curve: the '
+        'phi with e_3 = 0) instead of 0; phi is the controller\'s virtual state, not a wheel')
     use_laser_speed_law: bool = field(True, 'scale ds/dt with the laser distance d (§3.3.3)')
     speed_law_stop_distance_m: float = float_field(
         0.12, 'd at and below which s is frozen [m] (from the laser)', 0.0, 20.0)

@@ -69,6 +69,27 @@ class PlatformController:
         self.polyline: PolylinePath | None = None
         self.pp_index: int | None = None
         self.complete = False
+        self._first = True
+
+    def _initial_steering(self, x, y, th, s, ds) -> float:
+        """phi at which the law starts without an artificial steering transient."""
+        p = self.p
+        lim = p.max_steering_rad
+        if abs(ds) < 1e-9:
+            return 0.0
+        if isinstance(self.path, SinePath):
+            phi = 0.0
+            for _ in range(3):      # e_3 = z_3(phi) - ref = 0 with z_3 = cos(theta) tan(phi) / l
+                o = curve_tracker_law((x, y, th, phi), s, ds, 0.0, self.path, self.curve_gains,
+                                      p.wheelbase_m)
+                if not math.isfinite(o.e[2]):
+                    return 0.0
+                ref = math.cos(th) * math.tan(phi) / p.wheelbase_m - o.e[2]
+                c = math.cos(th) if abs(math.cos(th)) > 1e-3 else 1e-3
+                phi = math.atan(p.wheelbase_m * ref / c)
+            return min(max(phi, -lim), lim)
+        o = polar_tracker_law((x, y, th, 0.0), s, ds, self.path, self.polar_gains, p.wheelbase_m)
+        return min(max(o.g2, -lim), lim) if math.isfinite(o.g2) else 0.0
 
     def _projection(self, x: float, y: float) -> float:
         if isinstance(self.path, SinePath):
@@ -133,6 +154,9 @@ class PlatformController:
             s = gamma
             T = (s - self.s_start) / self.rate0      # T(x) = v^-1(gamma(x)) for v(t) = s_0 + v0 t
         ch.update(s=s, ds=ds, dds=dds, virtual_time_s=T, path_complete=0.0)
+        if self._first and p.initialise_steering_from_law and p.variant != 'pure_pursuit':
+            self.phi = self._initial_steering(x, y, th, s, ds)
+        self._first = False
         state = (x, y, th, self.phi)
         if p.variant == 'pure_pursuit':
             self.pp_index = self.polyline.closest((x, y), self.pp_index)

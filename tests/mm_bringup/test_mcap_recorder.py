@@ -64,6 +64,8 @@ def _fields(m):
     elif hasattr(m, '__slots__'):
         names = [s.lstrip('_') for s in m.__slots__]
     else:
+        if isinstance(m, (bytes, bytearray)):      # uint8[]/byte[]: bytes in mcap_ros2
+            return list(m)
         if hasattr(m, 'tolist'):
             return m.tolist()
         if isinstance(m, (list, tuple)):

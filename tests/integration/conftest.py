@@ -5,11 +5,17 @@ with this test run's ROS_DOMAIN_ID (set by tests/conftest.py); at the end every 
 down by PID (SIGINT, SIGTERM, SIGKILL) and the FastDDS shared-memory files its processes left
 are removed, so a failing test leaves nothing behind::
 
+    from bringup_helpers import executable      # this directory is on sys.path
+
     def test_bridge_publishes(ros_processes):
         p = ros_processes.start('sim_bridge', executable('sim_bridge') + ['--ros-args', ...])
 
-``executable(name)``: argv of an installed node executable (see mm_bringup.graph).
-``run_scenario(args, ...)``: runs ``mm-scenario`` as a subprocess and returns it.
+``fake_config``: a config directory (copy of config/ plus the ``fake`` scenario of
+bringup_helpers.fake_scenario, a fake bridge without MuJoCo) for runner tests.
+
+In ``bringup_helpers``: ``executable(name)`` (argv of an installed executable, see
+mm_bringup.graph), ``run_scenario(args, cfg)`` (``mm-scenario`` as a subprocess),
+``wait_for(predicate, timeout_s, what)``.
 """
 import os
 import sys

@@ -36,6 +36,7 @@ from .scenario import ResolvedRun, TimedEvent, params_file_text, run_record
 
 STARTUP_TIMEOUT_S = 60.0
 FIRST_CLOCK_TIMEOUT_S = 30.0
+SETTLE_S = 0.3
 
 
 @dataclass
@@ -301,6 +302,11 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         result.wall_time_s = time.monotonic() - t0
         result.sim_time_s = watcher.sim_s
         result.events_published = player.published
+        # the bridge stops by itself at max_sim_time_s; give the last step's sensor messages
+        # (published after its /clock) time to go out before the bridge is stopped
+        t_settle = time.monotonic() + SETTLE_S
+        while time.monotonic() < t_settle:
+            executor.spin_once(timeout_sec=0.05)
         if bar:
             bar.update(result.sim_time_s, result.wall_time_s, final=True)
     except Interrupted as exc:

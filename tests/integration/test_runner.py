@@ -285,3 +285,25 @@ def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
         for topic in ('/scan', '/odom', '/wrist_ft', '/sim_bridge/state', '/diagnostics'):
             assert a[topic] == b[topic], topic
     _assert_all_gone(out)
+
+
+def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
+    """A lockstep run (bridge + platform controller) repeated with --from its recording gives
+    the same base trajectory, sample for sample."""
+    import numpy as np
+    from mcap_ros2.reader import read_ros2_messages
+    first, again = tmp_path / 'first', tmp_path / 'again'
+    r = run_scenario(['run', 'base_sine', '--out', str(first), '--duration', '2',
+                      '--no-progress'])
+    assert (first / 'run.mcap').is_file(), r.stdout + r.stderr
+    r = run_scenario(['run', '--from', str(first), '--out', str(again), '--no-progress'])
+    assert (again / 'run.mcap').is_file(), r.stdout + r.stderr
+
+    def odom(d):
+        return np.array([[m.ros_msg.header.stamp.sec + 1e-9 * m.ros_msg.header.stamp.nanosec,
+                          m.ros_msg.pose.pose.position.x, m.ros_msg.pose.pose.position.y]
+                         for m in read_ros2_messages(str(d / 'run.mcap'), topics=['/odom'])])
+    a, b = odom(first), odom(again)
+    assert len(a) == len(b) == 201
+    assert np.array_equal(a, b)
+    _assert_all_gone(again)

@@ -1,7 +1,8 @@
-"""The arm scenarios through mm-scenario against the MuJoCo bridge in lockstep: the hybrid's checks
-pass (region entered from /joint_states, switching with the dwell band, path completed, torques
-finite and within limits), also for untuned variations (another speed, another place); and
-arm_interior --variant all puts the side-by-side numbers against dls into metrics.json."""
+"""The arm scenarios through mm-scenario against the MuJoCo bridge in lockstep: the hybrid's own
+checks pass (region entered from /joint_states, switching with the dwell band, path completed,
+torques finite and within limits), also for untuned variations (another speed, another place);
+and arm_interior_wrist --variant all puts the side-by-side numbers against dls into metrics.json.
+(The comparison checks against dls do not pass in every scenario: docs/mm_arm_ctrl.md, Results.)"""
 import json
 
 import pytest
@@ -29,7 +30,8 @@ def _run(tmp_path, args, timeout=500):
      'end_xyz_m=[0.58,-0.15005,0.3]'],
 ], ids=lambda a: '_'.join(a).replace('--set_', '').replace('=', '').replace(',', '_'))
 def test_hybrid_arm_scenario_checks_pass(tmp_path, args):
-    """Every check of the hybrid run passes, with at least one switch into joint level."""
+    """Every check of the hybrid run passes (a single-variant run has no dls comparison), with at
+    least one switch into joint level."""
     p, m = _run(tmp_path, args)
     assert m is not None, p.stdout + p.stderr
     assert m['variant'] == 'hybrid'
@@ -37,19 +39,18 @@ def test_hybrid_arm_scenario_checks_pass(tmp_path, args):
     assert m['checks']['switches_to_joint_level']['value'] >= 1
 
 
-def test_interior_side_by_side_with_dls(tmp_path):
-    """--variant all: dls and hybrid both enter the interior region, the hybrid's own checks pass,
-    the hybrid has the lower passage error, and metrics.json carries both sides with the
-    comparison checks (the peak-torque comparison is reported, not asserted: it does not hold in
-    every run, see docs/mm_arm_ctrl.md)."""
-    p, m = _run(tmp_path, ['arm_interior', '--variant', 'all'], timeout=900)
+def test_interior_wrist_side_by_side_with_dls(tmp_path):
+    """--variant all on the double singularity: both variants enter both regions, the hybrid's own
+    checks pass and it has the lower passage error and peak torque (dls saturates there), and
+    metrics.json carries both sides."""
+    p, m = _run(tmp_path, ['arm_interior_wrist', '--variant', 'all'], timeout=900)
     assert m is not None, p.stdout + p.stderr
     assert set(m['variants']) == {'dls', 'hybrid'}
     h = m['variants']['hybrid']
-    own = {k: c for k, c in h['checks'].items() if not k.endswith('_than_dls')}
-    assert all(c['ok'] for c in own.values()), json.dumps(own, indent=1)
-    assert h['checks']['lower_passage_error_than_dls']['ok'], h['metrics']['comparison_with_dls']
-    assert 'lower_peak_torque_than_dls' in h['checks']
+    assert h['ok'], json.dumps(h['checks'], indent=1)
+    assert h['checks']['lower_passage_error_than_dls']['ok']
+    assert h['checks']['lower_peak_torque_than_dls']['ok']
     side = h['metrics']['comparison_with_dls']
-    assert side['max_pos_err_passage_m']['dls'] > 0 and side['peak_torque_passage_nm']['hybrid'] > 0
-    assert m['variants']['dls']['checks']['enters_region_gamma_i']['ok']
+    assert side['max_pos_err_passage_m']['dls'] > side['max_pos_err_passage_m']['hybrid']
+    d = m['variants']['dls']['checks']
+    assert d['enters_region_gamma_i']['ok'] and d['enters_region_gamma_w']['ok']

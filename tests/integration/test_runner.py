@@ -307,3 +307,16 @@ def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
     assert len(a) == len(b) == 201
     assert np.array_equal(a, b)
     _assert_all_gone(again)
+
+
+def test_node_refusing_to_start_is_reported(tmp_path, shm_guard):
+    """An invalid parameter value: the bridge refuses to start (exit 2), mm-scenario exits 1
+    with the node's reason and does not evaluate."""
+    out = tmp_path / 'refuse'
+    r = run_scenario(['run', 'smoke', '--out', str(out), '--no-progress',
+                      '--set', 'sim_bridge.mode=warp'])
+    assert r.returncode == 1
+    assert 'exited with status 2 during startup' in r.stderr and "got 'warp'" in r.stderr
+    m = json.loads((out / 'metrics.json').read_text())
+    assert m['checks'] == {} and not m['ok']
+    _assert_all_gone(out)

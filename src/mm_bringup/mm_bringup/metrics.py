@@ -194,7 +194,11 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
 
 def write_metrics(run: ResolvedRun, result: RunResult) -> dict[str, Any]:
     """Evaluate and write ``DIR/metrics.json``; return the metrics."""
-    ev, errors = evaluate(run, result)
+    if result.failures and result.sim_time_s <= 0.0:
+        ev, errors = Evaluation(), ['not evaluated: the simulation never started']
+        (result.out_dir / 'plots').mkdir(parents=True, exist_ok=True)
+    else:
+        ev, errors = evaluate(run, result)
     metrics = build_metrics(run, result, ev, errors)
     (result.out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2, default=str))
     return metrics

@@ -185,6 +185,10 @@ def cmd_paper(a) -> int:
 
 
 def main(argv=None) -> None:
+    try:
+        sys.stdout.reconfigure(line_buffering=True)   # keep stdout and stderr in order
+    except (AttributeError, ValueError):
+        pass
     a = _parser().parse_args(argv)
     try:
         if a.cmd == 'list':

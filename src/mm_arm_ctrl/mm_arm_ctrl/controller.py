@@ -256,7 +256,8 @@ class ArmController:
                 q_r, dq_r, ddq_r = self.replanner.step(p_n, R_n, v_ref, self.dt)
                 u1 = joint_computed_torque(k.D, k.h, q, dq, q_r, dq_r, ddq_r, kpq, kvq)
                 u = composite_torque(u1, u3, ms2)
-                dq_des = (1.0 - ms2) * dq_des + ms2 * dq_r
+                # (the Coulomb sign keeps following the path-implied velocity: the replanned
+                # reference can reverse briefly at a crossing, which would flip ±T_c)
             else:
                 u = u3
         elif p.variant == 'task_inverse':

@@ -247,9 +247,14 @@ def evaluate_base_polar(run: RunData) -> Evaluation:
     m = (prog >= settle) & (prog <= total)
     limit = float(st.get('cross_track_limit_m', 0.001 if p.path_type == 'circle' else 0.005))
     ev = Evaluation()
-    ev.checks['static_cross_track_max_m'] = Check(_max(ct[m]), limit, '<=' if p.path_type ==
-                                                  'ellipse' else '<',
-                                                  note=f'after {st.get("settle_turns", 0.25)} turn')
+    static = Check(_max(ct[m]), limit, '<=' if p.path_type == 'ellipse' else '<',
+                   note=f'after {st.get("settle_turns", 0.25)} turn')
+    if run.variant == 'pure_pursuit':
+        # The peer is measured, not held to the dissertation's claim for its own controller:
+        # its static error is reported side by side (metrics.json "variants") with the limit.
+        ev.metrics['static_cross_track_max_m'] = static.to_json()
+    else:
+        ev.checks['static_cross_track_max_m'] = static
     needed = total * path.mean_radius_m / p.nominal_speed_mps + 2.0
     if t[-1] - t[0] >= needed:
         ev.checks['turns_completed'] = Check(float(prog[-1] / (2 * math.pi)), 0.98 * p.path_turns, '>=')

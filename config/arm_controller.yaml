@@ -36,4 +36,6 @@ arm_controller:
     torque_limit_scale: 1.0    # fraction of the PUMA peak torques used as the clamp [-]
     joint_state_timeout_s: 0.05    # stale /joint_states after this [s]
     target_timeout_s: 0.1    # stale /ee_target after this [s] (sim time)
+    lockstep_target_period_s: 0.0    # lockstep: the coordinator's target period; each tick uses the newest target stamped strictly before its /joint_states, waiting for it (0: realtime, targets as they come) [s]
+    lockstep_target_wait_s: 0.2    # lockstep: wall time a tick waits for its target before going on with the latest it has [s]
     state_publish_every: 1    # publish /arm_controller/state every N ticks

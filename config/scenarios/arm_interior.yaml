@@ -29,7 +29,8 @@ variants:
   servo_scaling: {arm_controller: {variant: servo_scaling}}
 parameters:
   sim_bridge:
-    lockstep_inputs: [arm_effort]
+    lockstep_inputs: [arm_effort, ee_target]   # the coordinator's target is a lockstep input too
+    ee_target_period_steps: 5
     base_fixed: true
     initial_arm_q: "${initial_arm_q}"
   coordinator:
@@ -40,7 +41,7 @@ parameters:
     speed_mps: "${speed_mps}"
     accel_mps2: "${accel_mps2}"
     start_delay_s: "${start_delay_s}"
-    publish_every_n: 5              # 200 Hz targets; the arm extrapolates them by stamp
+    publish_every_n: 5              # 200 Hz targets (= the bridge's ee_target_period_steps)
   arm_controller:
-    target_timeout_s: 0.5           # the coordinator is not in lockstep: ride out its gaps
+    lockstep_target_period_s: 0.005 # each tick uses the newest target stamped before it (deterministic)
 evaluate: mm_bringup.evaluation.arm:evaluate_arm

@@ -159,3 +159,62 @@ def test_invalid_parameters_refuse_to_start(ctx):
     from mm_arm_ctrl.arm_controller_node import ArmControllerNode
     with pytest.raises(InvalidParameter, match='alpha_i_m'):
         ArmControllerNode(context=ctx, parameter_overrides=[Parameter('alpha_i_m', value=0.2)])
+
+
+def test_lockstep_target_selection_does_not_depend_on_arrival_order(ctx):
+    """lockstep_target_period_s 5 ms: each tick uses the newest complete target (pose, twist,
+    accel of one stamp) stamped strictly before its joint state, waits for it when it has not
+    arrived (no command until then), and gives up after lockstep_target_wait_s (counted).
+    The callbacks are called directly: the arrival order is the test's."""
+    from geometry_msgs.msg import AccelStamped
+    from mm_arm_ctrl.arm_controller_node import ArmControllerNode
+    from mm_common.puma560 import Puma560
+    node = ArmControllerNode(context=ctx, parameter_overrides=[
+        Parameter('lockstep_target_period_s', value=0.005)])
+    sent = []
+    node._cmd_pub.publish = lambda m: sent.append(list(m.data))
+    M = Puma560.create().frame_pose(Q0, 'tool')
+
+    def target(t):
+        tw, ac = TwistStamped(), AccelStamped()
+        _stamp(tw, t)
+        _stamp(ac, t)
+        tw.header.frame_id = ac.header.frame_id = 'arm_base'
+        tw.twist.linear.x = 0.1
+        return _pose(t, M.translation, M.rotation), tw, ac
+
+    try:
+        node._on_joint_states(_js(0.0, Q0))        # before the first target is due: hold at once
+        assert len(sent) == 1 and node._target is None
+        node._on_joint_states(_js(0.001, Q0))      # needs the target stamped 0: waits
+        assert len(sent) == 1
+        p, tw, ac = target(0.0)
+        node._on_accel(ac)
+        node._on_pose(p)
+        assert len(sent) == 1                       # twist still missing
+        node._on_twist(tw)
+        assert len(sent) == 2 and node._target.stamp_s == 0.0
+        for t in (0.002, 0.003, 0.004):
+            node._on_joint_states(_js(t, Q0))
+        assert len(sent) == 5
+        p, tw, ac = target(0.005)                   # the reply to js(0.005) arrives before it
+        node._on_pose(p)
+        node._on_twist(tw)
+        node._on_accel(ac)
+        node._on_joint_states(_js(0.005, Q0))       # not its own stamp: strictly older only
+        assert len(sent) == 6 and node._target.stamp_s == 0.0
+        node._on_joint_states(_js(0.006, Q0))
+        assert len(sent) == 7 and node._target.stamp_s == 0.005
+        for t in (0.007, 0.008, 0.009, 0.010):
+            node._on_joint_states(_js(t, Q0))
+        node._on_joint_states(_js(0.011, Q0))       # target 0.010 never comes
+        assert len(sent) == 11
+        node._check_pending()                       # not yet expired
+        assert len(sent) == 11
+        node._pending_wall -= 1.0
+        node._check_pending()
+        assert len(sent) == 12 and node._target.stamp_s == 0.005
+        assert node._target_waits_expired == 1
+        assert all(np.all(np.isfinite(c)) and len(c) == 6 for c in sent)
+    finally:
+        node.destroy_node()

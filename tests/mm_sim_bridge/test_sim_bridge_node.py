@@ -23,7 +23,8 @@ from mm_sim_bridge.sim_bridge_node import SimBridgeNode
 class Harness:
     """A bridge, an echo (arm: gravity + PD, base: constant twist) and recorders in one context."""
 
-    def __init__(self, overrides: dict, echo_arm=True, echo_base=True, vx=0.1, bad=None):
+    def __init__(self, overrides: dict, echo_arm=True, echo_base=True, vx=0.1, bad=None,
+                 ee_target_every=0):
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx)
         params = [Parameter(k, value=v) for k, v in overrides.items()]
@@ -44,6 +45,9 @@ class Harness:
         self.vx = vx
         self.bad = bad
         self.q0 = None
+        self.ee_target_every = ee_target_every
+        self.ee_stamps = []
+        self.pub_ee = self.node.create_publisher(PoseStamped, T.EE_TARGET, T.sensor_qos(10))
         if echo_arm:
             self.node.create_subscription(JointState, T.JOINT_STATES, self._on_js, T.sensor_qos(10))
         if echo_base:
@@ -62,6 +66,13 @@ class Harness:
         if self.q0 is None:
             self.q0 = q.copy()
         tau = self.robot.gravity(q) + 300.0 * (self.q0 - q) - 30.0 * dq
+        if self.ee_target_every:               # a stand-in coordinator: a target on every n-th step
+            step = round(_stamp(msg) * 1000)
+            if step % self.ee_target_every == 0:
+                tg = PoseStamped()
+                tg.header.stamp = msg.header.stamp
+                self.ee_stamps.append(step)
+                self.pub_ee.publish(tg)
         out = Float64MultiArray()
         k = len(self.msgs[T.JOINT_STATES])
         if self.bad is not None and k % 50 == 7:
@@ -131,7 +142,7 @@ def test_lockstep_publishes_every_topic_at_its_rate_without_misses(harness):
     assert len(m[T.ODOM]) == 51
     assert len(m[T.SCAN]) == 11
     assert len(m[T.GT_BASE_POSE]) == len(m[T.GT_EE_POSE]) == len(m[T.GT_CART_POSE]) == 51
-    assert h.bridge.misses == {'arm_effort': 0, 'cmd_vel': 0}
+    assert h.bridge.misses == {'arm_effort': 0, 'cmd_vel': 0, 'ee_target': 0}
     assert h.bridge.sim.counters.arm_received == 501 and h.bridge.sim.counters.base_received == 51
     js = m[T.JOINT_STATES]
     assert list(js[0].name) == list(T.ARM_JOINT_NAMES)
@@ -200,6 +211,42 @@ def test_missing_controller_is_a_deadline_miss_and_the_last_command_is_held(harn
     assert h.spin_until(lambda: h.bridge._finished, 30.0)
     assert h.bridge.misses['arm_effort'] == 21
     assert h.bridge.sim.arm_holding
+
+
+def test_ee_target_is_a_lockstep_input_at_its_period(harness):
+    """lockstep_inputs ee_target: the bridge waits for a target on every 5th step (no misses when
+    the coordinator replies, one miss per due step when it does not)."""
+    h = harness({'lockstep_inputs': ['arm_effort', 'ee_target'], 'ee_target_period_steps': 5,
+                 'max_sim_time_s': 0.05, 'lockstep_timeout_s': 5.0, 'base_fixed': True,
+                 'autostart': False}, echo_base=False, ee_target_every=5)
+    h.spin_until(lambda: h.bridge.count_subscribers(T.JOINT_STATES) >= 2
+                 and h.bridge.count_publishers(T.EE_TARGET) >= 1, 10.0)
+    time.sleep(0.3)
+    cli = h.node.create_client(Trigger, '/sim_bridge/start')
+    assert cli.wait_for_service(timeout_sec=5.0)
+    cli.call_async(Trigger.Request())
+    assert h.spin_until(lambda: h.bridge._finished, 60.0)
+    assert h.ee_stamps == list(range(0, 51, 5))
+    assert h.bridge.misses == {'arm_effort': 0, 'cmd_vel': 0, 'ee_target': 0}
+    assert h.bridge._ee_count == 11
+
+
+def test_missing_ee_target_is_a_deadline_miss_per_due_step(harness):
+    h = harness({'lockstep_inputs': ['arm_effort', 'ee_target'], 'ee_target_period_steps': 5,
+                 'max_sim_time_s': 0.02, 'lockstep_timeout_s': 0.005, 'base_fixed': True},
+                echo_arm=False, echo_base=False)
+    assert h.spin_until(lambda: h.bridge._finished, 30.0)
+    assert h.bridge.misses['ee_target'] == 5          # steps 0, 5, 10, 15, 20
+
+
+def test_ee_target_period_must_be_a_multiple_of_the_joint_state_period():
+    from mm_common.errors import InvalidParameter
+    from mm_sim_bridge.params import SimBridgeParams
+    SimBridgeParams(lockstep_inputs=('ee_target',), ee_target_period_steps=4,
+                    joint_states_rate_hz=500.0)
+    with pytest.raises(InvalidParameter):
+        SimBridgeParams(lockstep_inputs=('ee_target',), ee_target_period_steps=5,
+                        joint_states_rate_hz=500.0)
 
 
 def test_invalid_parameters_refuse_to_start():

@@ -7,7 +7,10 @@ by :class:`mm_arm_ctrl.controller.ArmController` from the latest EE target.
 Inputs: /joint_states (sensor_msgs/JointState, joint1..joint6), /ee_target
 (geometry_msgs/PoseStamped, frame ``arm_base``), /ee_target/twist (TwistStamped) and
 /ee_target/accel (AccelStamped) feed-forward, both in ``arm_base``; the target is extrapolated to
-the joint state's stamp with its feed-forward. Outputs: the torque command, /arm_controller/state
+the joint state's stamp with its feed-forward. In lockstep (``lockstep_target_period_s`` > 0) a
+tick uses the newest complete target stamped strictly before its joint state and waits for it
+(the joint state is kept and processed when the target arrives), so the result does not depend
+on arrival order; in realtime the latest target is used as it came. Outputs: the torque command, /arm_controller/state
 (named vector, channels :data:`mm_arm_ctrl.controller.STATE_CHANNELS`) and /diagnostics.
 No target yet, a stale target (older than ``target_timeout_s`` of sim time), a target in another
 frame or with NaNs: hold the position with gravity compensation and say so in the status.
@@ -48,6 +51,13 @@ class NodeStatus(Status):
     BAD_JOINT_STATE = ('ERROR', '/joint_states malformed or not finite: holding last gravity torque')
     JOINT_STATES_STALE = ('ERROR', '/joint_states older than joint_state_timeout_s (wall)')
     SATURATED = ('WARN', 'torque command clamped to the joint limits')
+
+
+_LOCKSTEP_KEEP = 32      # targets kept by stamp in lockstep (0.16 s at 200 Hz)
+
+
+def _stamp_ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 _STATUS_MAP = {
@@ -92,6 +102,16 @@ class ArmControllerNode(Node):
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, qos)
         self.create_timer(0.2, self._watchdog)
+        # Lockstep targets (lockstep_target_period_s > 0): by stamp [ns], the tick waiting for one.
+        self._lockstep_ns = int(round(self._params.value.lockstep_target_period_s * 1e9))
+        self._ls_poses: dict = {}
+        self._ls_twists: dict = {}
+        self._ls_accels: dict = {}
+        self._pending_js: JointState | None = None
+        self._pending_wall = 0.0
+        self._target_waits_expired = 0
+        if self._lockstep_ns:
+            self.create_timer(0.02, self._check_pending)
         p = self._params.value
         self.get_logger().info(f'arm_controller: variant {p.variant}, tool offset '
                                f'{p.tool_offset_m} m, frame {topics.ARM_BASE_FRAME}')
@@ -100,18 +120,107 @@ class ArmControllerNode(Node):
         self._core.set_params(params)
         self.get_logger().info(f'parameters updated (variant {params.variant})')
 
+    # ------------------------------------------------------------------ targets
     def _on_pose(self, msg: PoseStamped) -> None:
         self._pose = msg
+        if self._lockstep_ns:
+            self._ls_poses[_stamp_ns(msg.header.stamp)] = msg
+            self._trim(self._ls_poses)
+            self._try_pending()
 
     def _on_twist(self, msg: TwistStamped) -> None:
         self._twists.append(msg)
+        if self._lockstep_ns:
+            self._ls_twists[_stamp_ns(msg.header.stamp)] = msg
+            self._trim(self._ls_twists)
+            self._try_pending()
 
     def _on_accel(self, msg: AccelStamped) -> None:
         self._accels.append(msg)
+        if self._lockstep_ns:
+            self._ls_accels[_stamp_ns(msg.header.stamp)] = msg
+            self._trim(self._ls_accels)
+            self._try_pending()
 
+    @staticmethod
+    def _trim(d: dict) -> None:
+        while len(d) > _LOCKSTEP_KEEP:
+            del d[next(iter(d))]                  # oldest inserted first
+
+    def _target_for(self, key, pose, twists, accels):
+        """TaskTarget of these messages, rebuilt only when ``key`` changes."""
+        if key != self._target_key:
+            target = target_from_messages(pose, twists, accels)
+            if pose.header.frame_id not in ('', topics.ARM_BASE_FRAME):
+                target.p = np.full(3, np.nan)    # wrong frame: treated as an invalid target
+            self._target, self._target_key = target, key
+        return self._target
+
+    def _lockstep_target(self, t_ns: int, expired: bool):
+        """(ready, target) for the joint state stamped t_ns in lockstep.
+
+        The target is the newest complete one (pose, twist and accel of one stamp) stamped
+        strictly before t_ns and not older than the last multiple of the period before t_ns:
+        which messages happened to arrive first does not change it. Not arrived: (False, None)
+        unless ``expired``, then the newest pose before t_ns as it is (counted)."""
+        period = self._lockstep_ns
+        required = ((t_ns - 1) // period) * period
+        if required < 0:                          # before the first target is due
+            return True, None
+        best = None
+        for s in self._ls_poses:
+            if required <= s < t_ns and s in self._ls_twists and s in self._ls_accels and \
+                    (best is None or s > best):
+                best = s
+        if best is not None:
+            m = self._ls_poses[best]
+            return True, self._target_for(('ls', best), m, (self._ls_twists[best],),
+                                          (self._ls_accels[best],))
+        if not expired:
+            return False, None
+        self._target_waits_expired += 1
+        older = [s for s in self._ls_poses if s < t_ns]
+        if not older:
+            return True, None
+        s = max(older)
+        m = self._ls_poses[s]
+        tw = (self._ls_twists[s],) if s in self._ls_twists else ()
+        ac = (self._ls_accels[s],) if s in self._ls_accels else ()
+        return True, self._target_for(('ls', s), m, tw, ac)
+
+    def _try_pending(self, expired: bool = False) -> None:
+        msg = self._pending_js
+        if msg is None:
+            return
+        ready, target = self._lockstep_target(_stamp_ns(msg.header.stamp), expired)
+        if ready:
+            self._pending_js = None
+            self._process(msg, target)
+
+    def _check_pending(self) -> None:
+        """Timer: a tick waiting longer than lockstep_target_wait_s (wall) goes on without."""
+        if self._pending_js is not None and \
+                time.monotonic() - self._pending_wall > self._params.value.lockstep_target_wait_s:
+            self._try_pending(expired=True)
+
+    # ------------------------------------------------------------------ joint states
     def _on_joint_states(self, msg: JointState) -> None:
-        self._timer.start()
         self._last_js_wall = time.monotonic()
+        if self._lockstep_ns:
+            if self._pending_js is not None:      # its target never came: go on without it
+                self._try_pending(expired=True)
+            self._pending_js, self._pending_wall = msg, self._last_js_wall
+            self._try_pending()
+            return
+        target = None
+        if self._pose is not None:               # realtime: the latest target as it came
+            key = (id(self._pose), id(self._twists[-1]) if self._twists else 0,
+                   id(self._accels[-1]) if self._accels else 0)
+            target = self._target_for(key, self._pose, self._twists, self._accels)
+        self._process(msg, target)
+
+    def _process(self, msg: JointState, target) -> None:
+        self._timer.start()
         p = self._params.value
         t = stamp_to_s(msg.header.stamp)
         names = tuple(msg.name)
@@ -125,19 +234,7 @@ class ArmControllerNode(Node):
             pos, vel = msg.position, msg.velocity
             q = np.array([pos[i] for i in idx])
             dq = np.array([vel[i] for i in idx])
-        target = None
-        fresh = True
-        if self._pose is not None:
-            key = (id(self._pose), id(self._twists[-1]) if self._twists else 0,
-                   id(self._accels[-1]) if self._accels else 0)
-            if key != self._target_key:          # rebuild only when a new message arrived
-                target = target_from_messages(self._pose, self._twists, self._accels)
-                frame = self._pose.header.frame_id
-                if frame not in ('', topics.ARM_BASE_FRAME):
-                    target.p = np.full(3, np.nan)  # wrong frame: treated as an invalid target
-                self._target, self._target_key = target, key
-            target = self._target
-            fresh = (t - target.stamp_s) <= p.target_timeout_s
+        fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
         tau = self._core.tick(t, q, dq, target, fresh)
         self._cmd.data = tau.tolist()
         self._cmd_pub.publish(self._cmd)
@@ -178,6 +275,7 @@ class ArmControllerNode(Node):
             'tick_max_us': self._timer.max_s * 1e6, 'joint_states_age_s': age,
             'ticks': self._ticks, 'bad_joint_states': self._bad_joint_states,
             'bad_targets': self._bad_targets, 'saturated_ticks': self._saturated,
+            'target_waits_expired': self._target_waits_expired,
         }, force=force)
 
 

@@ -100,6 +100,14 @@ class ArmControllerParams:
                                                1e-4, 10.0)
     target_timeout_s: float = float_field(0.1, 'stale /ee_target after this [s] (sim time)',
                                           1e-4, 100.0)
+    lockstep_target_period_s: float = float_field(
+        0.0, 'lockstep: the coordinator publishes a target at every multiple of this period of '
+        'sim time (the bridge waits for it); each tick uses the newest target stamped strictly '
+        'before its /joint_states, waiting for it if it has not arrived, so runs are '
+        'deterministic. 0: realtime, targets used as they come [s]', 0.0, 1.0, read_only=True)
+    lockstep_target_wait_s: float = float_field(
+        0.2, 'lockstep: wall time a tick waits for its target before going on with the latest '
+        'one it has (counted in /diagnostics as target_waits_expired) [s]', 1e-3, 10.0)
     state_publish_every: int = field(1, 'publish /arm_controller/state every N ticks', range=(1, 1000))
 
     def __post_init__(self):

@@ -1,7 +1,9 @@
 """The ``coordinator`` node; for now the EE path task of the arm scenarios (Fig. 5.2's "task").
 
-Ticks on /joint_states (one target per ``publish_every_n`` joint states, so at up to the arm's
-1 kHz of sim time and in lockstep with the bridge, never on a wall timer): samples the path task at the joint state's
+Ticks on /joint_states (a target on the joint states whose step index
+round(stamp / ``joint_state_period_s``) is a multiple of ``publish_every_n``, so at up to the
+arm's 1 kHz of sim time, never on a wall timer; in lockstep the bridge's ``ee_target`` input
+waits for each of them): samples the path task at the joint state's
 stamp and publishes /ee_target (geometry_msgs/PoseStamped, frame ``arm_base``), /ee_target/twist
 (TwistStamped) and /ee_target/accel (AccelStamped) with that stamp, plus /coordinator/state
 (named vector: progress, done, desired x, y, z). The task starts at the first joint state: with
@@ -106,10 +108,13 @@ class CoordinatorNode(Node):
             self._status = CoordStatus.BAD_JOINT_STATE
             self._diag.publish(self._status, {})
             return
-        self._count += 1
-        if (self._count - 1) % self._params.value.publish_every_n:
-            return
+        p = self._params.value
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        # By stamp, not by count: the same steps in every run (and the steps the lockstep bridge
+        # waits for with its ee_target input), whichever joint states this node happened to see.
+        if round(t / p.joint_state_period_s) % p.publish_every_n:
+            return
+        self._count += 1
         s = self._task.sample(t - self._t0)
         stamp = msg.header.stamp
         pm = self._pose

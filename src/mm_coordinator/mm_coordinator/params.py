@@ -40,9 +40,14 @@ class CoordinatorParams:
                                          'the start (skipped when already there)')
     approach_speed_mps: float = float_field(0.05, 'speed of that approach segment [m/s]', 1e-4,
                                             1.0)
-    publish_every_n: int = field(1, 'publish the target on every n-th /joint_states (1: 1 kHz; '
-                                 'the arm extrapolates by stamp with the feed-forward)',
+    publish_every_n: int = field(1, 'publish the target on the /joint_states whose step index '
+                                 'round(stamp / joint_state_period_s) is a multiple of n (1: every '
+                                 'one, 1 kHz; the arm extrapolates by stamp with the feed-forward; '
+                                 "equal to the bridge's ee_target_period_steps in lockstep)",
                                  range=(1, 100))
+    joint_state_period_s: float = float_field(0.001, 'period of the /joint_states stamps (the '
+                                              "bridge's step) for the step index above [s]",
+                                              1e-5, 1.0, read_only=True)
     tool_offset_m: float = float_field(0.17, 'tool point along flange z for the measured pose '
                                        '[m] (same as the arm controller)', 0.0, 0.5,
                                        read_only=True)

@@ -15,7 +15,7 @@ from mm_common import puma560 as PM
 from mm_common import puma560_params as P
 from mm_common.errors import InvalidParameter
 
-LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel')
+LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel', 'ee_target')
 MODES = ('lockstep', 'realtime')
 EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch')
 OBSTACLE_POOL = 8   # mocap boxes in the scene (model.SceneParams.n_obstacles)
@@ -117,10 +117,13 @@ class SimBridgeParams:
     # --- mode and lockstep -------------------------------------------------------------------
     mode: str = _v('lockstep', 'lockstep | realtime', read_only=True)
     lockstep_inputs: tuple = _v(('none',), "synchronous inputs waited for in lockstep: subset of "
-                                "['arm_effort', 'cmd_vel'], or ['none']", read_only=True)
+                                "['arm_effort', 'cmd_vel', 'ee_target'], or ['none']", read_only=True)
     arm_command_period_steps: int = _v(1, 'arm effort command due every N steps (reply to /joint_states)',
                                        read_only=True)
     base_command_period_steps: int = _v(10, '/cmd_vel due every N steps (reply to /odom)', read_only=True)
+    ee_target_period_steps: int = _v(5, '/ee_target (the coordinator) due every N steps (reply to the '
+                                     '/joint_states of those steps; a multiple of their period)',
+                                     read_only=True)
     lockstep_timeout_s: float = _f(0.5, 'wall time an input may be late before a deadline miss [s]',
                                    1e-4, 60.0)
     autostart: bool = _v(True, 'start stepping at once (false: wait for /sim_bridge/start)',
@@ -210,7 +213,8 @@ class SimBridgeParams:
         if inputs != ('none',) and any(i not in LOCKSTEP_INPUTS for i in inputs):
             raise InvalidParameter(f'lockstep_inputs must be a subset of {list(LOCKSTEP_INPUTS)} '
                                    f"or ['none'], got {list(inputs)}")
-        for name in ('arm_command_period_steps', 'base_command_period_steps', 'scan_beams'):
+        for name in ('arm_command_period_steps', 'base_command_period_steps',
+                     'ee_target_period_steps', 'scan_beams'):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise InvalidParameter(f'{name} must be an integer >= 1, got {v!r}')
@@ -227,6 +231,9 @@ class SimBridgeParams:
         if 'cmd_vel' in inputs and self.period_steps('odom_rate_hz') != self.base_command_period_steps:
             raise InvalidParameter('base_command_period_steps must equal the /odom period in steps '
                                    '(odom_rate_hz must be step rate / base_command_period_steps)')
+        if 'ee_target' in inputs and self.ee_target_period_steps % self.period_steps('joint_states_rate_hz'):
+            raise InvalidParameter('ee_target_period_steps must be a multiple of the /joint_states '
+                                   'period in steps (the target is the reply to a /joint_states)')
         for name, n in (('initial_base_pose', 3), ('initial_arm_q', 6), ('initial_cart_pose', 3),
                         ('ft_bias_force_n', 3), ('ft_bias_torque_nm', 3)):
             v = tuple(getattr(self, name))

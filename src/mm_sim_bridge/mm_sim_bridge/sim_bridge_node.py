@@ -34,7 +34,7 @@ from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher,
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
-from .params import SimBridgeParams
+from .params import LOCKSTEP_INPUTS, SimBridgeParams
 from .simulation import Simulation
 
 WRITER_DEPTH = 1000
@@ -85,11 +85,16 @@ class SimBridgeNode(Node):
         self._cv = threading.Condition()
         self._arm_count = 0
         self._cmd_count = 0
+        self._ee_count = 0
         self._pending_arm = None
         self._pending_cmd = None
-        self.misses = {'arm_effort': 0, 'cmd_vel': 0}
+        self.misses = {'arm_effort': 0, 'cmd_vel': 0, 'ee_target': 0}
         self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.sensor_qos(10))
         self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.sensor_qos(10))
+        if 'ee_target' in self._sync:
+            # Only counted (the bridge does not use the target): the coordinator's reply to the
+            # /joint_states of every ee_target_period_steps-th step, so it is part of the lockstep.
+            self.create_subscription(PoseStamped, T.EE_TARGET, self._on_ee_target, T.sensor_qos(10))
         self._pending_estop = None
         self.create_subscription(Bool, T.ESTOP, self._on_estop, T.latched_qos())
         self._started = threading.Event()
@@ -179,6 +184,11 @@ class SimBridgeNode(Node):
             self._cmd_count += 1
             self._cv.notify_all()
 
+    def _on_ee_target(self, msg: PoseStamped) -> None:
+        with self._cv:
+            self._ee_count += 1
+            self._cv.notify_all()
+
     def _on_estop(self, msg: Bool) -> None:
         with self._cv:
             self._pending_estop = bool(msg.data)
@@ -228,6 +238,8 @@ class SimBridgeNode(Node):
             due.append('arm_effort')
         if 'cmd_vel' in self._sync and k % p.base_command_period_steps == 0:
             due.append('cmd_vel')
+        if 'ee_target' in self._sync and k % p.ee_target_period_steps == 0:
+            due.append('ee_target')
         return due
 
     def _run_lockstep(self) -> None:
@@ -237,7 +249,7 @@ class SimBridgeNode(Node):
             t0 = time.perf_counter()
             due = self._due_inputs(k)
             with self._cv:
-                marks = (self._arm_count, self._cmd_count)
+                marks = (self._arm_count, self._cmd_count, self._ee_count)
             self._publish_due(k)
             t1 = time.perf_counter()
             if due:
@@ -250,19 +262,18 @@ class SimBridgeNode(Node):
             t3 = time.perf_counter()
             self._record_step_time(t3 - t0, (t1 - t0, t2 - t1, t3 - t2))
 
-    def _wait_for(self, due: list[str], marks: tuple[int, int]) -> None:
+    def _wait_for(self, due: list[str], marks: tuple[int, int, int]) -> None:
         timeout = self.params.lockstep_timeout_s
 
-        def ready():
-            return (('arm_effort' not in due or self._arm_count > marks[0])
-                    and ('cmd_vel' not in due or self._cmd_count > marks[1]))
+        def late():
+            counts = (self._arm_count, self._cmd_count, self._ee_count)
+            return [name for name, c, m in zip(LOCKSTEP_INPUTS, counts, marks)
+                    if name in due and c <= m]
         with self._cv:
-            ok = self._cv.wait_for(ready, timeout)
+            ok = self._cv.wait_for(lambda: not late(), timeout)
             if not ok:
-                if 'arm_effort' in due and self._arm_count <= marks[0]:
-                    self.misses['arm_effort'] += 1
-                if 'cmd_vel' in due and self._cmd_count <= marks[1]:
-                    self.misses['cmd_vel'] += 1
+                for name in late():
+                    self.misses[name] += 1
 
     def _run_realtime(self) -> None:
         sim = self.sim
@@ -420,6 +431,7 @@ class SimBridgeNode(Node):
                   'tick_p50_us': p50, 'tick_p99_us': p99, 'tick_max_us': 1e6 * max(st) if st else 0.0,
                   'deadline_misses_arm': self.misses['arm_effort'],
                   'deadline_misses_cmd_vel': self.misses['cmd_vel'],
+                  'deadline_misses_ee_target': self.misses['ee_target'],
                   'deadline_misses_realtime': self.misses.get('realtime', 0),
                   'arm_commands': c.arm_received, 'arm_refused': c.arm_refused,
                   'arm_clamped': c.arm_clamped, 'base_commands': c.base_received,

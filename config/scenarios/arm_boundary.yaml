@@ -31,6 +31,7 @@ parameters:
   sim_bridge:
     lockstep_inputs: [arm_effort, ee_target]   # the coordinator's target is a lockstep input too
     ee_target_period_steps: 5
+    wrist_ft_rate_hz: 100.0         # not used by the arm scenarios: 100 Hz saves a 1 kHz stream
     base_fixed: true
     initial_arm_q: "${initial_arm_q}"
   coordinator:
@@ -44,4 +45,5 @@ parameters:
     publish_every_n: 5              # 200 Hz targets (= the bridge's ee_target_period_steps)
   arm_controller:
     lockstep_target_period_s: 0.005 # each tick uses the newest target stamped before it (deterministic)
+    state_publish_every: 5          # 200 Hz, plus every tick where m7, m8, region or status change
 evaluate: mm_bringup.evaluation.arm:evaluate_arm

@@ -53,6 +53,8 @@ class NodeStatus(Status):
     SATURATED = ('WARN', 'torque command clamped to the joint limits')
 
 
+_I_M7, _I_M8, _I_REGION, _I_STATUS = (STATE_CHANNELS.index(n) for n in ('m7', 'm8', 'region',
+                                                                        'status'))
 _LOCKSTEP_KEEP = 32      # targets kept by stamp in lockstep (0.16 s at 200 Hz)
 
 
@@ -110,6 +112,7 @@ class ArmControllerNode(Node):
         self._pending_js: JointState | None = None
         self._pending_wall = 0.0
         self._target_waits_expired = 0
+        self._last_event = None
         if self._lockstep_ns:
             self.create_timer(0.02, self._check_pending)
         p = self._params.value
@@ -248,9 +251,14 @@ class ArmControllerNode(Node):
         elif core_status is ControllerStatus.SATURATED:
             self._saturated += 1
         self._ticks += 1
-        if self._ticks % p.state_publish_every == 0:
-            self._core.state[-1] = dt * 1e6
-            self._state_pub.publish(self._core.state, stamp=msg.header.stamp)
+        st = self._core.state
+        # Decimated, but every tick where a switching variable, the region or the status
+        # changes is published, so switch times and the gammas at each switch stay exact.
+        ev = (st[_I_M7], st[_I_M8], st[_I_REGION], st[_I_STATUS])
+        if self._ticks % p.state_publish_every == 0 or ev != self._last_event:
+            self._last_event = ev
+            st[-1] = dt * 1e6
+            self._state_pub.publish(st, stamp=msg.header.stamp)
         if self._diag.due():
             self._publish_diagnostics()
 

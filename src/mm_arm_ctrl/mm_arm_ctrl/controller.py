@@ -75,7 +75,9 @@ def extrapolate_target(tg: TaskTarget, t: float) -> tuple[np.ndarray, np.ndarray
     """
     dt = t - tg.stamp_s
     p = tg.p + tg.v[:3] * dt + 0.5 * tg.a[:3] * dt * dt
-    R = pin.exp3(tg.v[3:] * dt + 0.5 * tg.a[3:] * dt * dt) @ tg.R
+    w = tg.v[3:] * dt + 0.5 * tg.a[3:] * dt * dt
+    # exp3(0) = I: skip the exponential for a fixed orientation (most targets)
+    R = pin.exp3(w) @ tg.R if (w[0] != 0.0 or w[1] != 0.0 or w[2] != 0.0) else tg.R
     v = tg.v + tg.a * dt
     return p, R, v, tg.a
 
@@ -125,7 +127,7 @@ class ArmController:
         self._servo_q = None
         self._servo_dq = np.zeros(6)
         self._hold_q = None
-        self._last_gravity = np.zeros(6)
+        self._last_q = None        # last valid q: its gravity torque is the answer to a bad state
         self.state = np.zeros(len(STATE_CHANNELS))
         self.status = ControllerStatus.WAITING
         self.switch_count = 0
@@ -159,10 +161,11 @@ class ArmController:
         if q.shape != (6,) or dq.shape != (6,) or not math.isfinite(q.sum() + dq.sum()):
             self.status = ControllerStatus.INVALID_STATE
             self.state[STATE_CHANNELS.index('status')] = _CODE_BY_NAME[self.status.name]
-            tau, _ = clamp_torque(self._last_gravity, self.limits)
+            g = self.kin.gravity(self._last_q) if self._last_q is not None else np.zeros(6)
+            tau, _ = clamp_torque(g, self.limits)
             return tau
         k = self.kin.compute(q, dq, self._tick)
-        self._last_gravity = self.kin.gravity(q)
+        self._last_q = q.copy()   # gravity computed only when needed (saves a pass per tick)
         gam = singular_conditions(q)
         if target is None or not target_fresh or not target.finite():
             self.status = (ControllerStatus.WAITING if target is None else

@@ -289,12 +289,15 @@ def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
 
 def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
     """A lockstep run (bridge + platform controller) repeated with --from its recording gives
-    the same base trajectory, sample for sample."""
+    the same base trajectory, sample for sample (the recorded parameters, seed included, are
+    all it takes)."""
     import numpy as np
     from mcap_ros2.reader import read_ros2_messages
     first, again = tmp_path / 'first', tmp_path / 'again'
+    # a generous lockstep timeout: on a loaded machine a late reply is a deadline miss, the
+    # bridge holds the last command, and the run depends on wall-clock timing
     r = run_scenario(['run', 'base_sine', '--out', str(first), '--duration', '2',
-                      '--no-progress'])
+                      '--no-progress', '--set', 'sim_bridge.lockstep_timeout_s=20'])
     assert (first / 'run.mcap').is_file(), r.stdout + r.stderr
     r = run_scenario(['run', '--from', str(first), '--out', str(again), '--no-progress'])
     assert (again / 'run.mcap').is_file(), r.stdout + r.stderr
@@ -305,6 +308,8 @@ def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
                          for m in read_ros2_messages(str(d / 'run.mcap'), topics=['/odom'])])
     a, b = odom(first), odom(again)
     assert len(a) == len(b) == 201
+    for d in (first, again):
+        assert json.loads((d / 'metrics.json').read_text())['deadline_misses'] == 0
     assert np.array_equal(a, b)
     _assert_all_gone(again)
 
@@ -319,4 +324,20 @@ def test_node_refusing_to_start_is_reported(tmp_path, shm_guard):
     assert 'exited with status 2 during startup' in r.stderr and "got 'warp'" in r.stderr
     m = json.loads((out / 'metrics.json').read_text())
     assert m['checks'] == {} and not m['ok']
+    _assert_all_gone(out)
+
+
+def test_domain_in_use_is_refused(tmp_path, fake_config, ros_processes):
+    """A second fake_bridge already on the run's domain: the run stops, naming the problem,
+    instead of recording another graph's messages."""
+    from bringup_helpers import FAKE_NODE
+    import sys
+    other = ros_processes.start('other_fake', [sys.executable, str(FAKE_NODE), '--ros-args',
+                                               '-p', 'autostart:=false'])
+    time.sleep(2.0)
+    assert other.poll() is None, other.log_tail()
+    out = tmp_path / 'busy'
+    r = run_scenario(['run', 'fake', '--out', str(out), '--no-progress', '--duration', '20'],
+                     fake_config)
+    assert r.returncode == 1 and 'is in use by another graph' in r.stderr, r.stderr
     _assert_all_gone(out)

@@ -106,6 +106,18 @@ def test_scenario_parameter_typo_is_refused(cfg):
         resolve(sc, cfg=cfg)
 
 
+def test_ints_become_floats_where_the_node_expects_floats(cfg):
+    """--set sim_bridge.lockstep_timeout_s=20 gives 20.0 (ROS refuses INTEGER for DOUBLE);
+    integer parameters stay integers."""
+    r = resolve(load_scenario('demo', cfg), sets=parse_set([
+        'sim_bridge.lockstep_timeout_s=20', 'sim_bridge.arm_command_period_steps=2',
+        'sim_bridge.initial_arm_q=[0, 1, 0, 0, 1, 0]']), cfg=cfg)
+    sb = r.params['sim_bridge']
+    assert sb['lockstep_timeout_s'] == 20.0 and isinstance(sb['lockstep_timeout_s'], float)
+    assert sb['arm_command_period_steps'] == 2 and isinstance(sb['arm_command_period_steps'], int)
+    assert all(isinstance(x, float) for x in sb['initial_arm_q'])
+
+
 def test_unknown_variant(cfg):
     """An unknown variant fails with the list of variants."""
     with pytest.raises(ScenarioError, match='non_time, time_based'):

@@ -118,17 +118,28 @@ def executable_path(spec: NodeSpec) -> list[str]:
 def declared_parameters(spec: NodeSpec) -> set[str]:
     """Parameter names the node declares, from the frozen dataclass(es) in ``<package>.params``
     (the one source of truth, STYLE.md §5); empty when the package has none (placeholders)."""
+    return set(declared_defaults(spec))
+
+
+def declared_defaults(spec: NodeSpec) -> dict:
+    """``{name: default}`` of the fields of the dataclasses in ``<package>.params``."""
     import dataclasses
     import importlib
     if not spec.package:
-        return set()
+        return {}
     try:
         mod = importlib.import_module(f'{spec.package}.params')
     except Exception:  # noqa: BLE001 - no params module (yet): nothing known
-        return set()
-    names: set[str] = set()
+        return {}
+    out: dict = {}
     for obj in vars(mod).values():
         if (isinstance(obj, type) and dataclasses.is_dataclass(obj)
                 and obj.__module__ == mod.__name__):
-            names |= {f.name for f in dataclasses.fields(obj)}
-    return names
+            for f in dataclasses.fields(obj):
+                if f.default is not dataclasses.MISSING:
+                    out[f.name] = f.default
+                elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+                    out[f.name] = f.default_factory()  # type: ignore[misc]
+                else:
+                    out[f.name] = None
+    return out

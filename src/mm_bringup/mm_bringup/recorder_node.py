@@ -9,8 +9,9 @@ and writes, so recording never blocks a control loop. The log time of each messa
 
 Parameters: ``output`` (the .mcap path), ``run_info`` (a JSON file whose mapping of strings is
 stored as the MCAP metadata record ``mm_run``), ``exclude_regex`` (topics not recorded),
-``depth``, ``discovery_period_s``. The file is finished and ``metadata.yaml`` written on SIGINT
-or SIGTERM.
+``depth``, ``discovery_period_s``. On SIGINT or SIGTERM it keeps taking the messages its
+readers still hold until none arrived for 0.3 s (at most 10 s), then finishes the file and
+writes ``metadata.yaml``.
 """
 from __future__ import annotations
 
@@ -93,6 +94,7 @@ class RecorderNode(Node):
         self._subs = {}
         self._failed: set[str] = set()
         self._clock_ns = 0
+        self.received = 0
         self._discover()
         self._timer = self.create_timer(self.params.discovery_period_s, self._discover)
         self.get_logger().info(f'recording to {self.params.output}')
@@ -135,13 +137,16 @@ class RecorderNode(Node):
                 t = clock_ns_from_cdr(data)
                 if t is not None:
                     self._clock_ns = t
+                self.received += 1
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())
         elif has_header(cls):
             def cb(data, _rec=rec, _topic=topic):
+                self.received += 1
                 t = stamp_ns_from_cdr(data)
                 _rec.write(_topic, data, t if t else self._clock_ns, time.time_ns())
         else:
             def cb(data, _rec=rec, _topic=topic):
+                self.received += 1
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())
         events = SubscriptionEventCallbacks(
             message_lost=lambda info, _t=topic: self._on_lost(_t, info))
@@ -176,31 +181,61 @@ class RecorderNode(Node):
               f'{sum(stats.lost.values())})', flush=True)
 
 
+def drain(executor, node: 'RecorderNode', quiet_s: float = 0.3, max_s: float = 10.0) -> int:
+    """Keep taking messages until none arrived for ``quiet_s`` (at most ``max_s``): samples
+    still queued in the readers when the stop signal came are recorded too. Returns how many."""
+    n0 = last = node.received
+    t_quiet = time.monotonic()
+    t_end = t_quiet + max_s
+    while time.monotonic() < t_end:
+        executor.spin_once(timeout_sec=0.05)
+        if node.received != last:
+            last, t_quiet = node.received, time.monotonic()
+        elif time.monotonic() - t_quiet >= quiet_s:
+            break
+    return node.received - n0
+
+
 def main(args=None):
-    """Console script: record until SIGINT/SIGTERM, then finish the file; exit 0."""
+    """Console script: record until SIGINT/SIGTERM, drain what is still queued, finish the
+    file; exit 0."""
+    import signal
+    import threading
+
     from mm_common.ros_env import apply_ros_env_defaults
     apply_ros_env_defaults()
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
 
     from mm_common.errors import MMError
-    from mm_common.ros.node_main import spin_until_shutdown
 
-    rclpy.init(args=args)
+    # Our own handlers: rclpy's would shut the context down at once and discard what the
+    # readers still hold.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     node = None
+    executor = None
     status = 0
     try:
         node = RecorderNode()
         executor = EventsExecutor()
         executor.add_node(node)
-        spin_until_shutdown(executor)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        n = drain(executor, node)
+        print(f'[recorder] stop requested; {n} queued messages taken after it', flush=True)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except MMError as exc:
         print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
         status = 2
     finally:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)     # finish the file even on a second Ctrl-C
         if node is not None:
             try:
                 node.close()

@@ -37,6 +37,7 @@ from .scenario import ResolvedRun, TimedEvent, params_file_text, run_record
 STARTUP_TIMEOUT_S = 60.0
 FIRST_CLOCK_TIMEOUT_S = 30.0
 SETTLE_S = 0.3
+START_SETTLE_S = 1.0
 
 
 @dataclass
@@ -262,6 +263,12 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         result.startup_s = time.monotonic() - t_wall0
         player = _EventPlayer(node, run.events)  # noqa: F841 - released in finally
         if clock_source is not None:
+            # The graph shows every endpoint, but the bridge's writers may not have matched
+            # every reader yet; a lockstep input whose trigger message went to an unmatched
+            # reader costs a deadline miss at step 0 (seen under load). Give matching time.
+            t_settle = time.monotonic() + START_SETTLE_S
+            while time.monotonic() < t_settle:
+                executor.spin_once(timeout_sec=0.05)
             watcher.start_sim(executor, startup_timeout_s)
         t0 = time.monotonic()
         bar = _Progress(run.duration_s) if progress else None
@@ -298,6 +305,7 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
                                 f'{run.duration_s:g} sim s (wall_timeout_s={run.wall_timeout_s:g})')
             if wall - last_observe > 0.5:
                 janitor.observe(group.pids() + [os.getpid()])
+                watcher.check_domain(list(run.nodes))
                 last_observe = wall
         result.wall_time_s = time.monotonic() - t0
         result.sim_time_s = watcher.sim_s
@@ -419,9 +427,20 @@ class _Watcher:
             raise RunFailed(f'node process {p.name} (pid {p.pid}) exited with status '
                             f'{p.returncode} during startup; last log lines:\n{p.log_tail()}')
 
+    def check_domain(self, names: list[str]) -> list[str]:
+        """The node names in the graph; RunFailed when one of ours is there twice (another
+        graph on the same ROS_DOMAIN_ID would mix its messages into this run)."""
+        listed = [n for n, ns in self.node.get_node_names_and_namespaces()]
+        twice = sorted({n for n in names + ['recorder', 'mm_scenario'] if listed.count(n) > 1})
+        if twice:
+            raise RunFailed(f'ROS_DOMAIN_ID {os.environ.get("ROS_DOMAIN_ID")} is in use by '
+                            f'another graph (a second {", ".join(twice)} is running there); '
+                            'set another ROS_DOMAIN_ID')
+        return listed
+
     def _missing(self, names: list[str]) -> list[str]:
         node = self.node
-        present = {n for n, ns in node.get_node_names_and_namespaces()}
+        present = set(self.check_domain(names))
         missing = [n for n in names + ['recorder'] if n not in present]
         if missing:
             return [f'node {n}' for n in missing]

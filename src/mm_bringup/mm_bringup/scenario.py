@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from .errors import ScenarioError
-from .graph import declared_parameters, node_specs
+from .graph import declared_defaults, declared_parameters, node_specs
 
 #: Keys a scenario file may have.
 SCENARIO_KEYS = {
@@ -342,7 +342,9 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                     'max_sim_time_s' in declared_parameters(spec)):
                 # the bridge stops stepping exactly at the duration, the runner then tears down
                 params[n]['max_sim_time_s'] = float(run_values['duration_s'])
-        params[n] = {k: ros_param_value(v, f'{n}.{k}') for k, v in params[n].items()}
+        typed = {**declared_defaults(spec), **(defaults[n] or {})}
+        params[n] = {k: ros_param_value(coerce_like(v, typed.get(k)), f'{n}.{k}')
+                     for k, v in params[n].items()}
     events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
                    for i, e in enumerate(sc.get('events') or []))
     duration = float(run_values['duration_s'])
@@ -352,6 +354,18 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                        nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
                        smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
                        definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
+
+
+def coerce_like(value: Any, default: Any) -> Any:
+    """``value`` with ints turned into floats where the node's default is a float (or a list
+    of floats): ROS refuses an INTEGER for a DOUBLE parameter (``--set x.gain=20``)."""
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(default, (list, tuple)) and default and isinstance(default[0], float) and \
+            isinstance(value, (list, tuple)):
+        return [float(x) if isinstance(x, int) and not isinstance(x, bool) else x
+                for x in value]
+    return value
 
 
 def ros_param_value(v: Any, where: str) -> Any:

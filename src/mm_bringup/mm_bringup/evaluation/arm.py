@@ -164,6 +164,17 @@ def evaluate_arm(run: RunData) -> Evaluation:
     ev.metrics['final_pos_err_m'] = float(err[-1])
     ev.metrics['final_rot_err_rad'] = float(rerr[-1])
     ev.metrics['rms_pos_err_m'] = float(np.sqrt(np.mean(err[valid] ** 2)))
+    # While holding the end point (from the coordinator's first done = 1 to the end of the run):
+    # the boundary path ends at the singularity and stays there (Fig. 4.6/4.7 compare this part).
+    # Reported (and side by side with dls), not a check.
+    tcs, cch = run.named(COORD_STATE)
+    if tcs.size and 'done' in cch and (cch['done'] > 0.5).any():
+        t_done = float(tcs[np.argmax(cch['done'] > 0.5)])
+        hold = valid & (te >= t_done)
+        if hold.any():
+            ev.metrics['holding_end_window_s'] = [t_done, float(te[-1])]
+            ev.metrics['max_pos_err_holding_end_m'] = float(np.max(err[hold]))
+            ev.metrics['max_rot_err_holding_end_rad'] = float(np.max(rerr[hold]))
 
     # --- torques
     tc, tau = run.float_arrays(CMD)
@@ -245,7 +256,8 @@ def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
     m = json.loads(other.read_text()).get('metrics', {})
     h = ev.metrics
     side = {}
-    for k in ('max_pos_err_passage_m', 'max_rot_err_passage_rad', 'final_pos_err_m',
+    for k in ('max_pos_err_passage_m', 'max_rot_err_passage_rad', 'max_pos_err_holding_end_m',
+              'max_rot_err_holding_end_rad', 'final_pos_err_m',
               'peak_torque_passage_nm', 'peak_nongravity_torque_passage_nm',
               'rms_nongravity_torque_passage_nm'):
         if k in m:

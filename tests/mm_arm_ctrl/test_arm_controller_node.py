@@ -218,3 +218,28 @@ def test_lockstep_target_selection_does_not_depend_on_arrival_order(ctx):
         assert all(np.all(np.isfinite(c)) and len(c) == 6 for c in sent)
     finally:
         node.destroy_node()
+
+
+def test_lockstep_target_wait_expires_on_wall_time_with_sim_time_stopped(ctx):
+    """use_sim_time with no /clock (the lockstep bridge waiting for this node): a tick whose
+    target never comes is still answered after lockstep_target_wait_s of wall time."""
+    from mm_arm_ctrl.arm_controller_node import ArmControllerNode
+    from rclpy.executors import SingleThreadedExecutor as Ex
+    node = ArmControllerNode(context=ctx, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('lockstep_target_period_s', value=0.005),
+        Parameter('lockstep_target_wait_s', value=0.05)])
+    sent = []
+    node._cmd_pub.publish = lambda m: sent.append(list(m.data))
+    ex = Ex(context=ctx)
+    ex.add_node(node)
+    try:
+        node._on_joint_states(_js(0.001, Q0))       # needs the target stamped 0: never sent
+        assert sent == []
+        t0 = time.monotonic()
+        while not sent and time.monotonic() - t0 < 3.0:
+            ex.spin_once(timeout_sec=0.01)
+        assert len(sent) == 1 and node._target_waits_expired == 1
+        assert np.all(np.isfinite(sent[0]))
+    finally:
+        ex.remove_node(node)
+        node.destroy_node()

@@ -24,6 +24,7 @@ from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -103,7 +104,10 @@ class ArmControllerNode(Node):
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, qos)
-        self.create_timer(0.2, self._watchdog)
+        # Wall-clock (steady) timers: on sim time they would never fire while the lockstep
+        # bridge waits for this node, which is exactly when they are needed.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.2, self._watchdog, clock=steady)
         # Lockstep targets (lockstep_target_period_s > 0): by stamp [ns], the tick waiting for one.
         self._lockstep_ns = int(round(self._params.value.lockstep_target_period_s * 1e9))
         self._ls_poses: dict = {}
@@ -114,7 +118,7 @@ class ArmControllerNode(Node):
         self._target_waits_expired = 0
         self._last_event = None
         if self._lockstep_ns:
-            self.create_timer(0.02, self._check_pending)
+            self.create_timer(0.02, self._check_pending, clock=steady)
         p = self._params.value
         self.get_logger().info(f'arm_controller: variant {p.variant}, tool offset '
                                f'{p.tool_offset_m} m, frame {topics.ARM_BASE_FRAME}')

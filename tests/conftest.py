@@ -1,10 +1,11 @@
 """Test-wide environment: DDS on localhost only, a ROS_DOMAIN_ID of this test run's own.
 
 Set before anything imports rclpy. ``MM_TEST_DOMAIN_ID`` pins the domain (e.g. for debugging with
-another terminal); otherwise a domain in [120, 219] is derived from the pid, so parallel test runs
-on one machine do not talk to each other.
+another terminal); otherwise a random domain in [1, 101] (the range whose ports stay below Linux's ephemeral
+range), so parallel test runs on one machine do not talk to each other.
 """
 import os
+import random
 import sys
 
 from pathlib import Path
@@ -18,6 +19,7 @@ sys.path.insert(0, str(ROOT / 'src' / 'mm_common'))
 from mm_common.ros_env import apply_ros_env_defaults  # noqa: E402
 
 apply_ros_env_defaults()
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('MM_TEST_DOMAIN_ID') or str(120 + os.getpid() % 100)
+os.environ['ROS_DOMAIN_ID'] = (os.environ.get('MM_TEST_DOMAIN_ID')
+                               or str(random.SystemRandom().randint(1, 101)))
 os.environ.setdefault('MM_CONFIG_DIR', str(ROOT / 'config'))
 os.environ.setdefault('MUJOCO_GL', 'egl')

@@ -61,9 +61,9 @@ def test_fill_message():
 
 
 def test_domain_choice():
-    """The user's ROS_DOMAIN_ID wins; else a random one in [100, 199]."""
+    """The user's ROS_DOMAIN_ID wins; else a random one in [1, 101]."""
     assert choose_domain_id({'ROS_DOMAIN_ID': '44'}) == 44
-    assert all(100 <= choose_domain_id({}) <= 199 for _ in range(20))
+    assert all(1 <= choose_domain_id({}) <= 101 for _ in range(20))
     with pytest.raises(RunFailed):
         choose_domain_id({'ROS_DOMAIN_ID': 'x'})
 

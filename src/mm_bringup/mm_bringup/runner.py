@@ -2,7 +2,7 @@
 
 Sequence (docs/mm_bringup.md has the user's view):
 
-1. choose ROS_DOMAIN_ID (the user's if set, else a random one in [100, 199]) and keep DDS on
+1. choose ROS_DOMAIN_ID (the user's if set, else a random one in [1, 101]) and keep DDS on
    localhost unless a discovery range is set; write ``DIR/params/<node>.yaml`` and
    ``DIR/run_info.json`` (the ``mm_run`` record);
 2. start the recorder, then every node (its installed executable with ``--params-file``), or
@@ -66,14 +66,14 @@ class Interrupted(Exception):
 
 
 def choose_domain_id(env: dict) -> int:
-    """The user's ROS_DOMAIN_ID if set, else a random one in [100, 199]."""
+    """The user's ROS_DOMAIN_ID if set, else a random one in [1, 101]."""
     v = env.get('ROS_DOMAIN_ID', '').strip()
     if v:
         try:
             return int(v)
         except ValueError as exc:
             raise RunFailed(f'ROS_DOMAIN_ID={v!r} is not an integer') from exc
-    return random.SystemRandom().randint(100, 199)
+    return random.SystemRandom().randint(1, 101)
 
 
 def message_class(type_name: str):

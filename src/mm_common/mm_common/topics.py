@@ -45,8 +45,12 @@ FT_FRAME = 'ft_sensor'
 LASER_FRAME = 'laser'
 
 
-def sensor_qos(depth: int = 10):
-    """QoS for streams: reliable keep-last (lockstep needs every command; depth bounds memory)."""
+def sensor_qos(depth: int = 100):
+    """QoS for streams: reliable keep-last (lockstep needs every command; depth bounds memory).
+
+    The default depth of 100 gives a subscriber that stalls (the recorder on a loaded machine)
+    100 ms of a 1 kHz stream, 1 s of a 100 Hz one, before a sample is lost; the writer never blocks.
+    """
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                       history=HistoryPolicy.KEEP_LAST)

@@ -136,8 +136,12 @@ class PlatformControllerNode(Node):
 
     def _set_status(self, status: NodeStatus, detail: str = '') -> None:
         if status is not self._status:
-            log = self.get_logger().error if status.value[0] == 'ERROR' else self.get_logger().info
-            log(f'{status.name}: {status.message}{" (" + detail + ")" if detail else ""}')
+            text = f'{status.name}: {status.message}{" (" + detail + ")" if detail else ""}'
+            # rclpy binds a severity to each call site: one call per severity.
+            if status.value[0] == 'ERROR':
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
             self._status = status
         self._publish_diagnostics()
 

@@ -242,8 +242,33 @@ class SimBridgeNode(Node):
             due.append('ee_target')
         return due
 
+    def _wait_for_peers(self) -> None:
+        """Before the first lockstep step: wait until every synchronous input has a publisher and
+        every topic it replies to has a subscriber, so step 0's sensors reach a connected
+        controller (otherwise the first reply is lost to discovery and counted as a miss).
+        Gives up after ``lockstep_timeout_s`` (then the first step may miss, and is counted)."""
+        need = []
+        if 'arm_effort' in self._sync:
+            need += [lambda: self.count_publishers(T.ARM_EFFORT_CMD),
+                     lambda: self._pub_js.get_subscription_count()]
+        if 'cmd_vel' in self._sync:
+            need += [lambda: self.count_publishers(T.CMD_VEL),
+                     lambda: self._pub_odom.get_subscription_count()]
+        if 'ee_target' in self._sync:
+            need += [lambda: self.count_publishers(T.EE_TARGET)]
+        deadline = time.monotonic() + self.params.lockstep_timeout_s
+        while need and not self._stop.is_set() and time.monotonic() < deadline:
+            if all(n() > 0 for n in need):
+                time.sleep(0.05)  # graph first, then let the matching complete
+                return
+            time.sleep(0.01)
+        if need and not all(n() > 0 for n in need):
+            self.get_logger().warning('lockstep start: a synchronous input has no peer yet; '
+                                      'the first step may count a deadline miss')
+
     def _run_lockstep(self) -> None:
         sim = self.sim
+        self._wait_for_peers()
         while not self._stop.is_set():
             k = sim.step_count
             t0 = time.perf_counter()

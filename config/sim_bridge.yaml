@@ -7,7 +7,7 @@ sim_bridge:
     arm_command_period_steps: 1    # arm command = reply to each /joint_states
     base_command_period_steps: 10  # /cmd_vel = reply to each /odom (odom_rate_hz 100)
     ee_target_period_steps: 5  # /ee_target (coordinator) = reply to every 5th /joint_states (when ee_target is a lockstep input)
-    lockstep_timeout_s: 0.5        # wall [s] before a deadline miss (last command held)
+    lockstep_timeout_s: 2.0        # wall [s] before a deadline miss (last command held); long: a loaded machine must not make lockstep runs differ
     autostart: true                # false: wait for /sim_bridge/start (std_srvs/Trigger)
     seed: 0
     joint_states_rate_hz: 1000.0

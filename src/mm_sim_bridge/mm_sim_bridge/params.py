@@ -124,7 +124,7 @@ class SimBridgeParams:
     ee_target_period_steps: int = _v(5, '/ee_target (the coordinator) due every N steps (reply to the '
                                      '/joint_states of those steps; a multiple of their period)',
                                      read_only=True)
-    lockstep_timeout_s: float = _f(0.5, 'wall time an input may be late before a deadline miss [s]',
+    lockstep_timeout_s: float = _f(2.0, 'wall time an input may be late before a deadline miss [s]',
                                    1e-4, 60.0)
     autostart: bool = _v(True, 'start stepping at once (false: wait for /sim_bridge/start)',
                          read_only=True)

@@ -44,7 +44,7 @@ paper: build
 	$(ENV) mm-scenario paper --out runs/paper
 
 bench: build
-	$(ENV) python -m mm_bringup.bench
+	$(ENV) python bench/run.py
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

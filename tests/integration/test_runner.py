@@ -279,6 +279,11 @@ def test_smoke_with_the_bridge(tmp_path, compose, shm_guard):
     assert isinstance(m['deadline_misses'], int)     # the bridge's counter, from the recording
     assert m['recording']['dropped'] == 0 and isinstance(m['recording']['lost'], dict)
     assert (out / 'plots' / 'topic_rates.png').is_file()
+    # every message is logged in sim time (the bridge's own /diagnostics included), so the bag's
+    # duration is the run's sim duration, not decades of wall-clock epoch
+    import yaml
+    info = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['duration']['nanoseconds'] <= 1e9 * (m['sim_time_s'] + 0.1)
     if not compose:      # the bridge's real message types read back identically by both readers
         a, b = _both_readers(out)
         assert {'/scan', '/odom', '/wrist_ft', '/sim_bridge/state'} <= set(a) == set(b)

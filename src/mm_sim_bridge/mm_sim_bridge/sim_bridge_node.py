@@ -30,6 +30,7 @@ from std_srvs.srv import Trigger
 
 from mm_common import topics as T
 from mm_common.frames import quat_xyzw_from_matrix
+from mm_common.ros.conversions import s_to_stamp
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
@@ -345,9 +346,8 @@ class SimBridgeNode(Node):
         per = self._periods
         sim = self.sim
         dt_ns = self._dt_ns
-        c = self._m_clock
-        _set_stamp(c.clock, k, dt_ns)
-        self._pub_clock.publish(c)
+        # /joint_states first: it starts the arm's tick, the lockstep's critical path; /clock
+        # (taken by every use_sim_time node, the recorder and the runner) goes out right after.
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
             m = self._m_js
@@ -356,6 +356,9 @@ class SimBridgeNode(Node):
             m.velocity = array.array('d', dq.tobytes())
             m.effort = array.array('d', tau.tobytes())
             self._pub_js.publish(m)
+        c = self._m_clock
+        _set_stamp(c.clock, k, dt_ns)
+        self._pub_clock.publish(c)
         if k % per['wrist_ft_rate_hz'] == 0:
             w = sim.wrist_ft()
             m = self._m_ft
@@ -470,7 +473,8 @@ class SimBridgeNode(Node):
         values.update({f'base_{k2}': v for k2, v in sim.base_loop_status().items()})
         if self._fault:
             values['fault'] = self._fault
-        self._diag.publish(status, values, force=True)
+        # Stamped with sim time like every other bridge message (its own clock is wall time).
+        self._diag.publish(status, values, force=True, stamp=s_to_stamp(sim.time))
 
     def destroy_node(self):
         self._stop.set()

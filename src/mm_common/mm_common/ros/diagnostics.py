@@ -48,13 +48,16 @@ class DiagnosticsPublisher:
         now = self._node.get_clock().now().nanoseconds
         return self._last_ns < 0 or now - self._last_ns >= self._period_ns or now < self._last_ns
 
-    def publish(self, status: Status, values: Mapping[str, object], force: bool = False) -> None:
+    def publish(self, status: Status, values: Mapping[str, object], force: bool = False,
+                stamp=None) -> None:
+        """Publish now (or when due); ``stamp`` (builtin_interfaces/Time) overrides the node's
+        clock, e.g. the bridge, which is the sim clock's source and runs on wall time itself."""
         if not force and not self.due():
             return
         now = self._node.get_clock().now()
         self._last_ns = now.nanoseconds
         msg = DiagnosticArray()
-        msg.header.stamp = now.to_msg()
+        msg.header.stamp = stamp if stamp is not None else now.to_msg()
         st = DiagnosticStatus(level=status.level, name=self._node.get_fully_qualified_name(),
                               message=status.message, hardware_id=self._hardware_id)
         st.values = [KeyValue(key='status', value=status.name)] + [

@@ -21,9 +21,9 @@ Recording never blocks the caller: :meth:`McapRecorder.write` puts the bytes on 
 from __future__ import annotations
 
 import json
+import queue
 import threading
 import time
-from collections import deque
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -33,8 +33,6 @@ import yaml
 
 ROSBAG2_VERSION = 9
 DEFAULT_QUEUE = 500_000
-#: The writer thread takes what was queued this often [s, wall].
-WRITER_PERIOD_S = 0.02
 
 
 @lru_cache(maxsize=None)
@@ -116,12 +114,7 @@ class McapRecorder:
         self._fh = open(self.path, 'wb')
         self._writer = Writer(self._fh, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile='ros2', library='mm_bringup.mcap_recorder')
-        # A deque polled every WRITER_PERIOD_S instead of a queue.Queue: a Queue wakes the writer
-        # thread (and hands it the GIL) for every message, i.e. several thousand times per
-        # second of a 1 kHz graph, taking CPU from the control loop on a small machine.
-        self._items: deque = deque()
-        self._queue_size = queue_size
-        self._wake = threading.Event()
+        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
         self.stats = RecorderStats()
         self._schemas: dict[str, int] = {}
         self._lock = threading.Lock()
@@ -149,11 +142,12 @@ class McapRecorder:
                           int(log_time_ns if publish_time_ns is None else publish_time_ns)))
 
     def _put(self, item) -> bool:
-        if len(self._items) >= self._queue_size:
+        try:
+            self._queue.put_nowait(item)
+            return True
+        except queue.Full:
             self.stats.dropped += 1
             return False
-        self._items.append(item)               # deque.append is atomic: no lock needed
-        return True
 
     def close(self, metadata: dict[str, dict[str, str]] | None = None,
               write_bag_metadata: bool = True) -> RecorderStats:
@@ -161,8 +155,7 @@ class McapRecorder:
         if self._closed:
             return self.stats
         self._closed = True
-        self._items.append(None)
-        self._wake.set()
+        self._queue.put(None)
         self._thread.join()
         if self._error is not None:
             raise RuntimeError(f'MCAP writer failed: {self._error}') from self._error
@@ -186,7 +179,8 @@ class McapRecorder:
         w = self._writer
         topics = self.stats.topics
         try:
-            for item in self._take():
+            while True:
+                item = self._queue.get()
                 if item is None:
                     return
                 if item[0] == 'msg':
@@ -204,20 +198,8 @@ class McapRecorder:
                     self._register(item[1])
         except BaseException as exc:  # noqa: BLE001 - reported by close()
             self._error = exc
-            for item in self._take():              # keep producers from filling the queue
-                if item is None:
-                    return
-
-    def _take(self):
-        """The queued items in order, waiting up to WRITER_PERIOD_S whenever none is left
-        (``close`` appends the end marker None and wakes the thread at once)."""
-        items = self._items
-        while True:
-            if not items:
-                self._wake.wait(WRITER_PERIOD_S)
-                self._wake.clear()
-            while items:
-                yield items.popleft()
+            while self._queue.get() is not None:   # keep producers from filling the queue
+                pass
 
     def _register(self, ts: TopicStats) -> None:
         w = self._writer

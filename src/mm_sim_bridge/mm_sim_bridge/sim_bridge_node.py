@@ -346,8 +346,9 @@ class SimBridgeNode(Node):
         per = self._periods
         sim = self.sim
         dt_ns = self._dt_ns
-        # /joint_states first: it starts the arm's tick, the lockstep's critical path; /clock
-        # (taken by every use_sim_time node, the recorder and the runner) goes out right after.
+        c = self._m_clock
+        _set_stamp(c.clock, k, dt_ns)
+        self._pub_clock.publish(c)
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
             m = self._m_js
@@ -356,9 +357,6 @@ class SimBridgeNode(Node):
             m.velocity = array.array('d', dq.tobytes())
             m.effort = array.array('d', tau.tobytes())
             self._pub_js.publish(m)
-        c = self._m_clock
-        _set_stamp(c.clock, k, dt_ns)
-        self._pub_clock.publish(c)
         if k % per['wrist_ft_rate_hz'] == 0:
             w = sim.wrist_ft()
             m = self._m_ft

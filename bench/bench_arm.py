@@ -133,11 +133,22 @@ def main(argv=None) -> int:
         line = '  '.join(f'{r}: p50 {s["p50_us"]:.0f} p99 {s["p99_us"]:.0f} max {s["max_us"]:.0f} '
                          f'(n {s["n"]})' for r, s in e.items())
         print(f'  {k:22s} {line}')
+    print('ratios, measured side by side in this run (hybrid / dls; p99 / the 1 ms period):')
+    for path in sorted({k.split('/')[0] for k in out['compute']}):
+        h, d = out['compute'].get(f'{path}/hybrid'), out['compute'].get(f'{path}/dls')
+        if h and d:
+            print(f'  {path:10s} hybrid/dls p50 {h["all"]["p50_us"] / d["all"]["p50_us"]:.2f}  '
+                  f'p99 {h["all"]["p99_us"] / d["all"]["p99_us"]:.2f}   hybrid p99/period '
+                  f'{h["all"]["p99_us"] / 1000.0:.2f}')
     if not a.skip_lockstep:
         for compose in (False, True):
             key = 'lockstep_compose' if compose else 'lockstep_processes'
             out[key] = bench_lockstep(a.sim_seconds, compose)
             print(f'{key}: {out[key]}')
+        rp, rc = (out['lockstep_processes'].get('real_time_factor'),
+                  out['lockstep_compose'].get('real_time_factor'))
+        if rp and rc:
+            print(f'ratio: lockstep RTF separate processes / composed {rp / rc:.2f}')
     if a.json:
         print(json.dumps(out, indent=2))
     return 0

@@ -141,6 +141,8 @@ def main(argv=None) -> int:
               f"(mean {s['step_mean_us']:.1f} us; {s['sim_only_rtf']:.1f}x real time without ROS)")
         print(f"lockstep sim_bridge + command_echo (2 processes): RTF {l['lockstep_rtf']:.2f}, "
               f"deadline misses {l['deadline_misses']} over {l['sim_time_reached_s']:.2f} sim s")
+        print(f"ratios (this run): step p99 / 1 ms period {s['step_p99_us'] / 1000.0:.2f}; "
+              f"lockstep RTF / physics-only RTF {l['lockstep_rtf'] / s['sim_only_rtf']:.3f}")
     return 0
 
 

@@ -7,8 +7,9 @@ Controllers' state for plots: ``/<node>/state`` as named vectors (see
 
 Lockstep protocol (mm_sim_bridge, mode ``lockstep``): at step k the bridge publishes /clock and the
 sensors due at k, then waits until each *synchronous input* due at k has delivered one new
-message: the arm effort command every ``arm_command_period_steps`` (1, reply to /joint_states) and
-/cmd_vel every ``base_command_period_steps`` (10, reply to /odom). Controllers are therefore
+message: the arm effort command every ``arm_command_period_steps`` (1, reply to /joint_states),
+/cmd_vel every ``base_command_period_steps`` (10, reply to /odom) and, when the coordinator is in
+the loop, /ee_target every ``ee_target_period_steps`` (reply to /joint_states). Controllers are therefore
 event-driven: the arm controller computes one command per /joint_states message, the platform
 controller one per /odom message. An input late by more than ``lockstep_timeout_s`` (wall) counts
 as a deadline miss and the last command is held.

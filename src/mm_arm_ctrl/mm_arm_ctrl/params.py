@@ -11,7 +11,7 @@ import dataclasses
 import math
 
 from mm_common.puma560 import DEFAULT_TOOL_OFFSET_M
-from mm_common.ros.params import field, float_field
+from mm_common.param_fields import field, float_field
 
 from .errors import InvalidArmParameter
 

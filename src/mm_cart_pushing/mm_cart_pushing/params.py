@@ -9,10 +9,10 @@ from __future__ import annotations
 import dataclasses
 
 from mm_common.errors import InvalidParameter
+from mm_common.param_fields import float_field
 
 
-def _f(default: float, description: str):
-    return dataclasses.field(default=float(default), metadata={'description': description})
+_f = float_field
 
 
 @dataclasses.dataclass(frozen=True)

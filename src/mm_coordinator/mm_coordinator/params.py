@@ -5,7 +5,7 @@ import dataclasses
 import math
 
 from mm_common.errors import InvalidParameter
-from mm_common.ros.params import field, float_field
+from mm_common.param_fields import field, float_field
 
 TASKS = ('none', 'line', 'waypoints')
 

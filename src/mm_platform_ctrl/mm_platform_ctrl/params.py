@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from mm_common.errors import InvalidParameter
-from mm_common.ros.params import field, float_field
+from mm_common.param_fields import field, float_field
 
 from .curve_tracker import CurveTrackerGains
 from .paths import make_path

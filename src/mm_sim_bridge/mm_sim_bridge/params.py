@@ -14,6 +14,7 @@ import yaml
 from mm_common import puma560 as PM
 from mm_common import puma560_params as P
 from mm_common.errors import InvalidParameter
+from mm_common.param_fields import field, float_field
 
 LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel', 'ee_target')
 MODES = ('lockstep', 'realtime')
@@ -21,17 +22,8 @@ EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch')
 OBSTACLE_POOL = 8   # mocap boxes in the scene (model.SceneParams.n_obstacles)
 
 
-def _f(default: float, description: str, lo: float | None = None, hi: float | None = None,
-       read_only: bool = False):
-    md: dict = {'description': description, 'read_only': read_only}
-    if lo is not None and hi is not None:
-        md['range'] = (lo, hi)
-    return dataclasses.field(default=float(default), metadata=md)
-
-
-def _v(default, description: str, read_only: bool = False):
-    return dataclasses.field(default=default, metadata={'description': description,
-                                                        'read_only': read_only})
+_f = float_field   # short names for the long field table below
+_v = field
 
 
 class InvalidEvent(InvalidParameter):

@@ -22,6 +22,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..errors import InvalidParameter
+from ..param_fields import field, float_field  # noqa: F401  (re-exported)
 
 T = TypeVar('T')
 
@@ -119,18 +120,3 @@ class ParameterSnapshot(Generic[T]):
             self._pending = None
             if self._on_change is not None:
                 self._on_change(self.value)
-
-
-def float_field(default: float, description: str, lo: float | None = None,
-                hi: float | None = None, read_only: bool = False):
-    """A float dataclass field with a ROS descriptor (description with unit, optional range)."""
-    md: dict = {'description': description, 'read_only': read_only}
-    if lo is not None and hi is not None:
-        md['range'] = (lo, hi)
-    return dataclasses.field(default=float(default), metadata=md)
-
-
-def field(default: Any, description: str, read_only: bool = False, **extra):
-    """Any dataclass field with a ROS descriptor; tuples become ROS arrays."""
-    md: dict = {'description': description, 'read_only': read_only, **extra}
-    return dataclasses.field(default=default, metadata=md)

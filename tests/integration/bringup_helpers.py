@@ -1,6 +1,7 @@
 """Helpers for the integration tests (importable: tests/integration/conftest.py puts this
 directory on sys.path)."""
 import os
+import json
 import subprocess
 import sys
 import threading
@@ -84,6 +85,15 @@ def run_scenario(args, cfg=None, timeout=180, **kw) -> subprocess.CompletedProce
     """``mm-scenario ARGS`` as a subprocess (this run's domain, the given config dir)."""
     return subprocess.run(executable('mm-scenario') + list(args), env=scenario_env(cfg),
                           capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def run_scenario_metrics(tmp_path, args, timeout=400):
+    """``mm-scenario run ARGS --out tmp/run --ci --no-progress``: the process and its
+    metrics.json (None when the run wrote none)."""
+    out = tmp_path / 'run'
+    p = run_scenario(['run', *args, '--out', str(out), '--ci', '--no-progress'], timeout=timeout)
+    mpath = out / 'metrics.json'
+    return p, (json.loads(mpath.read_text()) if mpath.exists() else None)
 
 
 def wait_for(predicate, timeout_s: float, what: str, period_s: float = 0.1):

@@ -7,17 +7,13 @@ import json
 
 import pytest
 
-from bringup_helpers import run_scenario
+from bringup_helpers import run_scenario_metrics
 
 pytestmark = pytest.mark.integration
 
 
 def _run(tmp_path, args, timeout=500):
-    out = tmp_path / 'run'
-    p = run_scenario(['run', *args, '--out', str(out), '--ci', '--no-progress'], timeout=timeout)
-    metrics = json.loads((out / 'metrics.json').read_text()) if (out / 'metrics.json').exists() \
-        else None
-    return p, metrics
+    return run_scenario_metrics(tmp_path, args, timeout)
 
 
 @pytest.mark.parametrize('args', [

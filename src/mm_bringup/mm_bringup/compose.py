@@ -66,35 +66,10 @@ def main(args=None) -> None:
         print(f'compose: {exc}', file=sys.stderr)
         sys.exit(1)
 
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
+    from mm_common.ros.node_main import run_nodes
 
-    from mm_common.errors import MMError
-    from mm_common.ros.node_main import spin_until_shutdown
-
-    rclpy.init(args=ros_args or None)
-    nodes = []
-    status = 0
-    try:
-        executor = EventsExecutor()
-        for name, cls, path in classes:
-            node = cls(cli_args=['--ros-args', '--params-file', path])
-            nodes.append(node)
-            executor.add_node(node)
-        print(f'[compose] running {", ".join(n for n, _, _ in classes)} in one process',
-              flush=True)
-        spin_until_shutdown(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except MMError as exc:
-        print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
-        status = 2
-    finally:
-        for node in reversed(nodes):
-            try:
-                node.destroy_node()
-            except Exception:  # noqa: BLE001 - shutting down anyway
-                pass
-        rclpy.try_shutdown()
-    sys.exit(status)
+    factories = [(lambda cls=cls, path=path: cls(cli_args=['--ros-args', '--params-file', path]))
+                 for _, cls, path in classes]
+    sys.exit(run_nodes(factories, ros_args or None,
+                       started_message='[compose] running '
+                       f'{", ".join(n for n, _, _ in classes)} in one process'))

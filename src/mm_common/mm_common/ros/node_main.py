@@ -11,11 +11,12 @@ from ..errors import MMError
 from ..ros_env import apply_ros_env_defaults
 
 
-def run_node(node_factory, args=None) -> int:
-    """Create the node with ``node_factory()`` and spin it until SIGINT/SIGTERM.
+def run_nodes(node_factories, args=None, started_message: str | None = None) -> int:
+    """Create each node with its factory, in order, and spin them all on one EventsExecutor
+    until SIGINT/SIGTERM (the composition process runs several; a node's main() runs one).
 
     Returns:
-        The process exit status: 0 after a clean shutdown, 2 when the node refused to start.
+        The process exit status: 0 after a clean shutdown, 2 when a node refused to start.
     """
     apply_ros_env_defaults()
     import rclpy
@@ -23,12 +24,16 @@ def run_node(node_factory, args=None) -> int:
     from rclpy.experimental import EventsExecutor
 
     rclpy.init(args=args)
-    node = None
+    nodes = []
     status = 0
     try:
-        node = node_factory()
         executor = EventsExecutor()
-        executor.add_node(node)
+        for factory in node_factories:
+            node = factory()
+            nodes.append(node)
+            executor.add_node(node)
+        if started_message:
+            print(started_message, flush=True)
         spin_until_shutdown(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -36,13 +41,19 @@ def run_node(node_factory, args=None) -> int:
         print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
         status = 2
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             try:
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - shutting down anyway
                 pass
         rclpy.try_shutdown()
     return status
+
+
+def run_node(node_factory, args=None) -> int:
+    """Create the node with ``node_factory()`` and spin it until SIGINT/SIGTERM (exit status as
+    :func:`run_nodes`)."""
+    return run_nodes([node_factory], args)
 
 
 def spin_until_shutdown(executor, period_s: float = 0.1) -> None:

@@ -376,3 +376,29 @@ def test_stribeck_limit_falls_from_static_to_rolling():
     assert stribeck_limit(0.0, 2.0, 6.0, 0.02) == pytest.approx(6.0)
     assert stribeck_limit(0.2, 2.0, 6.0, 0.02) == pytest.approx(2.0)
     assert 2.0 < stribeck_limit(0.02, 2.0, 6.0, 0.02) < 6.0
+
+
+def test_ground_truth_pose_is_of_the_published_joint_state():
+    """mj_step computes site poses before integrating: read after a step they lag qpos by one
+    period. ee_pose() must describe the same configuration as joint_state() (FK of its q)."""
+    from mm_common.frames import rot_z
+    from mm_common.puma560 import MOUNT_XYZ_IN_BASE, MOUNT_YAW_IN_BASE, build_model
+    import pinocchio as pin
+    sim = Simulation(SimBridgeParams(base_fixed=True, arm_hold_without_command=False,
+                                     friction_scale=0.0))
+    model = build_model()
+    data = model.createData()
+    fid = model.getFrameId('tool')
+    for _ in range(50):                     # the arm falls: it moves every step
+        sim.set_arm_effort(np.zeros(6))
+        sim.step()
+    q, dq, _ = sim.joint_state()
+    assert np.linalg.norm(dq) > 0.1
+    pin.framesForwardKinematics(model, data, q)
+    x, y, yaw = sim.base_pose()
+    R_wa = rot_z(yaw) @ rot_z(MOUNT_YAW_IN_BASE)
+    p_expected = np.array([x, y, 0.0]) + rot_z(yaw) @ np.array(MOUNT_XYZ_IN_BASE) \
+        + R_wa @ data.oMf[fid].translation
+    p, R = sim.ee_pose()
+    np.testing.assert_allclose(p, p_expected, atol=1e-9)
+    np.testing.assert_allclose(R, R_wa @ data.oMf[fid].rotation, atol=1e-9)

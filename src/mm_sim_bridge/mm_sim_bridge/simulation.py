@@ -196,6 +196,7 @@ class Simulation:
         self._next_event = 0
         self.event_log: list[tuple[float, str]] = []
         mujoco.mj_forward(m, d)
+        self._kinematics_stale = False
         self.arm_hold_q = d.qpos[self._arm_qadr].copy()
         if p.grasp_at_start:
             self.set_grasp(True)
@@ -263,7 +264,20 @@ class Simulation:
                 self._cart_wheel_forces()
             mujoco.mj_step(self.model, self.data)
             self.step_count += 1
+            self._kinematics_stale = True
             self._apply_due_events()
+
+    def _fresh_kinematics(self) -> None:
+        """Bring site/body poses up to the current qpos.
+
+        mj_step computes positions (site_xpos, xpos, ...) before it integrates, so after a step
+        they describe the previous step's configuration, one period behind qpos (the published
+        joint states). Poses read after a step therefore recompute the kinematics first (only
+        when read: ground truth at its rate, the laser site at the scan rate).
+        """
+        if self._kinematics_stale:
+            mujoco.mj_kinematics(self.model, self.data)
+            self._kinematics_stale = False
 
     def set_estop(self, engaged: bool) -> None:
         """Emergency stop, as hardware brakes: the base is commanded to rest and the arm held
@@ -419,6 +433,7 @@ class Simulation:
             applied = True
         if applied:  # sensors read at this step must see the new scene
             mujoco.mj_forward(self.model, self.data)
+            self._kinematics_stale = False
 
     def apply_event(self, ev: dict) -> None:
         """Apply one validated event now (see :func:`mm_sim_bridge.params.parse_events`)."""
@@ -541,10 +556,12 @@ class Simulation:
     def site_pose(self, site: str) -> tuple[np.ndarray, np.ndarray]:
         """World position (3,) and rotation matrix (3, 3) of a site."""
         sid = self.model.site(site).id
+        self._fresh_kinematics()
         return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
 
     def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Tool point position (3,) and orientation (3, 3) in odom (the ground-truth EE)."""
+        self._fresh_kinematics()
         d = self.data
         return (d.site_xpos[self._tool_site].copy(),
                 d.site_xmat[self._tool_site].reshape(3, 3).copy())
@@ -574,6 +591,7 @@ class Simulation:
     def scan_true(self) -> np.ndarray:
         """Exact ranges [m] of every beam (inf where nothing is hit within the cutoff), shape (n,)."""
         m, d = self.model, self.data
+        self._fresh_kinematics()
         pnt = d.site_xpos[self._laser_site]
         R = d.site_xmat[self._laser_site].reshape(3, 3)
         vec = self._beam_local @ R.T

@@ -26,6 +26,7 @@ arm_controller:
     max_joint_acc_rps2: [6.0, 6.0, 6.0, 12.0, 12.0, 12.0]    # replanned joint acceleration limits [rad/s^2]
     replan_residual_gain_per_s: 30.0    # replanning: fraction of the task residual x^d - x(q_r) taken per second (the text takes all of it each step; with acceleration limits that becomes bang-bang) [1/s]
     replan_task_scale: 30.0    # replanning: scale of the task rows (J and dx) in the weighted least squares, so that w1 = w2 = 1 damp only singular values below 1/scale [m/rad] (1: SI units) [1/m]
+    replan_step_about: "rest"    # replanning: the joint-step penalty w2 ||dq - dq0||^2 is taken about 'velocity' (dq0 = the reference's velocity x dt: joints the task cannot determine keep their velocity) or 'rest' (dq0 = 0, the text's minimum-norm step)
     switch_out_blend_rate_per_s: 8.0    # rate of the critically damped blend of the task reference after each switch (starts at the measured pose and twist, keeps velocities continuous) [1/s]
     servo_lower_condition: 17.0    # servo_scaling: start slowing at cond(J) [-]
     servo_hard_stop_condition: 30.0    # servo_scaling: stop at cond(J) [-]

@@ -61,3 +61,32 @@ def test_replanner_starts_from_measured_velocity_and_tracks():
     assert np.linalg.norm(p - p_goal) < 1e-4
     assert np.all(np.isfinite(rp.q))
     assert abs(singular_conditions(rp.q)[2]) < 0.2
+
+
+def test_lsq_step_about_a_prior_step_is_the_minimiser():
+    """dq = (w1 JᵀJ + w2 I)⁻¹(w1 Jᵀdx + w2 dq₀) minimises w1|dx − J dq|² + w2|dq − dq₀|²."""
+    rng = np.random.default_rng(1)
+    J = rng.normal(size=(6, 6))
+    dx, dq0 = rng.normal(size=6), rng.normal(size=6)
+    dq = weighted_least_squares_step(J, dx, 2.0, 0.5, dq0)
+    grad = -2 * 2.0 * J.T @ (dx - J @ dq) + 2 * 0.5 * (dq - dq0)
+    np.testing.assert_allclose(grad, 0.0, atol=1e-10)
+
+
+def test_step_about_velocity_keeps_a_degenerate_joints_velocity():
+    """Along a lost direction the 'rest' step stops the joint, the 'velocity' step keeps it
+    (minimum-acceleration regularisation); in the well-conditioned ones both follow dx."""
+    J = np.diag([1.0, 1, 1, 1, 1, 0.0])
+    dq0 = np.full(6, 0.01)
+    rest = weighted_least_squares_step(J, np.zeros(6), 1.0, 1.0)
+    vel = weighted_least_squares_step(J, np.zeros(6), 1.0, 1.0, dq0)
+    assert rest[5] == 0.0 and vel[5] == pytest.approx(0.01)
+
+
+def test_step_about_is_checked():
+    from mm_arm_ctrl.params import ArmControllerParams, InvalidArmParameter
+    with pytest.raises(ValueError):
+        JointReplanner(ArmKinematics(), 1, 1, np.ones(6), np.ones(6), step_about='bogus')
+    with pytest.raises(InvalidArmParameter):
+        ArmControllerParams(replan_step_about='bogus')
+    assert ArmControllerParams().replan_step_about == 'rest'

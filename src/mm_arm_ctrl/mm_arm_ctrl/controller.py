@@ -119,7 +119,7 @@ class ArmController:
         self.replanner = JointReplanner(self.kin, params.w1, params.w2, params.max_joint_vel_rps,
                                         params.max_joint_acc_rps2,
                                         params.replan_residual_gain_per_s,
-                                        params.replan_task_scale)
+                                        params.replan_task_scale, params.replan_step_about)
         self._gains = self._gain_arrays(params)
         self.m7 = 0.0
         self.m8 = 0.0
@@ -147,6 +147,7 @@ class ArmController:
         self.replanner.a_max = np.asarray(params.max_joint_acc_rps2)
         self.replanner.residual_gain_per_s = params.replan_residual_gain_per_s
         self.replanner.task_scale = params.replan_task_scale
+        self.replanner.step_about = params.replan_step_about
 
     # ------------------------------------------------------------------ tick
     def tick(self, t: float, q, dq, target: TaskTarget | None, target_fresh: bool = True

@@ -2,9 +2,20 @@
 
 Each tick the reference (q_r, q̇_r) takes the weighted least-squares step
 
-    dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx,   dx = x^d(t + dt) ⊖ x(q_r)
+    dq = (w1 JᵀJ + w2 I)⁻¹ (w1 Jᵀ dx + w2 dq₀),   dx = x^d(t + dt) ⊖ x(q_r)
 
-(the minimiser of w1 ||dx − J dq||² + w2 ||dq||²), with J the tool Jacobian at q_r and dx the
+the minimiser of w1 ||dx − J dq||² + w2 ||dq − dq₀||². The text's criterion
+min w1 ||dx − J dq||² + w2 ||q^d − q||² gives dq₀ = 0, dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (the
+default, ``step_about='rest'``). With ``step_about='velocity'`` the joint-step penalty is taken
+about the step the reference would make at its current velocity, dq₀ = q̇_r dt (a
+minimum-acceleration regularisation): the joints the task cannot determine near the singularity
+keep their velocity instead of taking the minimum-norm step. Near the interior singularity (a
+bifurcation of the inverse kinematics) the minimum-norm step sends q1 towards the other branch
+and back (arm_interior: q1 0.007 → 0.041 → 0.002 rad where the exact solution keeps q1 = 0);
+about the velocity the reference stays on its branch (q1 0.0071 → 0.0008). It is not the
+default: the reference then keeps the measured velocity at the switch while asking for a
+different one within a step, and the switch-in torque step grows (arm_interior 42 N m on joint
+2 against 35.5 N m at most; docs/mm_arm_ctrl.md). Here J is the tool Jacobian at q_r and dx the
 path increment ẋ^d dt plus a share K dt of the residual x^d ⊖ x(q_r) (position difference;
 rotation vector log(R^d R(q_r)ᵀ)); the text takes the whole residual each step (K dt = 1),
 which under acceleration limits becomes a bang-bang limit cycle. The task rows are scaled by
@@ -25,11 +36,20 @@ from __future__ import annotations
 import numpy as np
 
 
-def weighted_least_squares_step(J: np.ndarray, dx: np.ndarray, w1: float, w2: float
-                                ) -> np.ndarray:
-    """dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (§4.3.3), J (6, 6), dx (6,) -> dq [rad] (6,)."""
+STEP_ABOUT = ('velocity', 'rest')
+
+
+def weighted_least_squares_step(J: np.ndarray, dx: np.ndarray, w1: float, w2: float,
+                                dq0: np.ndarray | None = None) -> np.ndarray:
+    """Minimiser of w1 ||dx − J dq||² + w2 ||dq − dq₀||²: dq = (w1 JᵀJ + w2 I)⁻¹ (w1 Jᵀ dx + w2 dq₀).
+
+    With dq₀ = 0 (default) this is the text's dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (§4.3.3).
+    J (6, 6), dx (6,), dq₀ (6,) -> dq [rad] (6,)."""
     A = w1 * (J.T @ J) + w2 * np.eye(J.shape[1])
-    return w1 * np.linalg.solve(A, J.T @ dx)
+    b = w1 * (J.T @ dx)
+    if dq0 is not None:
+        b = b + w2 * dq0
+    return np.linalg.solve(A, b)
 
 
 def limit_velocity(dq_prev: np.ndarray, dq_raw: np.ndarray, v_max: np.ndarray,
@@ -53,7 +73,10 @@ class JointReplanner:
     """
 
     def __init__(self, kin, w1: float, w2: float, v_max, a_max, residual_gain_per_s: float = 30.0,
-                 task_scale: float = 30.0):
+                 task_scale: float = 30.0, step_about: str = 'rest'):
+        if step_about not in STEP_ABOUT:
+            raise ValueError(f'step_about must be one of {STEP_ABOUT}, got {step_about!r}')
+        self.step_about = step_about
         self._kin = kin
         self.task_scale = task_scale
         self.residual_gain_per_s = residual_gain_per_s
@@ -81,7 +104,8 @@ class JointReplanner:
         due at t + dt.
 
         dx = ẋ^d dt + min(1, K dt) (x^d ⊖ x(q_r)): the path increment plus a share K [1/s] of the
-        residual (K dt = 1 is the text's full residual per step).
+        residual (K dt = 1 is the text's full residual per step); the joint step is penalised
+        about q̇_r dt (``step_about='velocity'``) or about zero (``'rest'``, as printed).
 
         Returns:
             (q_r [rad], q̇_r [rad/s], q̈_r [rad/s²]), each (6,).
@@ -91,7 +115,8 @@ class JointReplanner:
         residual = np.concatenate([p_next - p, pin.log3(R_next @ R.T)])
         dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual
         c = self.task_scale
-        dq_step = weighted_least_squares_step(c * J, c * dx, self.w1, self.w2)
+        dq0 = self.dq * dt if self.step_about == 'velocity' else None
+        dq_step = weighted_least_squares_step(c * J, c * dx, self.w1, self.w2, dq0)
         v = limit_velocity(self.dq, dq_step / dt, self.v_max, self.a_max, dt)
         self.ddq = (v - self.dq) / dt
         self.q = self.q + 0.5 * (self.dq + v) * dt

@@ -75,6 +75,10 @@ class ArmControllerParams:
         30.0, 'replanning: scale of the task rows (J and dx) in the weighted least squares, so '
         'that w1 = w2 = 1 damp only singular values below 1/scale [m/rad] (1: SI units) [1/m]',
         1e-3, 1e6)
+    replan_step_about: str = field(
+        'rest', "replanning: the joint-step penalty w2 ||dq - dq0||^2 is taken about "
+        "'velocity' (dq0 = the reference's velocity x dt: joints the task cannot determine keep "
+        "their velocity) or 'rest' (dq0 = 0, the text's minimum-norm step)")
     switch_out_blend_rate_per_s: float = float_field(
         8.0, 'rate of the critically damped blend of the task reference after each switch '
         '(starts at the measured pose and twist, keeps velocities continuous) [1/s]', 0.1, 1000.0)
@@ -134,6 +138,9 @@ class ArmControllerParams:
             raise InvalidArmParameter('need servo_lower_condition < servo_hard_stop_condition, '
                                       f'got {self.servo_lower_condition} >= '
                                       f'{self.servo_hard_stop_condition}')
+        if self.replan_step_about not in ('velocity', 'rest'):
+            raise InvalidArmParameter("replan_step_about must be 'velocity' or 'rest', got "
+                                      f'{self.replan_step_about!r}')
         if self.friction_sign_from not in ('measured', 'desired'):
             raise InvalidArmParameter("friction_sign_from must be 'measured' or 'desired', got "
                                       f'{self.friction_sign_from!r}')

@@ -20,12 +20,15 @@ import pinocchio as pin
 from mm_common.puma560 import DEFAULT_TOOL_OFFSET_M, build_model
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_LOWER = np.tril_indices(6, -1)
+
+
+_EYE6 = np.eye(6)
 
 
 def skew(v: np.ndarray) -> np.ndarray:
     """[v]× such that [v]× w = v × w, shape (3, 3)."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    x, y, z = v.tolist() if isinstance(v, np.ndarray) else v
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 def rotation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -78,26 +81,22 @@ class ArmKinematics:
         out.p = Mt.translation.copy()
         out.R = Mt.rotation.copy()
         out.p_wc = d.oMf[self.wc_id].translation.copy()
-        out.J = pin.getFrameJacobian(m, d, self.tool_id, _LWA)
+        out.J = J = pin.getFrameJacobian(m, d, self.tool_id, _LWA)
         # J_w: wrist-centre linear velocity rows, end-effector angular velocity rows.
-        out.J_w = out.J.copy()
+        out.J_w = J.copy()
         out.J_w[:3] = pin.getFrameJacobian(m, d, self.wc_id, _LWA)[:3]
         out.dJdq = pin.getFrameClassicalAcceleration(m, d, self.tool_id, _LWA).vector.copy()
-        M = pin.crba(m, d, q).copy()
-        M[_LOWER] = M.T[_LOWER]          # crba fills the upper triangle
-        out.D = M
+        out.D = pin.crba(m, d, q).copy()   # the Python binding returns the symmetric D (both triangles)
         out.h = pin.nonLinearEffects(m, d, q, dq).copy()
-        out.twist = out.J @ dq
+        out.twist = J @ dq
         return out
 
     def tool_pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(p [m], R, J (6, 6)) of the tool at q, for the replanner (a second, kinematic pass)."""
-        m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
-        Mt = d.oMf[self.tool_id]
-        return (Mt.translation.copy(), Mt.rotation.copy(),
-                pin.getFrameJacobian(m, d, self.tool_id, _LWA))
+        # computeFrameJacobian runs the kinematics along the tool's chain and updates oMf[tool]
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.tool_id, _LWA)
+        Mt = self.data.oMf[self.tool_id]
+        return Mt.translation.copy(), Mt.rotation.copy(), J
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """g(q) [N m], shape (6,)."""
@@ -113,6 +112,6 @@ class ArmKinematics:
 def lever_transform_inverse(r: np.ndarray) -> np.ndarray:
     """[I W; 0 I]⁻¹ of (4.2)/(4.7) of §4.2.1/§4.3.3 with W = −[r]×: maps a tool twist to the
     wrist-centre twist, v_wc = v − ω × r, shape (6, 6). r = p_tool − p_wc [m]."""
-    T = np.eye(6)
+    T = _EYE6.copy()
     T[:3, 3:] = skew(r)
     return T

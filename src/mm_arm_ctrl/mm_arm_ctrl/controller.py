@@ -12,6 +12,7 @@ import enum
 import math
 from dataclasses import dataclass
 
+import eigenpy
 import numpy as np
 import pinocchio as pin
 
@@ -64,7 +65,9 @@ class TaskTarget:
     a: np.ndarray
 
     def finite(self) -> bool:
-        return bool(np.isfinite(self.p.sum() + self.R.sum() + self.v.sum() + self.a.sum()))
+        # (sums of the element lists: the same test as numpy's .sum(), at a third of the cost)
+        return math.isfinite(sum(self.p.tolist()) + sum(self.R.ravel().tolist())
+                             + sum(self.v.tolist()) + sum(self.a.tolist()))
 
 
 def extrapolate_target(tg: TaskTarget, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -74,11 +77,14 @@ def extrapolate_target(tg: TaskTarget, t: float) -> tuple[np.ndarray, np.ndarray
     Returns (p [m], R, v (6,), a (6,)); arrival jitter of the target messages does not matter.
     """
     dt = t - tg.stamp_s
-    p = tg.p + tg.v[:3] * dt + 0.5 * tg.a[:3] * dt * dt
-    w = tg.v[3:] * dt + 0.5 * tg.a[3:] * dt * dt
+    a_dt = tg.a * dt
+    v_dt = tg.v * dt
+    half = 0.5 * a_dt * dt                # ½ a dt², linear rows then angular rows
+    p = tg.p + v_dt[:3] + half[:3]
+    w = v_dt[3:] + half[3:]
     # exp3(0) = I: skip the exponential for a fixed orientation (most targets)
     R = pin.exp3(w) @ tg.R if (w[0] != 0.0 or w[1] != 0.0 or w[2] != 0.0) else tg.R
-    v = tg.v + tg.a * dt
+    v = tg.v + a_dt
     return p, R, v, tg.a
 
 
@@ -92,10 +98,21 @@ def blend_offset(e0: np.ndarray, de0: np.ndarray, rate: float, tau: float
     A = e0
     B = de0 + rate * e0
     ex = math.exp(-rate * tau)
-    o = (A + B * tau) * ex
-    do = (B - rate * A - rate * B * tau) * ex
-    ddo = (-2.0 * rate * B + rate * rate * A + rate * rate * B * tau) * ex
+    # [o; ȯ; ö] = e^{−λτ} [[1, τ], [−λ, 1 − λτ], [λ², λ(λτ − 2)]] [A; B]: one product for all three
+    C = np.array([[ex, ex * tau],
+                  [-rate * ex, ex * (1.0 - rate * tau)],
+                  [rate * rate * ex, rate * ex * (rate * tau - 2.0)]])
+    o, do, ddo = C @ np.array((A, B))
     return o, do, ddo
+
+
+_DQ_DAMPING = 1e-4 * np.eye(6)
+
+
+def path_joint_velocity(J: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Joint velocity the path asks for, (JᵀJ + 10⁻⁴ I)⁻¹ Jᵀ v [rad/s] (lightly damped; for the
+    friction sign only). Cholesky of the SPD matrix through eigenpy (cheaper than numpy.linalg)."""
+    return eigenpy.LLT(J.T @ J + _DQ_DAMPING).solve(J.T @ v)
 
 
 class ArmController:
@@ -167,7 +184,7 @@ class ArmController:
             return tau
         k = self.kin.compute(q, dq, self._tick)
         self._last_q = q.copy()   # gravity computed only when needed (saves a pass per tick)
-        gam = singular_conditions(q)
+        gam = singular_conditions(q).tolist()     # (γ_b, γ_i, γ_w) as floats for the scalar laws
         if target is None or not target_fresh or not target.finite():
             self.status = (ControllerStatus.WAITING if target is None else
                            ControllerStatus.STALE_TARGET if target.finite() and not target_fresh
@@ -199,7 +216,7 @@ class ArmController:
         status = ControllerStatus.OK
         ms1 = switching.m_s1(gam, p.betas)
         lambdas = damping_factors(gam, p.betas, (p.k_b0, p.k_i0, p.k_w0))
-        ms2 = np.zeros(6)
+        ms2 = None                 # diagonal of m_s2 while joint level is on (hybrid only)
         cond = np.nan
         scale = 1.0
 
@@ -207,8 +224,9 @@ class ArmController:
         if p.variant == 'hybrid':
             was_joint = self.m7 > 0.0 or self.m8 > 0.0
             self.m7, self.m8 = switching.step_switching((self.m7, self.m8), gam, p.alphas, p.delta)
-            ms2 = switching.m_s2_diag(self.m7, self.m8)
             now_joint = self.m7 > 0.0 or self.m8 > 0.0
+            if now_joint:
+                ms2 = switching.m_s2_diag(self.m7, self.m8)
             if now_joint != was_joint:
                 # Velocity continuity at each switch (§4.3.3): the reference restarts at the
                 # measured pose and twist ẋ = J q̇ and merges into the path (critically damped),
@@ -241,19 +259,18 @@ class ArmController:
         e2 = v_ref - k.twist
         a_task = task_acceleration(a_ref, e1, e2, k.dJdq, kpx, kvx)
 
-        if p.variant in ('hybrid', 'dls') and ms1 == 0.0 and not ms2.any():
-            # Ω0: J^# = J⁻¹ exactly ((4.11) with m_s1 = 0); one solve for both right-hand sides.
-            sol = np.linalg.solve(k.J, np.column_stack((a_task, v_ref)))
-            u = k.D @ sol[:, 0] + k.h
-            dq_des = sol[:, 1]
+        if p.variant in ('hybrid', 'dls') and ms1 == 0.0 and ms2 is None:
+            # Ω0: J^# = J⁻¹ exactly ((4.11) with m_s1 = 0); one LU of J for both right-hand sides.
+            lu = eigenpy.PartialPivLU(k.J)
+            u = k.D @ lu.solve(a_task) + k.h
+            dq_des = lu.solve(v_ref)
         elif p.variant in ('hybrid', 'dls'):
             z1 = self.kin.data.oMi[2].rotation[:, 2]
             Jws, lam6 = damped_wrist_centre_inverse(k.J_w, z1, k.p_wc, lambdas, ms1)
             J_sharp = task_damped_inverse(Jws, lever_transform_inverse(k.p - k.p_wc))
             u3 = task_computed_torque(k.D, k.h, J_sharp, a_task)
-            # Joint velocity the path asks for (lightly damped, for the friction sign only).
-            dq_des = np.linalg.solve(k.J.T @ k.J + 1e-4 * np.eye(6), k.J.T @ v_ref)
-            if ms2.any():
+            dq_des = path_joint_velocity(k.J, v_ref)
+            if ms2 is not None:
                 status = ControllerStatus.JOINT_LEVEL
                 p_n = p_ref + v_ref[:3] * self.dt
                 R_n = pin.exp3(v_ref[3:] * self.dt) @ R_ref
@@ -282,7 +299,8 @@ class ArmController:
             status = ControllerStatus.SATURATED
         self.status = status
         self._fill_state(k, gam, ms1, lambdas, e1, cond, scale, sat, p_d,
-                         1.0 if self.replanner.active else 0.0, ms2.max() if ms2.size else 0.0)
+                         1.0 if self.replanner.active else 0.0,
+                         max(self.m7, self.m8) if ms2 is not None else 0.0)
         return tau
 
     def _next_pose(self, target: TaskTarget, t: float):
@@ -316,13 +334,16 @@ class ArmController:
                     ms2max=0.0):
         gb, gi, gw = float(gam[0]), float(gam[1]), float(gam[2])
         e = e1.tolist()
+        lb, li, lw = lambdas.tolist()
+        px, py, pz = k.p.tolist()
+        pdx, pdy, pdz = p_d.tolist()
         self.state[:25] = (
             float(region(gam, self.params.alphas, self.params.betas)),
             self.m7, self.m8, ms1, ms2max, gb, gi, gw, manipulability_ratio(gam),
             math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]),
             math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]),
-            cond, scale, lambdas[0], lambdas[1], lambdas[2], replanning, 1.0 if sat else 0.0,
-            _CODE_BY_NAME[self.status.name], k.p[0], k.p[1], k.p[2], p_d[0], p_d[1], p_d[2])
+            cond, scale, lb, li, lw, replanning, 1.0 if sat else 0.0,
+            _CODE_BY_NAME[self.status.name], px, py, pz, pdx, pdy, pdz)
 
     def region_of(self, q) -> Region:
         return region(singular_conditions(np.asarray(q)), self.params.alphas, self.params.betas)

@@ -23,7 +23,11 @@ Units: λ for J11 in [m²] (J11's singular values are lengths), for J22 dimensio
 """
 from __future__ import annotations
 
+import eigenpy
 import numpy as np
+
+_SVD_FULL_UV = (int(eigenpy.DecompositionOptions.ComputeFullU)
+                | int(eigenpy.DecompositionOptions.ComputeFullV))
 
 
 def damping_factors(gammas: np.ndarray, betas, k0) -> np.ndarray:
@@ -39,14 +43,29 @@ def damping_factors(gammas: np.ndarray, betas, k0) -> np.ndarray:
                      for g, b, k in zip(gammas, betas, k0)])
 
 
-def _damped_from_svd(U, s, Vt, lam) -> np.ndarray:
-    return (Vt.T * (s / (s * s + lam))) @ U.T
+def svd3(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(U, σ, V) of a 3×3 block, A = U diag(σ) Vᵀ with σ descending.
+
+    Eigen's two-sided Jacobi SVD through eigenpy (Pinocchio's binding layer): as accurate as
+    LAPACK's, at about a third of numpy.linalg.svd's per-call cost on a 3×3."""
+    svd = eigenpy.NoPrecondJacobiSVD(A, _SVD_FULL_UV)
+    return svd.matrixU(), svd.singularValues(), svd.matrixV()
+
+
+def inverse3(A: np.ndarray) -> np.ndarray:
+    """A⁻¹ of a 3×3 block (Eigen's partial-pivoting LU through eigenpy)."""
+    return eigenpy.PartialPivLU(A).inverse()
+
+
+def _damped_from_svd(U, s, V, lam) -> np.ndarray:
+    """V diag(σ_j / (σ_j² + λ_j)) Uᵀ."""
+    return (V * (s / (s * s + lam))) @ U.T
 
 
 def damped_block_inverse(J11: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """(J11ᵀJ11 + V diag(lam) Vᵀ)⁻¹ J11ᵀ with lam given per singular value (descending order)."""
-    U, s, Vt = np.linalg.svd(J11)
-    return _damped_from_svd(U, s, Vt, lam)
+    U, s, V = svd3(J11)
+    return _damped_from_svd(U, s, V, lam)
 
 
 def arm_block_damping(U11: np.ndarray, z1: np.ndarray, p_wc: np.ndarray, lam_b: float,
@@ -80,18 +99,22 @@ def damped_wrist_centre_inverse(J_w: np.ndarray, z1: np.ndarray, p_wc: np.ndarra
         (J_w^# (6, 6), Λ per direction (6,): the three J11 values then the three J22 values,
         each in the order of that block's descending singular values).
     """
-    J21 = J_w[3:, :3]
-    if m_s1 == 0.0:
-        J11s = np.linalg.inv(J_w[:3, :3])
-        J22s = np.linalg.inv(J_w[3:, 3:])
-        lam1 = lam2 = np.zeros(3)
+    J11, J21, J22 = J_w[:3, :3], J_w[3:, :3], J_w[3:, 3:]
+    lam_b, lam_i, lam_w = (float(x) * m_s1 for x in lambdas)
+    # A block with Λ = 0 (m_s1 = 0, or its conditions beyond β) is inverted plainly:
+    # σ/(σ² + 0) = 1/σ, so its damped inverse is J⁻¹ and needs no SVD.
+    if lam_b == 0.0 and lam_i == 0.0:
+        J11s, lam1 = inverse3(J11), np.zeros(3)
     else:
-        blocks = np.stack([J_w[:3, :3], J_w[3:, 3:]])
-        U, S, Vt = np.linalg.svd(blocks)          # both 3x3 SVDs in one call
-        lam1 = arm_block_damping(U[0], z1, p_wc, lambdas[0], lambdas[1]) * m_s1
-        lam2 = np.array([0.0, 0.0, lambdas[2] * m_s1])
-        J11s = _damped_from_svd(U[0], S[0], Vt[0], lam1)
-        J22s = _damped_from_svd(U[1], S[1], Vt[1], lam2)
+        U11, s11, V11 = svd3(J11)
+        lam1 = arm_block_damping(U11, z1, p_wc, lam_b, lam_i)
+        J11s = _damped_from_svd(U11, s11, V11, lam1)
+    if lam_w == 0.0:
+        J22s, lam2 = inverse3(J22), np.zeros(3)
+    else:
+        U22, s22, V22 = svd3(J22)
+        lam2 = np.array([0.0, 0.0, lam_w])
+        J22s = _damped_from_svd(U22, s22, V22, lam2)
     out = np.zeros((6, 6))
     out[:3, :3] = J11s
     out[3:, 3:] = J22s

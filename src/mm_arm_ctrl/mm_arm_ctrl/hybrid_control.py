@@ -1,6 +1,8 @@
 """Continuous laws of Ch. 4: u1 (4.2) of §4.1, u3 (4.12) of §4.3.3 and the composite (4.19) of §4.3.3."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -52,8 +54,8 @@ def friction_torque(dq: np.ndarray, dq_desired: np.ndarray, viscous: np.ndarray,
 
 def clamp_torque(u: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, bool]:
     """Clip to ±limits; non-finite entries become 0. Returns (torque, saturated_or_invalid)."""
-    if not np.isfinite(u.sum()):
+    if not math.isfinite(u.sum()):
         v = np.where(np.isfinite(u), u, 0.0)
         return np.clip(v, -limits, limits), True
-    out = np.clip(u, -limits, limits)
-    return out, bool((out != u).any())
+    out = np.minimum(np.maximum(u, -limits), limits)   # np.clip, without its wrapper's cost
+    return out, out.tolist() != u.tolist()

@@ -49,6 +49,7 @@ class ArmTick:
     D: np.ndarray = field(default_factory=lambda: np.eye(6))          # inertia [kg m^2]
     h: np.ndarray = field(default_factory=lambda: np.zeros(6))        # c + g [N m]
     twist: np.ndarray = field(default_factory=lambda: np.zeros(6))    # J q̇ [m/s; rad/s]
+    z1: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))  # joint-2 axis
 
 
 class ArmKinematics:
@@ -69,18 +70,24 @@ class ArmKinematics:
         self.wc_id = self.model.getFrameId('wrist_center')
         self._zero = np.zeros(self.model.nv)
         self.tool_offset_m = tool_offset_m
+        # Views into the data's placements (they follow every pass; indexing oMf costs more
+        # than the copy): tool position and rotation, wrist centre, joint-2 axis.
+        Mt = self.data.oMf[self.tool_id]
+        self._p_tool, self._R_tool = Mt.translation, Mt.rotation
+        self._p_wc = self.data.oMf[self.wc_id].translation
+        self._z1 = self.data.oMi[2].rotation[:, 2]
 
     def compute(self, q: np.ndarray, dq: np.ndarray, out: ArmTick | None = None) -> ArmTick:
         """One pass at (q [rad], dq [rad/s]), each shape (6,)."""
         m, d = self.model, self.data
         out = out if out is not None else ArmTick()
         pin.forwardKinematics(m, d, q, dq, self._zero)
-        pin.computeJointJacobians(m, d, q)
+        pin.computeJointJacobians(m, d)          # from the placements just computed
         pin.updateFramePlacements(m, d)
-        Mt = d.oMf[self.tool_id]
-        out.p = Mt.translation.copy()
-        out.R = Mt.rotation.copy()
-        out.p_wc = d.oMf[self.wc_id].translation.copy()
+        out.p = self._p_tool.copy()
+        out.R = self._R_tool.copy()
+        out.p_wc = self._p_wc.copy()
+        out.z1 = self._z1.copy()
         out.J = J = pin.getFrameJacobian(m, d, self.tool_id, _LWA)
         # J_w: wrist-centre linear velocity rows, end-effector angular velocity rows.
         out.J_w = J.copy()
@@ -95,8 +102,7 @@ class ArmKinematics:
         """(p [m], R, J (6, 6)) of the tool at q, for the replanner (a second, kinematic pass)."""
         # computeFrameJacobian runs the kinematics along the tool's chain and updates oMf[tool]
         J = pin.computeFrameJacobian(self.model, self.data, q, self.tool_id, _LWA)
-        Mt = self.data.oMf[self.tool_id]
-        return Mt.translation.copy(), Mt.rotation.copy(), J
+        return self._p_tool.copy(), self._R_tool.copy(), J
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """g(q) [N m], shape (6,)."""

@@ -265,10 +265,12 @@ class ArmController:
             u = k.D @ lu.solve(a_task) + k.h
             dq_des = lu.solve(v_ref)
         elif p.variant in ('hybrid', 'dls'):
-            z1 = self.kin.data.oMi[2].rotation[:, 2]
-            Jws, lam6 = damped_wrist_centre_inverse(k.J_w, z1, k.p_wc, lambdas, ms1)
-            J_sharp = task_damped_inverse(Jws, lever_transform_inverse(k.p - k.p_wc))
-            u3 = task_computed_torque(k.D, k.h, J_sharp, a_task)
+            # u3 (4.12) with J^#; at m7 = 1, m_s2 = I and (4.19) is u1 alone: u3 is not needed.
+            u3 = None
+            if self.m7 == 0.0:
+                Jws, lam6 = damped_wrist_centre_inverse(k.J_w, k.z1, k.p_wc, lambdas, ms1)
+                J_sharp = task_damped_inverse(Jws, lever_transform_inverse(k.p - k.p_wc))
+                u3 = task_computed_torque(k.D, k.h, J_sharp, a_task)
             dq_des = path_joint_velocity(k.J, v_ref)
             if ms2 is not None:
                 status = ControllerStatus.JOINT_LEVEL
@@ -276,7 +278,7 @@ class ArmController:
                 R_n = pin.exp3(v_ref[3:] * self.dt) @ R_ref
                 q_r, dq_r, ddq_r = self.replanner.step(p_n, R_n, v_ref, self.dt)
                 u1 = joint_computed_torque(k.D, k.h, q, dq, q_r, dq_r, ddq_r, kpq, kvq)
-                u = composite_torque(u1, u3, ms2)
+                u = composite_torque(u1, u3, ms2) if u3 is not None else u1
                 # (the Coulomb sign keeps following the path-implied velocity: the replanned
                 # reference can reverse briefly at a crossing, which would flip ±T_c)
             else:

@@ -73,8 +73,7 @@ def arm_block_damping(U11: np.ndarray, z1: np.ndarray, p_wc: np.ndarray, lam_b: 
     """λ per singular direction of J11 (columns of U11, descending σ), shape (3,)."""
     lam = [0.0, 0.0, 0.0]
     radial = p_wc - (p_wc @ z1) * z1
-    ai = np.abs(z1 @ U11).tolist()
-    ab = np.abs(radial @ U11).tolist()
+    ai, ab = np.abs(np.array((z1, radial)) @ U11).tolist()   # |z1·u_j|, |radial·u_j|
     j_i = ai.index(max(ai))
     ab[j_i] = -1.0
     j_b = ab.index(max(ab))
@@ -100,7 +99,7 @@ def damped_wrist_centre_inverse(J_w: np.ndarray, z1: np.ndarray, p_wc: np.ndarra
         each in the order of that block's descending singular values).
     """
     J11, J21, J22 = J_w[:3, :3], J_w[3:, :3], J_w[3:, 3:]
-    lam_b, lam_i, lam_w = (float(x) * m_s1 for x in lambdas)
+    lam_b, lam_i, lam_w = (np.asarray(lambdas) * m_s1).tolist()
     # A block with Λ = 0 (m_s1 = 0, or its conditions beyond β) is inverted plainly:
     # σ/(σ² + 0) = 1/σ, so its damped inverse is J⁻¹ and needs no SVD.
     if lam_b == 0.0 and lam_i == 0.0:

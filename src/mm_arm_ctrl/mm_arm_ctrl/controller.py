@@ -21,7 +21,8 @@ from mm_common import puma560_params as P
 from . import switching
 from .arm_state import ArmKinematics, ArmTick, lever_transform_inverse, rotation_error
 from .baselines import condition_number, plain_inverse, servo_velocity_scale
-from .damped_inverse import damped_wrist_centre_inverse, damping_factors, task_damped_inverse
+from .damped_inverse import (damped_wrist_centre_inverse, damping_factors, inverse3, svd3,
+                             task_damped_inverse)
 from .hybrid_control import (clamp_torque, composite_torque, friction_torque,
                              joint_computed_torque, task_acceleration, task_computed_torque)
 from .joint_replanner import JointReplanner, limit_velocity
@@ -115,6 +116,17 @@ def path_joint_velocity(J: np.ndarray, v: np.ndarray) -> np.ndarray:
     return eigenpy.LLT(J.T @ J + _DQ_DAMPING).solve(J.T @ v)
 
 
+def _prime_decompositions() -> None:
+    """Use each eigenpy decomposition of the tick once: the first call of each in a process is
+    0.02–0.1 ms slower (one-time set-up), which would otherwise land in the first Ω1 tick."""
+    A = np.arange(9.0).reshape(3, 3) ** 0.5      # any non-diagonal matrix (Jacobi sweeps run)
+    svd3(A)
+    inverse3(A + np.eye(3))
+    B = np.kron(np.eye(2), A) + np.eye(6)
+    eigenpy.PartialPivLU(B).solve(np.ones(6))
+    path_joint_velocity(B, np.ones(6))
+
+
 class ArmController:
     """Hybrid singularity-free PUMA 560 controller (Ch. 4) and its baselines.
 
@@ -130,6 +142,7 @@ class ArmController:
                                  payload_mass_kg=params.payload_mass_kg,
                                  payload_com_m=params.payload_com_m)
         self._tick = ArmTick()
+        _prime_decompositions()
         self.limits = P.TORQUE_LIMITS_NM * params.torque_limit_scale
         self.viscous = P.viscous_friction()
         self.coulomb = P.coulomb_friction()

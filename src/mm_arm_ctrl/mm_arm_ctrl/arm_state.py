@@ -20,8 +20,6 @@ import pinocchio as pin
 from mm_common.puma560 import DEFAULT_TOOL_OFFSET_M, build_model
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
 _EYE6 = np.eye(6)
 
 
@@ -93,7 +91,7 @@ class ArmKinematics:
         out.J_w = J.copy()
         out.J_w[:3] = pin.getFrameJacobian(m, d, self.wc_id, _LWA)[:3]
         out.dJdq = pin.getFrameClassicalAcceleration(m, d, self.tool_id, _LWA).vector.copy()
-        out.D = pin.crba(m, d, q).copy()   # the Python binding returns the symmetric D (both triangles)
+        out.D = pin.crba(m, d, q).copy()   # the binding returns D symmetric (both triangles)
         out.h = pin.nonLinearEffects(m, d, q, dq).copy()
         out.twist = J @ dq
         return out

@@ -33,7 +33,9 @@ Velocity continuity: on entry the reference starts at the measured (q, q̇).
 """
 from __future__ import annotations
 
+import eigenpy
 import numpy as np
+import pinocchio as pin
 
 
 STEP_ABOUT = ('velocity', 'rest')
@@ -45,11 +47,14 @@ def weighted_least_squares_step(J: np.ndarray, dx: np.ndarray, w1: float, w2: fl
 
     With dq₀ = 0 (default) this is the text's dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (§4.3.3).
     J (6, 6), dx (6,), dq₀ (6,) -> dq [rad] (6,)."""
-    A = w1 * (J.T @ J) + w2 * np.eye(J.shape[1])
-    b = w1 * (J.T @ dx)
+    A = J.T @ J
+    if w1 != 1.0:
+        A *= w1
+    A.flat[::A.shape[0] + 1] += w2          # + w2 I
+    b = (w1 * dx) @ J                       # w1 Jᵀ dx
     if dq0 is not None:
-        b = b + w2 * dq0
-    return np.linalg.solve(A, b)
+        b += w2 * dq0
+    return eigenpy.LLT(A).solve(b)          # A is symmetric positive definite (w2 > 0)
 
 
 def limit_velocity(dq_prev: np.ndarray, dq_raw: np.ndarray, v_max: np.ndarray,
@@ -57,11 +62,11 @@ def limit_velocity(dq_prev: np.ndarray, dq_raw: np.ndarray, v_max: np.ndarray,
     """Limit a new joint velocity [rad/s]: first |q̇| <= v_max, then |Δq̇| <= a_max dt, each by
     one common factor for all joints (keeps the direction of the least-squares step, so the
     task-space direction is kept and only the speed along the path drops)."""
-    s_v = float(np.min(v_max / np.maximum(np.abs(dq_raw), 1e-12)))
-    v = dq_raw * min(1.0, s_v)
+    s_v = (v_max / np.maximum(np.abs(dq_raw), 1e-12)).min()
+    v = dq_raw * s_v if s_v < 1.0 else dq_raw
     dv = v - dq_prev
-    s_a = float(np.min(a_max * dt / np.maximum(np.abs(dv), 1e-12)))
-    return dq_prev + dv * min(1.0, s_a)
+    s_a = (a_max * dt / np.maximum(np.abs(dv), 1e-12)).min()
+    return dq_prev + (dv * s_a if s_a < 1.0 else dv)
 
 
 class JointReplanner:
@@ -87,6 +92,18 @@ class JointReplanner:
         self.q = np.zeros(6)
         self.dq = np.zeros(6)
         self.ddq = np.zeros(6)
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """One step at q = 0, then back to rest: the first step in a process pays for first calls
+        into numpy, eigenpy and Pinocchio (measured ~1 ms once), which would otherwise land on
+        the switch-in tick."""
+        q0 = np.zeros(6)
+        p, R, _ = self._kin.tool_pose_and_jacobian(q0)
+        self.start(q0, q0)
+        self.step(p, R, np.zeros(6), 1e-3)
+        self.stop()
+        self.q, self.dq, self.ddq = np.zeros(6), np.zeros(6), np.zeros(6)
 
     def start(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Begin at the measured state (velocity continuity on switching in)."""
@@ -110,7 +127,6 @@ class JointReplanner:
         Returns:
             (q_r [rad], q̇_r [rad/s], q̈_r [rad/s²]), each (6,).
         """
-        import pinocchio as pin
         p, R, J = self._kin.tool_pose_and_jacobian(self.q)
         residual = np.concatenate([p_next - p, pin.log3(R_next @ R.T)])
         dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual

@@ -82,13 +82,20 @@ class ProcessGroup:
 
     def start(self, name: str, argv: Sequence[str], env: Mapping[str, str] | None = None,
               cwd: str | None = None) -> ManagedProcess:
-        """Start ``argv`` as process ``name`` in its own session, logging to ``<name>.log``."""
+        """Start ``argv`` as process ``name`` in its own session, logging to ``<name>.log``.
+
+        ``env`` entries are added to the group's environment; a value ``None`` removes the
+        variable for this process."""
         if name in self.procs and self.procs[name].poll() is None:
             raise ValueError(f'process {name!r} is already running (pid {self.procs[name].pid})')
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'ab', buffering=0)
         full_env = dict(self.env)
-        full_env.update(env or {})
+        for k, v in (env or {}).items():
+            if v is None:
+                full_env.pop(k, None)
+            else:
+                full_env[k] = v
         full_env.setdefault('PYTHONUNBUFFERED', '1')
         try:
             popen = subprocess.Popen(list(argv), stdin=subprocess.DEVNULL, stdout=log,

@@ -202,8 +202,12 @@ def main(args=None):
     import signal
     import threading
 
+    from mm_common.ros.node_main import apply_process_affinity
     from mm_common.ros_env import apply_ros_env_defaults
     apply_ros_env_defaults()
+    refused = apply_process_affinity()      # MM_CPU_AFFINITY, before rclpy.init
+    if refused is not None:
+        sys.exit(refused)
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor

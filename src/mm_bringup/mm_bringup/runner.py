@@ -6,7 +6,9 @@ Sequence (docs/mm_bringup.md has the user's view):
    localhost unless a discovery range is set; write ``DIR/params/<node>.yaml`` and
    ``DIR/run_info.json`` (the ``mm_run`` record);
 2. start the recorder, then every node (its installed executable with ``--params-file``), or
-   with ``compose`` all of them in one process; logs go to ``DIR/logs/<name>.log``;
+   with ``compose`` all of them in one process; logs go to ``DIR/logs/<name>.log``; a process
+   with a ``cpu_affinity`` entry gets ``MM_CPU_AFFINITY`` (the others none), then the runner
+   pins itself (``runner``) until the run is over;
 3. wait until every node is in the graph and the recorder subscribes to every topic they
    publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
 4. follow /clock: progress (sim time, real-time factor), runner-level ``events``, stop at the
@@ -27,6 +29,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mm_common.cpu_affinity import ENV_VAR as AFFINITY_ENV
+from mm_common.cpu_affinity import apply_cpu_affinity, format_cpu_list, set_all_threads
 from mm_common.ros_env import apply_ros_env_defaults
 
 from .errors import RunFailed
@@ -187,15 +191,24 @@ def _install_signal_handlers():
 
 
 def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool = True,
-        startup_timeout_s: float = STARTUP_TIMEOUT_S, argv: list[str] | None = None) -> RunResult:
+        startup_timeout_s: float = STARTUP_TIMEOUT_S, argv: list[str] | None = None,
+        cpu_affinity: dict | None = None) -> RunResult:
     """Run ``run`` into ``out_dir`` and tear everything down; never leaves a process behind.
+
+    Args:
+        cpu_affinity: ``{process: CPUs}`` checked by
+            :func:`mm_bringup.scenario.resolve_cpu_affinity` (node names, ``compose``,
+            ``recorder``, ``runner``); each child gets ``MM_CPU_AFFINITY``, the runner applies
+            its own entry after starting them and restores its affinity at the end.
 
     Returns the :class:`RunResult` (failures listed there; evaluation is separate).
     """
+    affinity = {n: format_cpu_list(c) for n, c in (cpu_affinity or {}).items()}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'params').mkdir(exist_ok=True)
     env = apply_ros_env_defaults(dict(os.environ))
+    env.pop(AFFINITY_ENV, None)     # only processes with an entry are pinned
     domain_id = choose_domain_id(env)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)        # the runner's own participant
@@ -206,6 +219,9 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     print(f'[mm-scenario] {run.scenario} variant={run.variant} seed={run.seed} '
           f'duration={run.duration_s:g} s  ROS_DOMAIN_ID={domain_id} '
           f'discovery={env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}  -> {out_dir}', flush=True)
+    if affinity:
+        print('[mm-scenario] cpu affinity: ' + '  '.join(f'{n}={c}' for n, c in affinity.items()),
+              flush=True)
 
     specs = node_specs(run.definition)
     param_files = {}
@@ -216,7 +232,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     info_path = out_dir / 'run_info.json'
     info_path.write_text(json.dumps(run_record(run, {'compose': compose,
                                                      'argv': argv or sys.argv,
-                                                     'domain_id': domain_id}), indent=1))
+                                                     'domain_id': domain_id,
+                                                     'cpu_affinity': affinity}), indent=1))
     mcap_path = out_dir / 'run.mcap'
     stale = [mcap_path, out_dir / 'metadata.yaml', out_dir / 'metrics.json',
              out_dir / 'processes.json'] + list((out_dir / 'logs').glob('*.log'))
@@ -230,10 +247,15 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     old_handlers = _install_signal_handlers()
     ctx = node = executor = watcher = None
     clock_source = next((n for n in run.nodes if specs[n].clock_source), None)
+    runner_cpus0 = None          # the runner's own affinity before it pinned itself
+
+    def child_env(name: str) -> dict | None:
+        return {AFFINITY_ENV: affinity[name]} if name in affinity else None
     t_wall0 = time.monotonic()
     try:
         group.start('recorder', executable_path(RECORDER) + [
-            '--ros-args', '-p', f'output:={mcap_path}', '-p', f'run_info:={info_path}'])
+            '--ros-args', '-p', f'output:={mcap_path}', '-p', f'run_info:={info_path}'],
+            env=child_env('recorder'))
         if compose:
             items = []
             for n in run.nodes:
@@ -241,13 +263,19 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
                 if not ref:
                     raise RunFailed(f'node {n} has no class for --compose')
                 items.append(f'{ref}={param_files[n]}')
-            group.start('compose', executable_path(_compose_spec()) + items)
+            group.start('compose', executable_path(_compose_spec()) + items,
+                        env=child_env('compose'))
         else:
             for n in run.nodes:
                 group.start(n, executable_path(specs[n]) +
-                            ['--ros-args', '--params-file', str(param_files[n])])
+                            ['--ros-args', '--params-file', str(param_files[n])],
+                            env=child_env(n))
         with open(out_dir / 'processes.json', 'w') as f:
             json.dump({p.name: p.pid for p in group.procs.values()}, f)
+        if 'runner' in affinity:
+            # after the children started (they would inherit the mask), before rclpy.init
+            runner_cpus0 = frozenset(os.sched_getaffinity(0))
+            apply_cpu_affinity({AFFINITY_ENV: affinity['runner']})
 
         import rclpy
         from rclpy.signals import SignalHandlerOptions
@@ -357,6 +385,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
                 ctx = None
                 gc.collect()
             result.shm_removed = janitor.cleanup(ignore_pids=[os.getpid()])
+            if runner_cpus0 is not None:
+                set_all_threads(runner_cpus0)
             for s, h in old_handlers.items():
                 signal.signal(s, h)
     for name, code in result.exit_codes.items():

@@ -31,8 +31,11 @@ from .graph import declared_defaults, declared_parameters, node_specs
 SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
-    'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s',
+    'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s', 'cpu_affinity',
 }
+#: ``cpu_affinity`` names besides the scenario's nodes: the composition process of --compose,
+#: the recorder and the mm-scenario process itself.
+AFFINITY_PROCESSES = ('compose', 'recorder', 'runner')
 #: Top-level run settings reachable with ``--set name=value`` besides the scenario's settings.
 RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s', 'stall_timeout_s')
 
@@ -114,11 +117,101 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         if v not in variants:
             raise ScenarioError(f'{where}: compare_variants lists {v!r}; variants: '
                                 f'{sorted(variants)}')
+    aff = sc.get('cpu_affinity')
+    if aff is not None:
+        if not isinstance(aff, dict):
+            raise ScenarioError(f'{where}: cpu_affinity must be a mapping process -> CPUs '
+                                '("0-1,3", 2 or [0, 1])')
+        check_affinity_map(aff, list(specs), f'{where}: cpu_affinity')
     ev = sc.get('evaluate')
     if ev is not None and (not isinstance(ev, str) or ev.count(':') != 1):
         raise ScenarioError(f'{where}: evaluate must be "module:function", got {ev!r}')
     for i, e in enumerate(sc.get('events') or []):
         parse_event(e, f'{where}: events[{i}]')
+
+
+def check_affinity_map(mapping: dict, nodes: list[str], where: str) -> dict[str, frozenset]:
+    """Process names and CPU lists of a ``cpu_affinity`` mapping (scenario key or
+    ``--cpu-affinity``) -> ``{name: frozenset of CPUs}``; does not look at this machine.
+
+    Raises:
+        ScenarioError: a name that is neither a node of the scenario nor compose, recorder or
+            runner (lists the valid ones), or a value that is no CPU list.
+    """
+    from mm_common.cpu_affinity import cpu_set
+    from mm_common.errors import InvalidParameter
+    valid = list(nodes) + list(AFFINITY_PROCESSES)
+    out = {}
+    for name, value in mapping.items():
+        if name not in valid:
+            raise ScenarioError(f'{where}: no process {name!r}; valid names: {", ".join(valid)}')
+        try:
+            out[name] = cpu_set(value, f'{where} {name}')
+        except InvalidParameter as exc:
+            raise ScenarioError(str(exc)) from exc
+    return out
+
+
+def parse_cpu_affinity_args(items: list[str] | None) -> dict[str, str]:
+    """``["sim_bridge=0", "runner=1"]`` (``--cpu-affinity``) -> ``{"sim_bridge": "0", ...}``
+    (later items win; names and CPUs are checked by :func:`resolve_cpu_affinity`).
+
+    Raises:
+        ScenarioError: an item without ``=`` or with an empty name or CPU list.
+    """
+    out = {}
+    for item in items or []:
+        name, sep, cpus = item.partition('=')
+        if not sep or not name.strip() or not cpus.strip():
+            raise ScenarioError(f'--cpu-affinity expects NAME=CPUS (e.g. sim_bridge=0 or '
+                                f'recorder=1-3), got {item!r}')
+        out[name.strip()] = cpus.strip()
+    return out
+
+
+def resolve_cpu_affinity(nodes: list[str] | tuple[str, ...], compose: bool,
+                         scenario_map: dict | None = None, overrides: dict | None = None,
+                         allowed: frozenset[int] | None = None,
+                         ) -> tuple[dict[str, frozenset], list[str]]:
+    """The CPU affinity of each process of one run: the scenario's (or a recorded run's)
+    ``cpu_affinity`` entries, each overridden by ``--cpu-affinity NAME=CPUS``.
+
+    With ``compose``, entries for single nodes (they run inside the ``compose`` process) are
+    dropped with a note; without it, a ``compose`` entry is dropped with a note.
+
+    Args:
+        nodes: the run's node names.
+        allowed: CPUs this machine allows (default: ``os.sched_getaffinity(0)``).
+
+    Returns:
+        ``({name: cpus} of the processes to pin, notes to print)``.
+
+    Raises:
+        ScenarioError: unknown names, bad CPU lists, CPUs this machine does not allow.
+    """
+    from mm_common.cpu_affinity import allowed_cpus, check_allowed
+    from mm_common.errors import InvalidParameter
+    merged = dict(check_affinity_map(dict(scenario_map or {}), list(nodes), 'cpu_affinity'))
+    merged.update(check_affinity_map(dict(overrides or {}), list(nodes), '--cpu-affinity'))
+    if not merged:
+        return {}, []
+    try:
+        allowed = allowed if allowed is not None else allowed_cpus()
+        for name, cpus in merged.items():
+            check_allowed(cpus, f'cpu affinity of {name}', allowed)
+    except InvalidParameter as exc:
+        raise ScenarioError(str(exc)) from exc
+    notes = []
+    if compose:
+        dropped = [n for n in merged if n in nodes]
+        if dropped:
+            notes.append(f'--compose: cpu affinity of {", ".join(dropped)} ignored (those nodes '
+                         'run in the compose process; pin it with compose=CPUS)')
+    else:
+        dropped = [n for n in merged if n == 'compose']
+        if dropped:
+            notes.append('cpu affinity of compose ignored (no --compose)')
+    return {n: c for n, c in merged.items() if n not in dropped}, notes
 
 
 def _positive(v: Any, what: str) -> None:

@@ -2,9 +2,9 @@
 
     mm-scenario list
     mm-scenario run NAME --out DIR [--variant V|all] [--set key=value ...] [--duration S]
-                    [--ci] [--compose] [--seed N] [--no-progress]
+                    [--ci] [--compose] [--seed N] [--no-progress] [--cpu-affinity NAME=CPUS ...]
     mm-scenario run --from DIR/run.mcap --out DIR2     # repeat a run from its recording
-    mm-scenario paper [--out runs/paper] [--only NAME ...] [--compose]
+    mm-scenario paper [--out runs/paper] [--only NAME ...] [--compose] [--cpu-affinity ...]
 
 Exit status: 0 when the run completed and every check passed; 1 when a check failed or the run
 failed (both are named on stderr); 2 on a usage or scenario error.
@@ -17,8 +17,12 @@ import sys
 from pathlib import Path
 
 from .errors import BringupError, ScenarioError
-from .scenario import (ResolvedRun, config_dir, load_scenario, parse_event, parse_set,
-                       resolve, scenario_names, validate_scenario)
+from .scenario import (AFFINITY_PROCESSES, ResolvedRun, config_dir, load_scenario,
+                       parse_cpu_affinity_args, parse_event, parse_set, resolve,
+                       resolve_cpu_affinity, scenario_names, validate_scenario)
+
+_AFFINITY_HELP = ('pin process NAME (a node of the scenario, compose, recorder or runner) to '
+                  'CPUS ("0", "0,1", "0-3"); repeatable; overrides the scenario\'s cpu_affinity')
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -40,11 +44,15 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument('--no-progress', action='store_true', help='no progress output')
     r.add_argument('--from', dest='from_file', type=Path,
                    help='repeat the run recorded in this run.mcap (or run directory)')
+    r.add_argument('--cpu-affinity', action='append', default=[], metavar='NAME=CPUS',
+                   help=_AFFINITY_HELP)
     pp = sub.add_parser('paper', help='run every scenario for its full duration')
     pp.add_argument('--out', type=Path, default=Path('runs/paper'))
     pp.add_argument('--only', nargs='*', help='only these scenarios')
     pp.add_argument('--compose', action='store_true')
     pp.add_argument('--no-progress', action='store_true')
+    pp.add_argument('--cpu-affinity', action='append', default=[], metavar='NAME=CPUS',
+                    help=_AFFINITY_HELP)
     return p
 
 
@@ -68,16 +76,28 @@ def cmd_list() -> int:
     return 0
 
 
-def resolved_from_file(path: Path) -> ResolvedRun:
-    """Rebuild a run from the ``mm_run`` metadata record of a recording."""
+def _run_record(path: Path) -> tuple[Path, dict]:
     from .mcap_recorder import read_metadata_record
-    from .scenario import ResolvedRun
     if path.is_dir():
         path = path / 'run.mcap'
     rec = read_metadata_record(path, 'mm_run')
     if rec is None or 'resolved' not in rec:
         raise ScenarioError(f'{path} has no "mm_run" metadata record; was it written by '
                             'mm-scenario?')
+    return path, rec
+
+
+def recorded_cpu_affinity(path: Path) -> dict[str, str]:
+    """The ``cpu_affinity`` a recorded run applied (``{}``: none, or a recording older than
+    the key)."""
+    _, rec = _run_record(path)
+    return dict(json.loads(rec.get('cpu_affinity') or '{}'))
+
+
+def resolved_from_file(path: Path) -> ResolvedRun:
+    """Rebuild a run from the ``mm_run`` metadata record of a recording."""
+    from .scenario import ResolvedRun
+    path, rec = _run_record(path)
     d = json.loads(rec['resolved'])
     validate_scenario(d['definition'], f'{path} (mm_run definition)')
     return ResolvedRun(scenario=d['scenario'], variant=d['variant'],
@@ -94,10 +114,12 @@ def resolved_from_file(path: Path) -> ResolvedRun:
                        stall_timeout_s=float(d.get('stall_timeout_s', 30.0)))
 
 
-def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool) -> dict:
+def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool,
+            cpu_affinity: dict | None = None) -> dict:
     """Run, evaluate, write metrics.json; return the metrics."""
     from . import metrics, runner
-    result = runner.run(run, out, compose=compose, progress=progress)
+    result = runner.run(run, out, compose=compose, progress=progress,
+                        cpu_affinity=cpu_affinity)
     m = metrics.write_metrics(run, result)
     _report(m, out)
     return m
@@ -124,13 +146,25 @@ def _report(m: dict, out: Path) -> None:
     print(f'[mm-scenario] wrote {out / "run.mcap"}, {out / "metrics.json"}, {out / "plots"}')
 
 
+def _affinity_plan(nodes, compose: bool, scenario_map, overrides) -> dict:
+    """:func:`resolve_cpu_affinity` with its notes printed."""
+    plan, notes = resolve_cpu_affinity(nodes, compose, scenario_map, overrides)
+    for n in notes:
+        print(f'[mm-scenario] note: {n}', flush=True)
+    return plan
+
+
 def cmd_run(a) -> int:
+    overrides = parse_cpu_affinity_args(a.cpu_affinity)
     if a.from_file is not None:
         run = resolved_from_file(a.from_file)
         if a.set or a.variant or a.duration or a.seed is not None:
             raise ScenarioError('--from repeats a run as recorded; it takes no --set, '
                                 '--variant, --duration or --seed')
-        return 0 if run_one(run, a.out, a.compose, not a.no_progress)['ok'] else 1
+        # the recorded run's applied cpu affinity, each entry overridable by --cpu-affinity
+        plan = _affinity_plan(run.nodes, a.compose, recorded_cpu_affinity(a.from_file),
+                              overrides)
+        return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
     if not a.name:
         raise ScenarioError('run needs a scenario NAME (or --from FILE)')
     sc = load_scenario(a.name)
@@ -139,20 +173,24 @@ def cmd_run(a) -> int:
     if a.ci and duration is None:
         duration = float(sc.get('ci_duration_s', sc['duration_s']))
     if a.variant == 'all':
-        return run_variants(sc, a.out, sets, duration, a.seed, a.compose, not a.no_progress)
+        return run_variants(sc, a.out, sets, duration, a.seed, a.compose, not a.no_progress,
+                            overrides)
     run = resolve(sc, a.variant, sets, duration, a.seed)
-    return 0 if run_one(run, a.out, a.compose, not a.no_progress)['ok'] else 1
+    plan = _affinity_plan(run.nodes, a.compose, sc.get('cpu_affinity'), overrides)
+    return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
 
 
-def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress) -> int:
+def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress,
+                 affinity_overrides: dict | None = None) -> int:
     """Each of compare_variants into DIR/<variant>/; DIR/metrics.json holds them all."""
     variants = sc.get('compare_variants') or list(sc.get('variants') or {})
     if not variants:
         raise ScenarioError(f'scenario {sc["name"]} has no variants to compare')
     runs = [resolve(sc, v, sets, duration, seed) for v in variants]   # validate all first
+    plan = _affinity_plan(runs[0].nodes, compose, sc.get('cpu_affinity'), affinity_overrides)
     allm = {}
     for run in runs:
-        allm[run.variant] = run_one(run, out / run.variant, compose, progress)
+        allm[run.variant] = run_one(run, out / run.variant, compose, progress, plan)
     default = sc.get('default_variant') or variants[0]
     top = dict(allm.get(default) or next(iter(allm.values())))
     top['variants'] = allm
@@ -167,16 +205,29 @@ def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress) -
 
 def cmd_paper(a) -> int:
     names = a.only or scenario_names()
+    overrides = parse_cpu_affinity_args(a.cpu_affinity)
+    scs = {n: sc for n, sc in ((n, load_scenario(n)) for n in names) if not sc.get('smoke')}
+    # --cpu-affinity: each name must be a process of at least one of these scenarios; each
+    # scenario takes the entries for its own processes. Everything is checked before any run.
+    known = {node for sc in scs.values() for node in sc['nodes']} | set(AFFINITY_PROCESSES)
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ScenarioError(f'--cpu-affinity: no process {", ".join(unknown)} in these scenarios; '
+                            f'valid names: {", ".join(sorted(known))}')
+    own = {n: {k: v for k, v in overrides.items() if k in sc['nodes'] or k in AFFINITY_PROCESSES}
+           for n, sc in scs.items()}
+    for n, sc in scs.items():
+        resolve_cpu_affinity(sc['nodes'], a.compose, sc.get('cpu_affinity'), own[n])
     failed = []
-    for n in names:
-        sc = load_scenario(n)
-        if sc.get('smoke'):
-            continue
+    for n, sc in scs.items():
         out = a.out / n
         if sc.get('compare_variants'):
-            rc = run_variants(sc, out, [], None, None, a.compose, not a.no_progress)
+            rc = run_variants(sc, out, [], None, None, a.compose, not a.no_progress,
+                              own[n])
         else:
-            rc = 0 if run_one(resolve(sc), out, a.compose, not a.no_progress)['ok'] else 1
+            run = resolve(sc)
+            plan = _affinity_plan(run.nodes, a.compose, sc.get('cpu_affinity'), own[n])
+            rc = 0 if run_one(run, out, a.compose, not a.no_progress, plan)['ok'] else 1
         if rc:
             failed.append(n)
     if failed:

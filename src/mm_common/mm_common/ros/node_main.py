@@ -2,13 +2,35 @@
 
 A node that cannot start (invalid parameters, a model that fails its checks) logs the reason once
 and the process exits with status 2, so the scenario runner and ``ros2 run`` users see why.
+``MM_CPU_AFFINITY`` (:mod:`mm_common.cpu_affinity`) pins the process before ``rclpy.init``; a bad
+value is such a refusal.
 """
 from __future__ import annotations
 
 import sys
 
+from ..cpu_affinity import apply_cpu_affinity, format_cpu_list
 from ..errors import MMError
 from ..ros_env import apply_ros_env_defaults
+
+
+def refuse(exc: MMError) -> int:
+    """Print the one ``[refusing to start]`` line for ``exc`` on stderr; return status 2."""
+    print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
+    return 2
+
+
+def apply_process_affinity() -> int | None:
+    """:func:`mm_common.cpu_affinity.apply_cpu_affinity` at process start: prints
+    ``cpu affinity: 0,1`` when applied; returns 2 after printing the refusal for a bad value,
+    else None."""
+    try:
+        cpus = apply_cpu_affinity()
+    except MMError as exc:
+        return refuse(exc)
+    if cpus is not None:
+        print(f'cpu affinity: {format_cpu_list(cpus)}', flush=True)
+    return None
 
 
 def run_nodes(node_factories, args=None, started_message: str | None = None) -> int:
@@ -19,6 +41,9 @@ def run_nodes(node_factories, args=None, started_message: str | None = None) -> 
         The process exit status: 0 after a clean shutdown, 2 when a node refused to start.
     """
     apply_ros_env_defaults()
+    refused = apply_process_affinity()
+    if refused is not None:
+        return refused
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
@@ -38,8 +63,7 @@ def run_nodes(node_factories, args=None, started_message: str | None = None) -> 
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except MMError as exc:
-        print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
-        status = 2
+        status = refuse(exc)
     finally:
         for node in reversed(nodes):
             try:

@@ -7,9 +7,15 @@
 2. The arm loop against the bridge in lockstep: ``mm-scenario run arm_wrist`` for a short sim
    duration with separate processes and with ``--compose``; prints the real-time factor and the
    bridge's deadline misses from the run's metrics.json, and the node's own tick times.
+   With at least 2 CPUs, interleaved with those (unpinned, pinned, unpinned, pinned, ...;
+   ``--repeats`` of each), the same runs with ``--cpu-affinity``: separate processes with the
+   bridge and the arm controller on CPU 0, coordinator, recorder and runner on CPU 1; composed
+   with the compose process on CPU 0, recorder and runner on CPU 1. Prints every RTF, the
+   medians and pinned/unpinned.
 
-Run: ``python bench/bench_arm.py [--ticks N] [--sim-seconds S] [--skip-lockstep] [--all]`` with the
-project environment sourced. Uses ROS_DOMAIN_ID from the environment, else one from the pid.
+Run: ``python bench/bench_arm.py [--ticks N] [--sim-seconds S] [--repeats N] [--skip-lockstep]
+[--all]`` with the project environment sourced. Uses ROS_DOMAIN_ID from the environment, else one
+from the pid.
 """
 from __future__ import annotations
 
@@ -93,7 +99,14 @@ def _stats(x: np.ndarray) -> dict:
             'p99_us': float(np.percentile(x, 99)), 'max_us': float(np.max(x))}
 
 
-def bench_lockstep(sim_seconds: float, compose: bool) -> dict:
+#: --cpu-affinity of the pinned lockstep runs (measured best splits on a 2-vCPU VM: the bridge and
+#: the arm alternate in lockstep, on one CPU their wake-ups need no cross-CPU interrupt)
+PINNED = {False: {'sim_bridge': '0', 'arm_controller': '0', 'coordinator': '1', 'recorder': '1',
+                  'runner': '1'},
+          True: {'compose': '0', 'recorder': '1', 'runner': '1'}}
+
+
+def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = None) -> dict:
     env = dict(os.environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(130 + os.getpid() % 100))
@@ -103,6 +116,8 @@ def bench_lockstep(sim_seconds: float, compose: bool) -> dict:
                '--no-progress']
         if compose:
             cmd.append('--compose')
+        for name, cpus in (affinity or {}).items():
+            cmd += ['--cpu-affinity', f'{name}={cpus}']
         t0 = time.monotonic()
         r = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True,
                            timeout=120 + 40 * sim_seconds)
@@ -118,10 +133,73 @@ def bench_lockstep(sim_seconds: float, compose: bool) -> dict:
                 'checks_ok': m.get('ok')}
 
 
+def _median(xs):
+    xs = [x for x in xs if isinstance(x, (int, float))]
+    return float(np.median(xs)) if xs else None
+
+
+def _fmt(xs) -> str:
+    return '[' + ', '.join(f'{x:.2f}' if isinstance(x, (int, float)) else 'n/a' for x in xs) + ']'
+
+
+def bench_lockstep_all(a, out: dict) -> None:
+    """Unpinned and pinned lockstep runs, interleaved, separate processes then composed."""
+    ncpu = len(os.sched_getaffinity(0))
+    pin = ncpu >= 2
+    print(f'lockstep: mm-scenario run arm_wrist --duration {a.sim_seconds:g}, {a.repeats} '
+          f'unpinned' + (' and pinned runs interleaved' if pin else ' runs') +
+          f'; load average before {_loadavg()}')
+    if not pin:
+        print(f'pinned lockstep runs skipped: this process may use {ncpu} CPU (needs 2)')
+    medians = {}
+    for compose in (False, True):
+        key = 'lockstep_compose' if compose else 'lockstep_processes'
+        runs = {'unpinned': [], 'pinned': []}
+        for _ in range(a.repeats):
+            runs['unpinned'].append(bench_lockstep(a.sim_seconds, compose))
+            if pin:
+                runs['pinned'].append(bench_lockstep(a.sim_seconds, compose, PINNED[compose]))
+        out[key] = runs['unpinned'][0]                  # the line this benchmark always had
+        print(f'{key}: {out[key]}')
+        if pin:
+            out[key + '_pinned'] = runs['pinned'][0]
+            print(f'{key}_pinned: {out[key + "_pinned"]}')
+        out[key + '_runs'] = runs
+        rtf = {k: [r.get('real_time_factor') for r in v] for k, v in runs.items()}
+        misses = {k: [r.get('deadline_misses') for r in v] for k, v in runs.items()}
+        medians[compose] = {k: _median(v) for k, v in rtf.items()}
+        line = (f'{key} RTF unpinned {_fmt(rtf["unpinned"])} median '
+                f'{_fmt([medians[compose]["unpinned"]])[1:-1]} (misses {misses["unpinned"]})')
+        if pin:
+            pinned = ' '.join(f'{n}={c}' for n, c in PINNED[compose].items())
+            line += (f' | pinned {pinned}: {_fmt(rtf["pinned"])} median '
+                     f'{_fmt([medians[compose]["pinned"]])[1:-1]} (misses {misses["pinned"]})')
+        print(line)
+    rp, rc = medians[False]['unpinned'], medians[True]['unpinned']
+    if rp and rc:
+        print(f'ratio: lockstep RTF separate processes / composed {rp / rc:.2f}')
+    if pin:
+        parts = []
+        for compose, label in ((False, 'separate'), (True, 'composed')):
+            u, p = medians[compose]['unpinned'], medians[compose]['pinned']
+            parts.append(f'{label} {p / u:.2f}' if u and p else f'{label} n/a')
+        print('ratio: lockstep RTF pinned / unpinned (medians) ' + '   '.join(parts))
+    print(f'load average after {_loadavg()}')
+
+
+def _loadavg() -> str:
+    try:
+        return ' '.join(f'{x:.2f}' for x in os.getloadavg())
+    except OSError:
+        return 'n/a'
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--ticks', type=int, default=3000, help='replayed ticks per path')
     ap.add_argument('--sim-seconds', type=float, default=3.0, help='lockstep run length [s]')
+    ap.add_argument('--repeats', type=int, default=3,
+                    help='lockstep runs of each configuration (unpinned and pinned interleaved)')
     ap.add_argument('--skip-lockstep', action='store_true')
     ap.add_argument('--all', action='store_true', help='also task_inverse and servo_scaling')
     ap.add_argument('--json', action='store_true')
@@ -141,14 +219,7 @@ def main(argv=None) -> int:
                   f'p99 {h["all"]["p99_us"] / d["all"]["p99_us"]:.2f}   hybrid p99/period '
                   f'{h["all"]["p99_us"] / 1000.0:.2f}')
     if not a.skip_lockstep:
-        for compose in (False, True):
-            key = 'lockstep_compose' if compose else 'lockstep_processes'
-            out[key] = bench_lockstep(a.sim_seconds, compose)
-            print(f'{key}: {out[key]}')
-        rp, rc = (out['lockstep_processes'].get('real_time_factor'),
-                  out['lockstep_compose'].get('real_time_factor'))
-        if rp and rc:
-            print(f'ratio: lockstep RTF separate processes / composed {rp / rc:.2f}')
+        bench_lockstep_all(a, out)
     if a.json:
         print(json.dumps(out, indent=2))
     return 0

@@ -50,6 +50,7 @@ def test_smoke_run_pins_and_records(tmp_path, shm_guard):  # noqa: F811
     expect = {'sim_bridge': '0', 'runner': '0'}
     assert json.loads(json.loads((out / 'run_info.json').read_text())['cpu_affinity']) == expect
     assert json.loads(read_metadata_record(out / 'run.mcap')['cpu_affinity']) == expect
+    assert json.loads((out / 'metrics.json').read_text())['cpu_affinity'] == expect
     _assert_all_gone(out)
 
 

@@ -59,6 +59,7 @@ class RunResult:
     interrupted: bool = False
     shm_removed: list[str] = field(default_factory=list)
     events_published: int = 0
+    cpu_affinity: dict[str, str] = field(default_factory=dict)   # process -> CPUs it was given
 
     @property
     def ok(self) -> bool:
@@ -215,7 +216,7 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH'):
         if k in env:
             os.environ[k] = env[k]
-    result = RunResult(out_dir, domain_id, compose)
+    result = RunResult(out_dir, domain_id, compose, cpu_affinity=affinity)
     print(f'[mm-scenario] {run.scenario} variant={run.variant} seed={run.seed} '
           f'duration={run.duration_s:g} s  ROS_DOMAIN_ID={domain_id} '
           f'discovery={env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}  -> {out_dir}', flush=True)

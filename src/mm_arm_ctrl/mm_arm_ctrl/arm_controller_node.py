@@ -130,23 +130,22 @@ class ArmControllerNode(Node):
     # ------------------------------------------------------------------ targets
     def _on_pose(self, msg: PoseStamped) -> None:
         self._pose = msg
-        if self._lockstep_ns:
-            self._ls_poses[_stamp_ns(msg.header.stamp)] = msg
-            self._trim(self._ls_poses)
-            self._try_pending()
+        self._keep_lockstep_part(self._ls_poses, msg)
 
     def _on_twist(self, msg: TwistStamped) -> None:
         self._twists.append(msg)
-        if self._lockstep_ns:
-            self._ls_twists[_stamp_ns(msg.header.stamp)] = msg
-            self._trim(self._ls_twists)
-            self._try_pending()
+        self._keep_lockstep_part(self._ls_twists, msg)
 
     def _on_accel(self, msg: AccelStamped) -> None:
         self._accels.append(msg)
+        self._keep_lockstep_part(self._ls_accels, msg)
+
+    def _keep_lockstep_part(self, by_stamp: dict, msg) -> None:
+        """Lockstep: file one part (pose, twist or accel) of a target by its stamp and retry the
+        joint state waiting for a complete target."""
         if self._lockstep_ns:
-            self._ls_accels[_stamp_ns(msg.header.stamp)] = msg
-            self._trim(self._ls_accels)
+            by_stamp[_stamp_ns(msg.header.stamp)] = msg
+            self._trim(by_stamp)
             self._try_pending()
 
     @staticmethod

@@ -25,7 +25,7 @@ from .damped_inverse import (damped_wrist_centre_inverse, damping_factors, inver
                              task_damped_inverse)
 from .hybrid_control import (clamp_torque, composite_torque, friction_torque,
                              joint_computed_torque, task_acceleration, task_computed_torque)
-from .joint_replanner import JointReplanner, limit_velocity
+from .joint_replanner import JointReplanner, limit_velocity, weighted_least_squares_step
 from .params import ArmControllerParams
 from .singularity import Region, manipulability_ratio, region, singular_conditions
 
@@ -107,13 +107,10 @@ def blend_offset(e0: np.ndarray, de0: np.ndarray, rate: float, tau: float
     return o, do, ddo
 
 
-_DQ_DAMPING = 1e-4 * np.eye(6)
-
-
 def path_joint_velocity(J: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Joint velocity the path asks for, (JᵀJ + 10⁻⁴ I)⁻¹ Jᵀ v [rad/s] (lightly damped; for the
-    friction sign only). Cholesky of the SPD matrix through eigenpy (cheaper than numpy.linalg)."""
-    return eigenpy.LLT(J.T @ J + _DQ_DAMPING).solve(J.T @ v)
+    friction sign only): the weighted least-squares step with w1 = 1, w2 = 10⁻⁴."""
+    return weighted_least_squares_step(J, v, 1.0, 1e-4)
 
 
 def _prime_decompositions() -> None:

@@ -138,8 +138,9 @@ class ArmControllerParams:
             raise InvalidArmParameter('need servo_lower_condition < servo_hard_stop_condition, '
                                       f'got {self.servo_lower_condition} >= '
                                       f'{self.servo_hard_stop_condition}')
-        if self.replan_step_about not in ('velocity', 'rest'):
-            raise InvalidArmParameter("replan_step_about must be 'velocity' or 'rest', got "
+        from .joint_replanner import STEP_ABOUT
+        if self.replan_step_about not in STEP_ABOUT:
+            raise InvalidArmParameter(f'replan_step_about must be one of {STEP_ABOUT}, got '
                                       f'{self.replan_step_about!r}')
         if self.friction_sign_from not in ('measured', 'desired'):
             raise InvalidArmParameter("friction_sign_from must be 'measured' or 'desired', got "

@@ -495,7 +495,7 @@ class Simulation:
             raise SimulationError('grasp needs cart_enabled: true')
         m, d = self.model, self.data
         if engage:
-            mujoco.mj_kinematics(m, d)
+            self._fresh_kinematics()
             b1, b2 = self._gripper_body, self._cart_body
             R1 = d.xmat[b1].reshape(3, 3)
             R2 = d.xmat[b2].reshape(3, 3)

@@ -32,12 +32,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-for _pkg in ('mm_common', 'mm_sim_bridge', 'mm_arm_ctrl', 'mm_coordinator'):
+for _pkg in ('mm_common', 'mm_sim_bridge', 'mm_arm_ctrl', 'mm_coordinator', 'mm_bringup'):
     sys.path.insert(0, str(ROOT / 'src' / _pkg))
 
-TARGETS = {'boundary': (0,), 'interior': (1,), 'wrist': (2,), 'interior_wrist': (1, 2)}
+from mm_bringup.evaluation.arm import PASSAGE_TAIL_S, TARGETS  # noqa: E402 - the evaluation's
+
 TARGET_PERIOD_STEPS = 5     # the arm scenarios' ee_target_period_steps / publish_every_n
-PASSAGE_TAIL_S = 0.3        # as mm_bringup.evaluation.arm
 
 
 def run(name: str, variant: str = 'hybrid', settings: dict | None = None,

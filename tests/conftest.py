@@ -7,14 +7,16 @@ range), so parallel test runs on one machine do not talk to each other.
 import os
 import random
 import sys
-
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 for _pkg in sorted((ROOT / 'src').iterdir()):
     if (_pkg / 'package.xml').exists() and str(_pkg) not in sys.path:
         sys.path.insert(0, str(_pkg))
 sys.path.insert(0, str(ROOT / 'src' / 'mm_common'))
+sys.path.insert(0, str(ROOT / 'tests'))     # shared test helpers (message_values)
 
 from mm_common.ros_env import apply_ros_env_defaults  # noqa: E402
 
@@ -23,3 +25,13 @@ os.environ['ROS_DOMAIN_ID'] = (os.environ.get('MM_TEST_DOMAIN_ID')
                                or str(random.SystemRandom().randint(1, 101)))
 os.environ.setdefault('MM_CONFIG_DIR', str(ROOT / 'config'))
 os.environ.setdefault('MUJOCO_GL', 'egl')
+
+
+@pytest.fixture
+def ctx():
+    """A fresh rclpy context of the test's own, shut down afterwards."""
+    import rclpy
+    c = rclpy.Context()
+    rclpy.init(context=c)
+    yield c
+    rclpy.shutdown(context=c)

@@ -16,6 +16,7 @@ from mm_bringup.mcap_recorder import read_metadata_record, rosbags_deserialize
 from mm_bringup.processes import domain_port_range, mapped_shm, pid_alive, shm_family, shm_files
 
 from bringup_helpers import executable, fake_scenario, run_scenario, scenario_env, wait_for
+from message_values import message_values
 
 pytestmark = pytest.mark.integration
 
@@ -61,36 +62,16 @@ def _assert_all_gone(out: Path):
     assert not alive, f'processes left running: {alive}'
 
 
-def _fields(m):
-    if hasattr(m, 'get_fields_and_field_types'):
-        names = list(m.get_fields_and_field_types())
-    elif hasattr(m, '__dataclass_fields__'):      # rosbags; its constants (upper case) skipped
-        import dataclasses
-        names = [f.name for f in dataclasses.fields(m)
-                 if f.name != '__msgtype__' and not f.name.isupper()]
-    elif hasattr(m, '__slots__'):
-        names = [s.lstrip('_') for s in m.__slots__]
-    else:
-        if isinstance(m, (bytes, bytearray)):      # uint8[]/byte[]: bytes in mcap_ros2
-            return list(m)
-        if hasattr(m, 'tolist'):
-            return m.tolist()
-        if isinstance(m, (list, tuple)):
-            return [_fields(x) for x in m]
-        return m
-    return {n: _fields(getattr(m, n)) for n in names}
-
-
 def _both_readers(out: Path) -> tuple[dict, dict]:
     from mcap_ros2.reader import read_ros2_messages
     from rosbags.highlevel import AnyReader
     a, b = {}, {}
     for m in read_ros2_messages(str(out / 'run.mcap')):
-        a.setdefault(m.channel.topic, []).append((m.log_time_ns, _fields(m.ros_msg)))
+        a.setdefault(m.channel.topic, []).append((m.log_time_ns, message_values(m.ros_msg)))
     with AnyReader([out]) as r:
         for conn, t, raw in r.messages():
             b.setdefault(conn.topic, []).append(
-                (t, _fields(rosbags_deserialize(r.typestore, raw, conn.msgtype))))
+                (t, message_values(rosbags_deserialize(r.typestore, raw, conn.msgtype))))
     return a, b
 
 

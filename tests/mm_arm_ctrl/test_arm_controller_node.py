@@ -22,13 +22,7 @@ pytestmark = pytest.mark.node
 
 Q0 = np.array([0.0, 0.6, -2.9, 0.0, 0.6, 0.0])
 
-
-@pytest.fixture
-def ctx():
-    c = rclpy.Context()
-    rclpy.init(context=c)
-    yield c
-    rclpy.shutdown(context=c)
+# ctx: the rclpy context fixture of tests/conftest.py
 
 
 def _stamp(msg, t):

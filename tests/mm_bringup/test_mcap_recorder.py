@@ -11,6 +11,7 @@ from mm_bringup.mcap_recorder import (McapRecorder, message_definition, qos_prof
                                       read_metadata_record, rosbag2_metadata,
                                       rosbags_deserialize)
 from mm_bringup.recorder_node import clock_ns_from_cdr
+from message_values import message_values
 
 
 def _messages():
@@ -53,27 +54,6 @@ def bag(tmp_path):
     return tmp_path, msgs, stats
 
 
-def _fields(m):
-    """A message as nested plain values (comparable across the two readers' classes)."""
-    if hasattr(m, 'get_fields_and_field_types'):
-        names = list(m.get_fields_and_field_types())
-    elif hasattr(m, '__dataclass_fields__'):      # rosbags; its constants (upper case) skipped
-        import dataclasses
-        names = [f.name for f in dataclasses.fields(m)
-                 if f.name != '__msgtype__' and not f.name.isupper()]
-    elif hasattr(m, '__slots__'):
-        names = [s.lstrip('_') for s in m.__slots__]
-    else:
-        if isinstance(m, (bytes, bytearray)):      # uint8[]/byte[]: bytes in mcap_ros2
-            return list(m)
-        if hasattr(m, 'tolist'):
-            return m.tolist()
-        if isinstance(m, (list, tuple)):
-            return [_fields(x) for x in m]
-        return m
-    return {n: _fields(getattr(m, n)) for n in names}
-
-
 def test_file_format(bag):
     """Profile ros2, ros2msg schemas with full definitions, cdr channels, zstd chunks."""
     d, _, _ = bag
@@ -99,15 +79,15 @@ def test_mcap_ros2_and_rosbags_read_the_same_messages(bag):
     d, msgs, stats = bag
     written = {}
     for topic, _, m, t in msgs:
-        written.setdefault(topic, []).append((t, _fields(m)))
+        written.setdefault(topic, []).append((t, message_values(m)))
     by_mcap = {}
     for m in read_ros2_messages(str(d / 'run.mcap')):
-        by_mcap.setdefault(m.channel.topic, []).append((m.log_time_ns, _fields(m.ros_msg)))
+        by_mcap.setdefault(m.channel.topic, []).append((m.log_time_ns, message_values(m.ros_msg)))
     by_rosbags = {}
     with AnyReader([d]) as r:          # the directory, via metadata.yaml (rosbag2 layout)
         for conn, t, raw in r.messages():
             by_rosbags.setdefault(conn.topic, []).append(
-                (t, _fields(rosbags_deserialize(r.typestore, raw, conn.msgtype))))
+                (t, message_values(rosbags_deserialize(r.typestore, raw, conn.msgtype))))
     assert set(written) == set(by_mcap) == set(by_rosbags)
     for topic in written:
         w = sorted(written[topic], key=lambda x: x[0])
@@ -200,8 +180,8 @@ def test_rundata_lazy_equals_eager(bag, tmp_path):
     lazy = RunData(d / 'run.mcap', {}, {}, 'v', tmp_path / 'p2', lazy=True)
     assert lazy.topics == eager.topics
     for topic in eager.topics:
-        assert [(t, _fields(m)) for t, m in lazy.messages(topic)] == \
-            [(t, _fields(m)) for t, m in eager.messages(topic)]
+        assert [(t, message_values(m)) for t, m in lazy.messages(topic)] == \
+            [(t, message_values(m)) for t, m in eager.messages(topic)]
     t1, q1, _ = eager.poses('/sim/ground_truth/base_pose')
     t2, q2, _ = lazy.poses('/sim/ground_truth/base_pose')
     assert (t1 == t2).all() and (q1 == q2).all()

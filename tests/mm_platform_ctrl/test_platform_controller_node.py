@@ -16,13 +16,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from mm_common import topics  # noqa: E402
 from mm_common.errors import InvalidParameter  # noqa: E402
 
-
-@pytest.fixture
-def ctx():
-    c = rclpy.Context()
-    rclpy.init(context=c)
-    yield c
-    rclpy.shutdown(context=c)
+# ctx: the rclpy context fixture of tests/conftest.py
 
 
 def _odom(t, x, y, yaw):

@@ -249,16 +249,11 @@ def test_ee_target_period_must_be_a_multiple_of_the_joint_state_period():
                         joint_states_rate_hz=500.0)
 
 
-def test_invalid_parameters_refuse_to_start():
+def test_invalid_parameters_refuse_to_start(ctx):
     """An invalid event list makes the node raise InvalidParameter (main exits 2)."""
     from mm_common.errors import InvalidParameter
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    try:
-        with pytest.raises(InvalidParameter):
-            SimBridgeNode(context=ctx, parameter_overrides=[Parameter('events', value='[{t: 1, action: fly}]')])
-    finally:
-        rclpy.shutdown(context=ctx)
+    with pytest.raises(InvalidParameter):
+        SimBridgeNode(context=ctx, parameter_overrides=[Parameter('events', value='[{t: 1, action: fly}]')])
 
 
 def test_realtime_mode_steps_with_zero_order_hold(harness):

@@ -10,8 +10,10 @@
    With at least 2 CPUs, interleaved with those (unpinned, pinned, unpinned, pinned, ...;
    ``--repeats`` of each), the same runs with ``--cpu-affinity``: separate processes with the
    bridge and the arm controller on CPU 0, coordinator, recorder and runner on CPU 1; composed
-   with the compose process on CPU 0, recorder and runner on CPU 1. Prints every RTF, the
-   medians and pinned/unpinned.
+   with the compose process on CPU 0, recorder and runner on CPU 1; and, where SCHED_FIFO is
+   permitted, with ``--thread-priority`` 20 for the loop's processes (bridge, arm controller,
+   coordinator; composed: the compose process). Prints every RTF, the medians and each
+   configuration / unpinned.
 
 Run: ``python bench/bench_arm.py [--ticks N] [--sim-seconds S] [--repeats N] [--skip-lockstep]
 [--all]`` with the project environment sourced. Uses ROS_DOMAIN_ID from the environment, else one
@@ -104,9 +106,16 @@ def _stats(x: np.ndarray) -> dict:
 PINNED = {False: {'sim_bridge': '0', 'arm_controller': '0', 'coordinator': '1', 'recorder': '1',
                   'runner': '1'},
           True: {'compose': '0', 'recorder': '1', 'runner': '1'}}
+#: --thread-priority of the real-time runs: the processes of the lockstep loop under SCHED_FIFO
+#: (the recorder and the runner stay SCHED_OTHER: they only read)
+FIFO_PRIORITY = 20
+FIFO = {False: {'sim_bridge': FIFO_PRIORITY, 'arm_controller': FIFO_PRIORITY,
+                'coordinator': FIFO_PRIORITY},
+        True: {'compose': FIFO_PRIORITY}}
 
 
-def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = None) -> dict:
+def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = None,
+                   priority: dict | None = None) -> dict:
     env = dict(os.environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     env.setdefault('ROS_DOMAIN_ID', str(130 + os.getpid() % 100))
@@ -118,6 +127,8 @@ def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = No
             cmd.append('--compose')
         for name, cpus in (affinity or {}).items():
             cmd += ['--cpu-affinity', f'{name}={cpus}']
+        for name, prio in (priority or {}).items():
+            cmd += ['--thread-priority', f'{name}={prio}']
         t0 = time.monotonic()
         r = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True,
                            timeout=120 + 40 * sim_seconds)
@@ -142,48 +153,67 @@ def _fmt(xs) -> str:
     return '[' + ', '.join(f'{x:.2f}' if isinstance(x, (int, float)) else 'n/a' for x in xs) + ']'
 
 
+def _fifo_refusal() -> str | None:
+    """Why the SCHED_FIFO runs cannot be made here (None: they can)."""
+    from mm_common.errors import InvalidParameter
+    from mm_common.thread_priority import check_permitted
+    try:
+        check_permitted(FIFO_PRIORITY)
+    except InvalidParameter as exc:
+        return str(exc)
+    return None
+
+
 def bench_lockstep_all(a, out: dict) -> None:
-    """Unpinned and pinned lockstep runs, interleaved, separate processes then composed."""
+    """Unpinned, pinned and SCHED_FIFO lockstep runs, interleaved, separate processes then
+    composed."""
     ncpu = len(os.sched_getaffinity(0))
-    pin = ncpu >= 2
-    print(f'lockstep: mm-scenario run arm_wrist --duration {a.sim_seconds:g}, {a.repeats} '
-          f'unpinned' + (' and pinned runs interleaved' if pin else ' runs') +
-          f'; load average before {_loadavg()}')
-    if not pin:
+    configs = {'unpinned': ({}, {})}
+    if ncpu >= 2:
+        configs['pinned'] = (PINNED, {})
+    else:
         print(f'pinned lockstep runs skipped: this process may use {ncpu} CPU (needs 2)')
+    refusal = _fifo_refusal()
+    if refusal is None:
+        configs['fifo'] = ({}, FIFO)
+    else:
+        print(f'SCHED_FIFO lockstep runs skipped: {refusal}')
+    print(f'lockstep: mm-scenario run arm_wrist --duration {a.sim_seconds:g}, {a.repeats} runs '
+          f'of each of {", ".join(configs)} interleaved; load average before {_loadavg()}')
+    for name, (aff, prio) in configs.items():
+        if aff or prio:
+            for compose in (False, True):
+                flags = ' '.join([f'--cpu-affinity {n}={c}' for n, c in aff.get(compose, {}).items()] +
+                                 [f'--thread-priority {n}={p}' for n, p in prio.get(compose, {}).items()])
+                print(f'  {name} {"composed" if compose else "separate"}: {flags}')
     medians = {}
     for compose in (False, True):
         key = 'lockstep_compose' if compose else 'lockstep_processes'
-        runs = {'unpinned': [], 'pinned': []}
+        runs = {name: [] for name in configs}
         for _ in range(a.repeats):
-            runs['unpinned'].append(bench_lockstep(a.sim_seconds, compose))
-            if pin:
-                runs['pinned'].append(bench_lockstep(a.sim_seconds, compose, PINNED[compose]))
+            for name, (aff, prio) in configs.items():
+                runs[name].append(bench_lockstep(a.sim_seconds, compose, aff.get(compose),
+                                                 prio.get(compose)))
         out[key] = runs['unpinned'][0]                  # the line this benchmark always had
         print(f'{key}: {out[key]}')
-        if pin:
-            out[key + '_pinned'] = runs['pinned'][0]
-            print(f'{key}_pinned: {out[key + "_pinned"]}')
         out[key + '_runs'] = runs
         rtf = {k: [r.get('real_time_factor') for r in v] for k, v in runs.items()}
         misses = {k: [r.get('deadline_misses') for r in v] for k, v in runs.items()}
         medians[compose] = {k: _median(v) for k, v in rtf.items()}
-        line = (f'{key} RTF unpinned {_fmt(rtf["unpinned"])} median '
-                f'{_fmt([medians[compose]["unpinned"]])[1:-1]} (misses {misses["unpinned"]})')
-        if pin:
-            pinned = ' '.join(f'{n}={c}' for n, c in PINNED[compose].items())
-            line += (f' | pinned {pinned}: {_fmt(rtf["pinned"])} median '
-                     f'{_fmt([medians[compose]["pinned"]])[1:-1]} (misses {misses["pinned"]})')
-        print(line)
+        print(f'{key} RTF ' + ' | '.join(
+            f'{k} {_fmt(rtf[k])} median {_fmt([medians[compose][k]])[1:-1]} (misses {misses[k]})'
+            for k in configs))
     rp, rc = medians[False]['unpinned'], medians[True]['unpinned']
     if rp and rc:
         print(f'ratio: lockstep RTF separate processes / composed {rp / rc:.2f}')
-    if pin:
+    for name in configs:
+        if name == 'unpinned':
+            continue
         parts = []
         for compose, label in ((False, 'separate'), (True, 'composed')):
-            u, p = medians[compose]['unpinned'], medians[compose]['pinned']
+            u, p = medians[compose]['unpinned'], medians[compose][name]
             parts.append(f'{label} {p / u:.2f}' if u and p else f'{label} n/a')
-        print('ratio: lockstep RTF pinned / unpinned (medians) ' + '   '.join(parts))
+        print(f'ratio: lockstep RTF {name} / unpinned (medians) ' + '   '.join(parts))
     print(f'load average after {_loadavg()}')
 
 
@@ -199,7 +229,7 @@ def main(argv=None) -> int:
     ap.add_argument('--ticks', type=int, default=3000, help='replayed ticks per path')
     ap.add_argument('--sim-seconds', type=float, default=3.0, help='lockstep run length [s]')
     ap.add_argument('--repeats', type=int, default=3,
-                    help='lockstep runs of each configuration (unpinned and pinned interleaved)')
+                    help='lockstep runs of each configuration (unpinned, pinned, fifo interleaved)')
     ap.add_argument('--skip-lockstep', action='store_true')
     ap.add_argument('--all', action='store_true', help='also task_inverse and servo_scaling')
     ap.add_argument('--json', action='store_true')

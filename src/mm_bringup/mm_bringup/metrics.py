@@ -2,7 +2,8 @@
 
 ``metrics.json`` fields:
 
-* ``scenario``, ``variant``, ``seed``, ``duration_s``, ``compose``, ``cpu_affinity`` (process -> CPUs, empty when unpinned), ``domain_id``;
+* ``scenario``, ``variant``, ``seed``, ``duration_s``, ``compose``, ``cpu_affinity`` (process -> CPUs, empty when unpinned), ``thread_priority``
+  (process -> SCHED_FIFO priority, empty when none), ``domain_id``;
 * ``sim_time_s`` (last /clock the runner saw), ``wall_time_s`` (from the start call to the
   stop), ``real_time_factor`` = sim / wall;
 * ``deadline_misses``: the bridge's counter, read from the recording (the last value of a
@@ -175,6 +176,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'duration_s': run.duration_s,
         'compose': result.compose,
         'cpu_affinity': dict(result.cpu_affinity),
+        'thread_priority': dict(result.thread_priority),
         'domain_id': result.domain_id,
         'sim_time_s': round(result.sim_time_s, 6),
         'wall_time_s': round(result.wall_time_s, 3),

@@ -202,10 +202,10 @@ def main(args=None):
     import signal
     import threading
 
-    from mm_common.ros.node_main import apply_process_affinity
+    from mm_common.ros.node_main import apply_process_scheduling
     from mm_common.ros_env import apply_ros_env_defaults
     apply_ros_env_defaults()
-    refused = apply_process_affinity()      # MM_CPU_AFFINITY, before rclpy.init
+    refused = apply_process_scheduling()    # MM_CPU_AFFINITY, MM_THREAD_PRIORITY, before rclpy.init
     if refused is not None:
         sys.exit(refused)
     import rclpy

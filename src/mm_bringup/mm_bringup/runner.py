@@ -7,8 +7,9 @@ Sequence (docs/mm_bringup.md has the user's view):
    ``DIR/run_info.json`` (the ``mm_run`` record);
 2. start the recorder, then every node (its installed executable with ``--params-file``), or
    with ``compose`` all of them in one process; logs go to ``DIR/logs/<name>.log``; a process
-   with a ``cpu_affinity`` entry gets ``MM_CPU_AFFINITY`` (the others none), then the runner
-   pins itself (``runner``) until the run is over;
+   with a ``cpu_affinity`` entry gets ``MM_CPU_AFFINITY``, one with a ``thread_priority``
+   entry ``MM_THREAD_PRIORITY`` (the others neither), then the runner applies its own
+   (``runner``) until the run is over;
 3. wait until every node is in the graph and the recorder subscribes to every topic they
    publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
 4. follow /clock: progress (sim time, real-time factor), runner-level ``events``, stop at the
@@ -31,6 +32,9 @@ from pathlib import Path
 
 from mm_common.cpu_affinity import ENV_VAR as AFFINITY_ENV
 from mm_common.cpu_affinity import apply_cpu_affinity, format_cpu_list, set_all_threads
+from mm_common.thread_priority import ENV_VAR as PRIORITY_ENV
+from mm_common.thread_priority import apply_thread_priority
+from mm_common.thread_priority import set_all_threads as set_all_thread_priorities
 from mm_common.ros_env import apply_ros_env_defaults
 
 from .errors import RunFailed
@@ -60,6 +64,7 @@ class RunResult:
     shm_removed: list[str] = field(default_factory=list)
     events_published: int = 0
     cpu_affinity: dict[str, str] = field(default_factory=dict)   # process -> CPUs it was given
+    thread_priority: dict[str, int] = field(default_factory=dict)  # process -> SCHED_FIFO prio
 
     @property
     def ok(self) -> bool:
@@ -193,7 +198,7 @@ def _install_signal_handlers():
 
 def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool = True,
         startup_timeout_s: float = STARTUP_TIMEOUT_S, argv: list[str] | None = None,
-        cpu_affinity: dict | None = None) -> RunResult:
+        cpu_affinity: dict | None = None, thread_priority: dict | None = None) -> RunResult:
     """Run ``run`` into ``out_dir`` and tear everything down; never leaves a process behind.
 
     Args:
@@ -201,28 +206,38 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             :func:`mm_bringup.scenario.resolve_cpu_affinity` (node names, ``compose``,
             ``recorder``, ``runner``); each child gets ``MM_CPU_AFFINITY``, the runner applies
             its own entry after starting them and restores its affinity at the end.
+        thread_priority: ``{process: SCHED_FIFO priority}`` checked likewise
+            (``PROCESS_SETTINGS['thread_priority'].resolve``); each child gets
+            ``MM_THREAD_PRIORITY``; the runner's own entry likewise, back to SCHED_OTHER at
+            the end.
 
     Returns the :class:`RunResult` (failures listed there; evaluation is separate).
     """
     affinity = {n: format_cpu_list(c) for n, c in (cpu_affinity or {}).items()}
+    priority = {n: int(p) for n, p in (thread_priority or {}).items() if int(p)}
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / 'params').mkdir(exist_ok=True)
     env = apply_ros_env_defaults(dict(os.environ))
     env.pop(AFFINITY_ENV, None)     # only processes with an entry are pinned
+    env.pop(PRIORITY_ENV, None)     # or raised
     domain_id = choose_domain_id(env)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)        # the runner's own participant
     for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH'):
         if k in env:
             os.environ[k] = env[k]
-    result = RunResult(out_dir, domain_id, compose, cpu_affinity=affinity)
+    result = RunResult(out_dir, domain_id, compose, cpu_affinity=affinity,
+                       thread_priority=priority)
     print(f'[mm-scenario] {run.scenario} variant={run.variant} seed={run.seed} '
           f'duration={run.duration_s:g} s  ROS_DOMAIN_ID={domain_id} '
           f'discovery={env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}  -> {out_dir}', flush=True)
     if affinity:
         print('[mm-scenario] cpu affinity: ' + '  '.join(f'{n}={c}' for n, c in affinity.items()),
               flush=True)
+    if priority:
+        print('[mm-scenario] thread priority (SCHED_FIFO): ' +
+              '  '.join(f'{n}={p}' for n, p in priority.items()), flush=True)
 
     specs = node_specs(run.definition)
     param_files = {}
@@ -234,7 +249,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     info_path.write_text(json.dumps(run_record(run, {'compose': compose,
                                                      'argv': argv or sys.argv,
                                                      'domain_id': domain_id,
-                                                     'cpu_affinity': affinity}), indent=1))
+                                                     'cpu_affinity': affinity,
+                                                     'thread_priority': priority}), indent=1))
     mcap_path = out_dir / 'run.mcap'
     stale = [mcap_path, out_dir / 'metadata.yaml', out_dir / 'metrics.json',
              out_dir / 'processes.json'] + list((out_dir / 'logs').glob('*.log'))
@@ -249,9 +265,15 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     ctx = node = executor = watcher = None
     clock_source = next((n for n in run.nodes if specs[n].clock_source), None)
     runner_cpus0 = None          # the runner's own affinity before it pinned itself
+    runner_raised = False        # the runner put itself under SCHED_FIFO
 
     def child_env(name: str) -> dict | None:
-        return {AFFINITY_ENV: affinity[name]} if name in affinity else None
+        e = {}
+        if name in affinity:
+            e[AFFINITY_ENV] = affinity[name]
+        if name in priority:
+            e[PRIORITY_ENV] = str(priority[name])
+        return e or None
     t_wall0 = time.monotonic()
     try:
         group.start('recorder', executable_path(RECORDER) + [
@@ -277,6 +299,9 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             # after the children started (they would inherit the mask), before rclpy.init
             runner_cpus0 = frozenset(os.sched_getaffinity(0))
             apply_cpu_affinity({AFFINITY_ENV: affinity['runner']})
+        if 'runner' in priority:
+            apply_thread_priority({PRIORITY_ENV: str(priority['runner'])})
+            runner_raised = True
 
         import rclpy
         from rclpy.signals import SignalHandlerOptions
@@ -388,6 +413,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
             result.shm_removed = janitor.cleanup(ignore_pids=[os.getpid()])
             if runner_cpus0 is not None:
                 set_all_threads(runner_cpus0)
+            if runner_raised:
+                set_all_thread_priorities(0)
             for s, h in old_handlers.items():
                 signal.signal(s, h)
     for name, code in result.exit_codes.items():

@@ -18,7 +18,8 @@ import copy
 import json
 import os
 import re
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,9 +33,10 @@ SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
     'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s', 'cpu_affinity',
+    'thread_priority',
 }
-#: ``cpu_affinity`` names besides the scenario's nodes: the composition process of --compose,
-#: the recorder and the mm-scenario process itself.
+#: ``cpu_affinity`` / ``thread_priority`` names besides the scenario's nodes: the composition
+#: process of --compose, the recorder and the mm-scenario process itself.
 AFFINITY_PROCESSES = ('compose', 'recorder', 'runner')
 #: Top-level run settings reachable with ``--set name=value`` besides the scenario's settings.
 RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s', 'stall_timeout_s')
@@ -117,12 +119,13 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         if v not in variants:
             raise ScenarioError(f'{where}: compare_variants lists {v!r}; variants: '
                                 f'{sorted(variants)}')
-    aff = sc.get('cpu_affinity')
-    if aff is not None:
-        if not isinstance(aff, dict):
-            raise ScenarioError(f'{where}: cpu_affinity must be a mapping process -> CPUs '
-                                '("0-1,3", 2 or [0, 1])')
-        check_affinity_map(aff, list(specs), f'{where}: cpu_affinity')
+    for kind in PROCESS_SETTINGS.values():
+        m = sc.get(kind.key)
+        if m is not None:
+            if not isinstance(m, dict):
+                raise ScenarioError(f'{where}: {kind.key} must be a mapping process -> '
+                                    f'{kind.value_help}')
+            kind.check_map(m, list(specs), f'{where}: {kind.key}')
     ev = sc.get('evaluate')
     if ev is not None and (not isinstance(ev, str) or ev.count(':') != 1):
         raise ScenarioError(f'{where}: evaluate must be "module:function", got {ev!r}')
@@ -130,88 +133,147 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         parse_event(e, f'{where}: events[{i}]')
 
 
-def check_affinity_map(mapping: dict, nodes: list[str], where: str) -> dict[str, frozenset]:
-    """Process names and CPU lists of a ``cpu_affinity`` mapping (scenario key or
-    ``--cpu-affinity``) -> ``{name: frozenset of CPUs}``; does not look at this machine.
+@dataclass(frozen=True)
+class ProcessSetting:
+    """A per-process setting the runner hands each child in an environment variable: the
+    scenario key, the CLI flag, how a value is parsed and checked against this machine."""
 
-    Raises:
-        ScenarioError: a name that is neither a node of the scenario nor compose, recorder or
-            runner (lists the valid ones), or a value that is no CPU list.
-    """
-    from mm_common.cpu_affinity import cpu_set
-    from mm_common.errors import InvalidParameter
-    valid = list(nodes) + list(AFFINITY_PROCESSES)
-    out = {}
-    for name, value in mapping.items():
-        if name not in valid:
-            raise ScenarioError(f'{where}: no process {name!r}; valid names: {", ".join(valid)}')
+    key: str               # scenario key and run-record field, e.g. 'cpu_affinity'
+    flag: str              # e.g. '--cpu-affinity'
+    label: str             # e.g. 'cpu affinity' (messages)
+    value_help: str        # what a value looks like (messages)
+    example: str           # NAME=VALUE examples for the flag's error message
+    parse: Callable[[Any, str], Any]          # (value, where) -> parsed, raises InvalidParameter
+    check_machine: Callable[[dict], None]     # {name: parsed} -> raises InvalidParameter
+    fmt: Callable[[Any], str]                 # parsed -> the child's environment value
+
+    def check_map(self, mapping: dict, nodes: list[str], where: str) -> dict:
+        """Process names and values of a mapping (scenario key or the flag's items) ->
+        ``{name: parsed}``; does not look at this machine.
+
+        Raises:
+            ScenarioError: a name that is neither a node of the scenario nor compose, recorder
+                or runner (lists the valid ones), or a value :attr:`parse` refuses.
+        """
+        from mm_common.errors import InvalidParameter
+        valid = list(nodes) + list(AFFINITY_PROCESSES)
+        out = {}
+        for name, value in mapping.items():
+            if name not in valid:
+                raise ScenarioError(f'{where}: no process {name!r}; valid names: '
+                                    f'{", ".join(valid)}')
+            try:
+                out[name] = self.parse(value, f'{where} {name}')
+            except InvalidParameter as exc:
+                raise ScenarioError(str(exc)) from exc
+        return out
+
+    def parse_args(self, items: list[str] | None) -> dict[str, str]:
+        """``["sim_bridge=0", ...]`` (the flag's items) -> ``{"sim_bridge": "0", ...}`` (later
+        items win; names and values are checked by :meth:`resolve`).
+
+        Raises:
+            ScenarioError: an item without ``=`` or with an empty name or value.
+        """
+        out = {}
+        for item in items or []:
+            name, sep, value = item.partition('=')
+            if not sep or not name.strip() or not value.strip():
+                raise ScenarioError(f'{self.flag} expects NAME=VALUE (e.g. {self.example}), '
+                                    f'got {item!r}')
+            out[name.strip()] = value.strip()
+        return out
+
+    def resolve(self, nodes: list[str] | tuple[str, ...], compose: bool,
+                scenario_map: dict | None = None, overrides: dict | None = None,
+                ) -> tuple[dict, list[str]]:
+        """The setting of each process of one run: the scenario's (or a recorded run's)
+        entries, each overridden by the flag's.
+
+        With ``compose``, entries for single nodes (they run inside the ``compose`` process)
+        are dropped with a note; without it, a ``compose`` entry is dropped with a note.
+
+        Returns:
+            ``({name: parsed} of the processes to set, notes to print)``.
+
+        Raises:
+            ScenarioError: unknown names, bad values, values this machine does not allow.
+        """
+        from mm_common.errors import InvalidParameter
+        merged = dict(self.check_map(dict(scenario_map or {}), list(nodes), self.key))
+        merged.update(self.check_map(dict(overrides or {}), list(nodes), self.flag))
+        if not merged:
+            return {}, []
         try:
-            out[name] = cpu_set(value, f'{where} {name}')
+            self.check_machine(merged)
         except InvalidParameter as exc:
             raise ScenarioError(str(exc)) from exc
-    return out
+        notes = []
+        if compose:
+            dropped = [n for n in merged if n in nodes]
+            if dropped:
+                notes.append(f'--compose: {self.label} of {", ".join(dropped)} ignored (those '
+                             f'nodes run in the compose process; set it with compose=VALUE)')
+        else:
+            dropped = [n for n in merged if n == 'compose']
+            if dropped:
+                notes.append(f'{self.label} of compose ignored (no --compose)')
+        return {n: c for n, c in merged.items() if n not in dropped}, notes
+
+
+def _check_cpus_allowed(merged: dict, allowed: frozenset[int] | None = None) -> None:
+    from mm_common.cpu_affinity import allowed_cpus, check_allowed
+    allowed = allowed if allowed is not None else allowed_cpus()
+    for name, cpus in merged.items():
+        check_allowed(cpus, f'cpu affinity of {name}', allowed)
+
+
+def _check_priorities_permitted(merged: dict) -> None:
+    from mm_common.thread_priority import check_permitted
+    for name, prio in merged.items():
+        check_permitted(prio, f'thread priority of {name}')
+
+
+def _cpu_setting() -> ProcessSetting:
+    from mm_common.cpu_affinity import cpu_set, format_cpu_list
+    return ProcessSetting('cpu_affinity', '--cpu-affinity', 'cpu affinity',
+                          'CPUs ("0-1,3", 2 or [0, 1])', 'sim_bridge=0 or recorder=1-3',
+                          cpu_set, _check_cpus_allowed, format_cpu_list)
+
+
+def _priority_setting() -> ProcessSetting:
+    from mm_common.thread_priority import parse_priority
+    return ProcessSetting('thread_priority', '--thread-priority', 'thread priority',
+                          'SCHED_FIFO priority (1-99, 0: none)', 'sim_bridge=20',
+                          parse_priority, _check_priorities_permitted, str)
+
+
+#: The per-process settings, by scenario key.
+PROCESS_SETTINGS: dict[str, ProcessSetting] = {
+    'cpu_affinity': _cpu_setting(), 'thread_priority': _priority_setting()}
+
+
+def check_affinity_map(mapping: dict, nodes: list[str], where: str) -> dict[str, frozenset]:
+    """:meth:`ProcessSetting.check_map` of ``cpu_affinity`` -> ``{name: frozenset of CPUs}``."""
+    return PROCESS_SETTINGS['cpu_affinity'].check_map(mapping, nodes, where)
 
 
 def parse_cpu_affinity_args(items: list[str] | None) -> dict[str, str]:
-    """``["sim_bridge=0", "runner=1"]`` (``--cpu-affinity``) -> ``{"sim_bridge": "0", ...}``
-    (later items win; names and CPUs are checked by :func:`resolve_cpu_affinity`).
-
-    Raises:
-        ScenarioError: an item without ``=`` or with an empty name or CPU list.
-    """
-    out = {}
-    for item in items or []:
-        name, sep, cpus = item.partition('=')
-        if not sep or not name.strip() or not cpus.strip():
-            raise ScenarioError(f'--cpu-affinity expects NAME=CPUS (e.g. sim_bridge=0 or '
-                                f'recorder=1-3), got {item!r}')
-        out[name.strip()] = cpus.strip()
-    return out
+    """``--cpu-affinity`` items -> ``{name: CPUS}`` (:meth:`ProcessSetting.parse_args`)."""
+    return PROCESS_SETTINGS['cpu_affinity'].parse_args(items)
 
 
 def resolve_cpu_affinity(nodes: list[str] | tuple[str, ...], compose: bool,
                          scenario_map: dict | None = None, overrides: dict | None = None,
                          allowed: frozenset[int] | None = None,
                          ) -> tuple[dict[str, frozenset], list[str]]:
-    """The CPU affinity of each process of one run: the scenario's (or a recorded run's)
-    ``cpu_affinity`` entries, each overridden by ``--cpu-affinity NAME=CPUS``.
-
-    With ``compose``, entries for single nodes (they run inside the ``compose`` process) are
-    dropped with a note; without it, a ``compose`` entry is dropped with a note.
-
-    Args:
-        nodes: the run's node names.
-        allowed: CPUs this machine allows (default: ``os.sched_getaffinity(0)``).
-
-    Returns:
-        ``({name: cpus} of the processes to pin, notes to print)``.
-
-    Raises:
-        ScenarioError: unknown names, bad CPU lists, CPUs this machine does not allow.
-    """
-    from mm_common.cpu_affinity import allowed_cpus, check_allowed
-    from mm_common.errors import InvalidParameter
-    merged = dict(check_affinity_map(dict(scenario_map or {}), list(nodes), 'cpu_affinity'))
-    merged.update(check_affinity_map(dict(overrides or {}), list(nodes), '--cpu-affinity'))
-    if not merged:
-        return {}, []
-    try:
-        allowed = allowed if allowed is not None else allowed_cpus()
-        for name, cpus in merged.items():
-            check_allowed(cpus, f'cpu affinity of {name}', allowed)
-    except InvalidParameter as exc:
-        raise ScenarioError(str(exc)) from exc
-    notes = []
-    if compose:
-        dropped = [n for n in merged if n in nodes]
-        if dropped:
-            notes.append(f'--compose: cpu affinity of {", ".join(dropped)} ignored (those nodes '
-                         'run in the compose process; pin it with compose=CPUS)')
-    else:
-        dropped = [n for n in merged if n == 'compose']
-        if dropped:
-            notes.append('cpu affinity of compose ignored (no --compose)')
-    return {n: c for n, c in merged.items() if n not in dropped}, notes
+    """The CPU affinity of each process of one run (:meth:`ProcessSetting.resolve` of
+    ``cpu_affinity``); ``allowed``: the CPUs this machine allows (default:
+    ``os.sched_getaffinity(0)``)."""
+    kind = PROCESS_SETTINGS['cpu_affinity']
+    if allowed is not None:
+        kind = replace(kind, check_machine=lambda m: _check_cpus_allowed(m, allowed))
+    return kind.resolve(nodes, compose, scenario_map, overrides)
 
 
 def _positive(v: Any, what: str) -> None:

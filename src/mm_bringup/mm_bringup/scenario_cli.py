@@ -3,8 +3,10 @@
     mm-scenario list
     mm-scenario run NAME --out DIR [--variant V|all] [--set key=value ...] [--duration S]
                     [--ci] [--compose] [--seed N] [--no-progress] [--cpu-affinity NAME=CPUS ...]
+                    [--thread-priority NAME=PRIO ...]
     mm-scenario run --from DIR/run.mcap --out DIR2     # repeat a run from its recording
     mm-scenario paper [--out runs/paper] [--only NAME ...] [--compose] [--cpu-affinity ...]
+                      [--thread-priority ...]
 
 Exit status: 0 when the run completed and every check passed; 1 when a check failed or the run
 failed (both are named on stderr); 2 on a usage or scenario error.
@@ -17,12 +19,22 @@ import sys
 from pathlib import Path
 
 from .errors import BringupError, ScenarioError
-from .scenario import (AFFINITY_PROCESSES, ResolvedRun, config_dir, load_scenario,
-                       parse_cpu_affinity_args, parse_event, parse_set, resolve,
-                       resolve_cpu_affinity, scenario_names, validate_scenario)
+from .scenario import (AFFINITY_PROCESSES, PROCESS_SETTINGS, ResolvedRun, config_dir,
+                       load_scenario, parse_event, parse_set, resolve, scenario_names,
+                       validate_scenario)
 
 _AFFINITY_HELP = ('pin process NAME (a node of the scenario, compose, recorder or runner) to '
                   'CPUS ("0", "0,1", "0-3"); repeatable; overrides the scenario\'s cpu_affinity')
+_PRIORITY_HELP = ('run process NAME (as for --cpu-affinity) under SCHED_FIFO at PRIO (1-99; 0: '
+                  'none); needs CAP_SYS_NICE or an rtprio limit; repeatable; overrides the '
+                  'scenario\'s thread_priority')
+
+
+def _add_process_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument('--cpu-affinity', action='append', default=[], metavar='NAME=CPUS',
+                   help=_AFFINITY_HELP)
+    p.add_argument('--thread-priority', action='append', default=[], metavar='NAME=PRIO',
+                   help=_PRIORITY_HELP)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -44,15 +56,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument('--no-progress', action='store_true', help='no progress output')
     r.add_argument('--from', dest='from_file', type=Path,
                    help='repeat the run recorded in this run.mcap (or run directory)')
-    r.add_argument('--cpu-affinity', action='append', default=[], metavar='NAME=CPUS',
-                   help=_AFFINITY_HELP)
+    _add_process_flags(r)
     pp = sub.add_parser('paper', help='run every scenario for its full duration')
     pp.add_argument('--out', type=Path, default=Path('runs/paper'))
     pp.add_argument('--only', nargs='*', help='only these scenarios')
     pp.add_argument('--compose', action='store_true')
     pp.add_argument('--no-progress', action='store_true')
-    pp.add_argument('--cpu-affinity', action='append', default=[], metavar='NAME=CPUS',
-                    help=_AFFINITY_HELP)
+    _add_process_flags(pp)
     return p
 
 
@@ -87,11 +97,11 @@ def _run_record(path: Path) -> tuple[Path, dict]:
     return path, rec
 
 
-def recorded_cpu_affinity(path: Path) -> dict[str, str]:
-    """The ``cpu_affinity`` a recorded run applied (``{}``: none, or a recording older than
-    the key)."""
+def recorded_process_settings(path: Path) -> dict[str, dict]:
+    """The ``cpu_affinity`` and ``thread_priority`` a recorded run applied, by key (``{}``:
+    none, or a recording older than the key)."""
     _, rec = _run_record(path)
-    return dict(json.loads(rec.get('cpu_affinity') or '{}'))
+    return {k: dict(json.loads(rec.get(k) or '{}')) for k in PROCESS_SETTINGS}
 
 
 def resolved_from_file(path: Path) -> ResolvedRun:
@@ -115,11 +125,14 @@ def resolved_from_file(path: Path) -> ResolvedRun:
 
 
 def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool,
-            cpu_affinity: dict | None = None) -> dict:
-    """Run, evaluate, write metrics.json; return the metrics."""
+            plan: dict | None = None) -> dict:
+    """Run, evaluate, write metrics.json; return the metrics. ``plan``: the
+    :func:`_process_plan` (``{'cpu_affinity': {...}, 'thread_priority': {...}}``)."""
     from . import metrics, runner
+    plan = plan or {}
     result = runner.run(run, out, compose=compose, progress=progress,
-                        cpu_affinity=cpu_affinity)
+                        cpu_affinity=plan.get('cpu_affinity'),
+                        thread_priority=plan.get('thread_priority'))
     m = metrics.write_metrics(run, result)
     _report(m, out)
     return m
@@ -146,24 +159,39 @@ def _report(m: dict, out: Path) -> None:
     print(f'[mm-scenario] wrote {out / "run.mcap"}, {out / "metrics.json"}, {out / "plots"}')
 
 
-def _affinity_plan(nodes, compose: bool, scenario_map, overrides) -> dict:
-    """:func:`resolve_cpu_affinity` with its notes printed."""
-    plan, notes = resolve_cpu_affinity(nodes, compose, scenario_map, overrides)
-    for n in notes:
-        print(f'[mm-scenario] note: {n}', flush=True)
+def _process_overrides(a) -> dict[str, dict]:
+    """``--cpu-affinity`` / ``--thread-priority`` items, by scenario key."""
+    return {k: kind.parse_args(getattr(a, k)) for k, kind in PROCESS_SETTINGS.items()}
+
+
+def _scenario_maps(sc: dict) -> dict[str, dict | None]:
+    return {k: sc.get(k) for k in PROCESS_SETTINGS}
+
+
+def _process_plan(nodes, compose: bool, scenario_maps: dict, overrides: dict,
+                  quiet: bool = False) -> dict[str, dict]:
+    """:meth:`ProcessSetting.resolve` of each per-process setting, with its notes printed
+    (checks everything, so a bad value stops the run before anything starts)."""
+    plan = {}
+    for key, kind in PROCESS_SETTINGS.items():
+        plan[key], notes = kind.resolve(nodes, compose, scenario_maps.get(key),
+                                        overrides.get(key))
+        for n in notes if not quiet else ():
+            print(f'[mm-scenario] note: {n}', flush=True)
     return plan
 
 
 def cmd_run(a) -> int:
-    overrides = parse_cpu_affinity_args(a.cpu_affinity)
+    overrides = _process_overrides(a)
     if a.from_file is not None:
         run = resolved_from_file(a.from_file)
         if a.set or a.variant or a.duration or a.seed is not None:
             raise ScenarioError('--from repeats a run as recorded; it takes no --set, '
                                 '--variant, --duration or --seed')
-        # the recorded run's applied cpu affinity, each entry overridable by --cpu-affinity
-        plan = _affinity_plan(run.nodes, a.compose, recorded_cpu_affinity(a.from_file),
-                              overrides)
+        # the recorded run's applied cpu affinity and thread priority, each entry
+        # overridable by --cpu-affinity / --thread-priority
+        plan = _process_plan(run.nodes, a.compose, recorded_process_settings(a.from_file),
+                             overrides)
         return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
     if not a.name:
         raise ScenarioError('run needs a scenario NAME (or --from FILE)')
@@ -176,18 +204,18 @@ def cmd_run(a) -> int:
         return run_variants(sc, a.out, sets, duration, a.seed, a.compose, not a.no_progress,
                             overrides)
     run = resolve(sc, a.variant, sets, duration, a.seed)
-    plan = _affinity_plan(run.nodes, a.compose, sc.get('cpu_affinity'), overrides)
+    plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), overrides)
     return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
 
 
 def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress,
-                 affinity_overrides: dict | None = None) -> int:
+                 process_overrides: dict | None = None) -> int:
     """Each of compare_variants into DIR/<variant>/; DIR/metrics.json holds them all."""
     variants = sc.get('compare_variants') or list(sc.get('variants') or {})
     if not variants:
         raise ScenarioError(f'scenario {sc["name"]} has no variants to compare')
     runs = [resolve(sc, v, sets, duration, seed) for v in variants]   # validate all first
-    plan = _affinity_plan(runs[0].nodes, compose, sc.get('cpu_affinity'), affinity_overrides)
+    plan = _process_plan(runs[0].nodes, compose, _scenario_maps(sc), process_overrides or {})
     allm = {}
     for run in runs:
         allm[run.variant] = run_one(run, out / run.variant, compose, progress, plan)
@@ -205,19 +233,23 @@ def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress,
 
 def cmd_paper(a) -> int:
     names = a.only or scenario_names()
-    overrides = parse_cpu_affinity_args(a.cpu_affinity)
+    overrides = _process_overrides(a)
     scs = {n: sc for n, sc in ((n, load_scenario(n)) for n in names) if not sc.get('smoke')}
-    # --cpu-affinity: each name must be a process of at least one of these scenarios; each
-    # scenario takes the entries for its own processes. Everything is checked before any run.
+    # --cpu-affinity / --thread-priority: each name must be a process of at least one of these
+    # scenarios; each scenario takes the entries for its own processes. Everything is checked
+    # before any run.
     known = {node for sc in scs.values() for node in sc['nodes']} | set(AFFINITY_PROCESSES)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise ScenarioError(f'--cpu-affinity: no process {", ".join(unknown)} in these scenarios; '
-                            f'valid names: {", ".join(sorted(known))}')
-    own = {n: {k: v for k, v in overrides.items() if k in sc['nodes'] or k in AFFINITY_PROCESSES}
+    for key, given in overrides.items():
+        unknown = sorted(set(given) - known)
+        if unknown:
+            raise ScenarioError(f'{PROCESS_SETTINGS[key].flag}: no process {", ".join(unknown)} '
+                                f'in these scenarios; valid names: {", ".join(sorted(known))}')
+    own = {n: {key: {k: v for k, v in given.items()
+                     if k in sc['nodes'] or k in AFFINITY_PROCESSES}
+               for key, given in overrides.items()}
            for n, sc in scs.items()}
     for n, sc in scs.items():
-        resolve_cpu_affinity(sc['nodes'], a.compose, sc.get('cpu_affinity'), own[n])
+        _process_plan(sc['nodes'], a.compose, _scenario_maps(sc), own[n], quiet=True)
     failed = []
     for n, sc in scs.items():
         out = a.out / n
@@ -226,7 +258,7 @@ def cmd_paper(a) -> int:
                               own[n])
         else:
             run = resolve(sc)
-            plan = _affinity_plan(run.nodes, a.compose, sc.get('cpu_affinity'), own[n])
+            plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), own[n])
             rc = 0 if run_one(run, out, a.compose, not a.no_progress, plan)['ok'] else 1
         if rc:
             failed.append(n)

@@ -112,16 +112,21 @@ def check_allowed(cpus: Iterable[int], what: str = ENV_VAR,
                                f'may run on CPUs {format_cpu_list(allowed)}')
 
 
+def thread_ids() -> list[int]:
+    """The ids of this process's threads now (``/proc/self/task/*``; without /proc ``[0]``,
+    the calling thread)."""
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
 def set_all_threads(cpus: Iterable[int]) -> None:
     """Set the affinity of every thread of this process (``/proc/self/task/*``); threads that
     end meanwhile are skipped."""
     _require_support()
     cpus = frozenset(cpus)
-    try:
-        tids = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:            # no /proc: at least the calling thread
-        tids = [0]
-    for tid in tids:
+    for tid in thread_ids():
         try:
             os.sched_setaffinity(tid, cpus)
         except ProcessLookupError:

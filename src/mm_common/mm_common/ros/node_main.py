@@ -2,8 +2,9 @@
 
 A node that cannot start (invalid parameters, a model that fails its checks) logs the reason once
 and the process exits with status 2, so the scenario runner and ``ros2 run`` users see why.
-``MM_CPU_AFFINITY`` (:mod:`mm_common.cpu_affinity`) pins the process before ``rclpy.init``; a bad
-value is such a refusal.
+``MM_CPU_AFFINITY`` (:mod:`mm_common.cpu_affinity`) pins the process and ``MM_THREAD_PRIORITY``
+(:mod:`mm_common.thread_priority`) puts it under SCHED_FIFO before ``rclpy.init``; a bad value, or
+a priority this machine does not permit, is such a refusal.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import sys
 from ..cpu_affinity import apply_cpu_affinity, format_cpu_list
 from ..errors import MMError
 from ..ros_env import apply_ros_env_defaults
+from ..thread_priority import apply_thread_priority
 
 
 def refuse(exc: MMError) -> int:
@@ -20,16 +22,20 @@ def refuse(exc: MMError) -> int:
     return 2
 
 
-def apply_process_affinity() -> int | None:
-    """:func:`mm_common.cpu_affinity.apply_cpu_affinity` at process start: prints
-    ``cpu affinity: 0,1`` when applied; returns 2 after printing the refusal for a bad value,
-    else None."""
+def apply_process_scheduling() -> int | None:
+    """At process start, before ``rclpy.init``: :func:`mm_common.cpu_affinity.apply_cpu_affinity`
+    then :func:`mm_common.thread_priority.apply_thread_priority`; prints ``cpu affinity: 0,1`` and
+    ``thread priority: SCHED_FIFO 20`` when applied. Returns 2 after printing the refusal for a
+    bad or not permitted value, else None."""
     try:
         cpus = apply_cpu_affinity()
+        priority = apply_thread_priority()
     except MMError as exc:
         return refuse(exc)
     if cpus is not None:
         print(f'cpu affinity: {format_cpu_list(cpus)}', flush=True)
+    if priority is not None:
+        print(f'thread priority: SCHED_FIFO {priority}', flush=True)
     return None
 
 
@@ -41,7 +47,7 @@ def run_nodes(node_factories, args=None, started_message: str | None = None) -> 
         The process exit status: 0 after a clean shutdown, 2 when a node refused to start.
     """
     apply_ros_env_defaults()
-    refused = apply_process_affinity()
+    refused = apply_process_scheduling()
     if refused is not None:
         return refused
     import rclpy

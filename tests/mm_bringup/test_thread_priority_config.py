@@ -1,0 +1,73 @@
+"""thread_priority in scenario files and --thread-priority: names, priorities, whether this
+machine permits SCHED_FIFO, --compose (ROS-free; nothing is started)."""
+import pytest
+
+from mm_bringup.errors import ScenarioError
+from mm_bringup.scenario import PROCESS_SETTINGS, validate_scenario
+from mm_common import thread_priority as tp
+
+NODES = ['sim_bridge', 'arm_controller', 'coordinator']
+KIND = PROCESS_SETTINGS['thread_priority']
+
+
+@pytest.fixture
+def permitted(monkeypatch):
+    """As if this machine permitted SCHED_FIFO (the check is tested separately)."""
+    monkeypatch.setattr(tp, 'check_permitted', lambda prio, what='': None)
+
+
+def test_scenario_and_cli_merge_cli_wins(permitted):
+    plan, notes = KIND.resolve(NODES, False, {'sim_bridge': 20, 'arm_controller': '20'},
+                               KIND.parse_args(['arm_controller=30', 'runner=5']))
+    assert plan == {'sim_bridge': 20, 'arm_controller': 30, 'runner': 5}
+    assert notes == []
+
+
+def test_nothing_given_is_nothing():
+    assert KIND.resolve(NODES, False, None, {}) == ({}, [])
+
+
+def test_unknown_name_and_bad_priority():
+    with pytest.raises(ScenarioError) as e:
+        KIND.resolve(NODES, False, None, {'bridge': '20'})
+    assert "--thread-priority: no process 'bridge'; valid names: sim_bridge" in str(e.value)
+    with pytest.raises(ScenarioError) as e:
+        KIND.resolve(NODES, False, {'sim_bridge': 120}, {})
+    assert 'thread_priority sim_bridge: priority 120 out of range' in str(e.value)
+
+
+def test_not_permitted_is_refused_before_anything_starts(monkeypatch):
+    def deny(*_a, **_k):
+        raise PermissionError(1, 'Operation not permitted')
+    monkeypatch.setattr(tp.os, 'sched_setscheduler', deny)
+    with pytest.raises(ScenarioError) as e:
+        KIND.resolve(NODES, False, None, {'sim_bridge': '20'})
+    assert 'thread priority of sim_bridge: SCHED_FIFO priority 20 is not permitted' in str(e.value)
+
+
+def test_compose_ignores_single_nodes_with_a_note(permitted):
+    plan, notes = KIND.resolve(NODES, True, {'sim_bridge': 20}, {'compose': '20'})
+    assert plan == {'compose': 20}
+    assert notes and 'thread priority of sim_bridge ignored' in notes[0]
+    plan, notes = KIND.resolve(NODES, False, None, {'compose': '20'})
+    assert plan == {} and 'thread priority of compose ignored (no --compose)' in notes[0]
+
+
+def test_cli_item_syntax():
+    assert KIND.parse_args(['sim_bridge = 20', 'sim_bridge=30']) == {'sim_bridge': '30'}
+    for bad in ('sim_bridge', '=20', 'sim_bridge='):
+        with pytest.raises(ScenarioError) as e:
+            KIND.parse_args([bad])
+        assert '--thread-priority expects NAME=VALUE (e.g. sim_bridge=20)' in str(e.value)
+
+
+def test_scenario_key_is_validated():
+    from mm_bringup.scenario import load_scenario
+    sc = load_scenario('smoke')
+    validate_scenario(dict(sc, thread_priority={'sim_bridge': 20, 'runner': '0'}))
+    with pytest.raises(ScenarioError, match='thread_priority must be a mapping'):
+        validate_scenario(dict(sc, thread_priority=20))
+    with pytest.raises(ScenarioError, match="no process 'arm_controller'"):
+        validate_scenario(dict(sc, thread_priority={'arm_controller': 20}))
+    with pytest.raises(ScenarioError, match='out of range'):
+        validate_scenario(dict(sc, thread_priority={'sim_bridge': 100}))

@@ -153,17 +153,6 @@ def _fmt(xs) -> str:
     return '[' + ', '.join(f'{x:.2f}' if isinstance(x, (int, float)) else 'n/a' for x in xs) + ']'
 
 
-def _fifo_refusal() -> str | None:
-    """Why the SCHED_FIFO runs cannot be made here (None: they can)."""
-    from mm_common.errors import InvalidParameter
-    from mm_common.thread_priority import check_permitted
-    try:
-        check_permitted(FIFO_PRIORITY)
-    except InvalidParameter as exc:
-        return str(exc)
-    return None
-
-
 def bench_lockstep_all(a, out: dict) -> None:
     """Unpinned, pinned and SCHED_FIFO lockstep runs, interleaved, separate processes then
     composed."""
@@ -173,7 +162,8 @@ def bench_lockstep_all(a, out: dict) -> None:
         configs['pinned'] = (PINNED, {})
     else:
         print(f'pinned lockstep runs skipped: this process may use {ncpu} CPU (needs 2)')
-    refusal = _fifo_refusal()
+    from mm_common.thread_priority import refusal as fifo_refusal
+    refusal = fifo_refusal(FIFO_PRIORITY)
     if refusal is None:
         configs['fifo'] = ({}, FIFO)
     else:

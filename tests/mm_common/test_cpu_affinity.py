@@ -1,9 +1,9 @@
 """mm_common.cpu_affinity: CPU list parsing and pinning every thread of a process."""
 import os
-import subprocess
-import sys
 
 import pytest
+
+from child_process import run_python
 
 from mm_common.cpu_affinity import (ENV_VAR, apply_cpu_affinity, cpu_set, format_cpu_list,
                                     parse_cpu_list)
@@ -69,14 +69,9 @@ stop.set(); t.join()
 
 
 def test_every_thread_is_pinned_in_a_subprocess():
-    env = dict(os.environ, **{ENV_VAR: '0'})
-    env['PYTHONPATH'] = os.pathsep.join(p for p in sys.path if p)
-    r = subprocess.run([sys.executable, '-c', _CHILD], env=env, capture_output=True, text=True,
-                       timeout=60)
-    assert r.returncode == 0, r.stderr
-    lines = r.stdout.splitlines()
+    lines = run_python(_CHILD, **{ENV_VAR: '0'})
     assert lines[0] == 'applied [0]'
     threads = [ln for ln in lines if ln.startswith('thread ')]
     assert len(threads) >= 2
-    assert all(ln.endswith(' [0]') for ln in threads), r.stdout
+    assert all(ln.endswith(' [0]') for ln in threads), lines
     assert lines[-1] == 'later [0]'

@@ -1,15 +1,15 @@
 """MM_THREAD_PRIORITY (mm_common.thread_priority): parsing, the refusal when SCHED_FIFO is not
 permitted (what to change is in the message), every thread of a process raised."""
 import os
-import subprocess
-import sys
 
 import pytest
+
+from child_process import run_python
 
 from mm_common import thread_priority as tp
 from mm_common.errors import InvalidParameter
 from mm_common.thread_priority import (ENV_VAR, apply_thread_priority, check_permitted,
-                                       parse_priority)
+                                       parse_priority, refusal)
 
 
 @pytest.mark.parametrize('value, prio', [(1, 1), ('20', 20), (' 99 ', 99), (0, 0), ('0', 0)])
@@ -54,20 +54,10 @@ def test_not_permitted_is_refused_with_what_to_change(monkeypatch):
 
 def test_check_permitted_leaves_the_caller_alone():
     before = os.sched_getscheduler(0)
-    try:
-        check_permitted(5)
-    except InvalidParameter:
-        pass                                      # not permitted here: the message is tested above
+    refusal(5)                     # permitted or not (the message is tested above), no change
     check_permitted(0)
+    assert refusal(0) is None
     assert os.sched_getscheduler(0) == before
-
-
-def _permitted() -> bool:
-    try:
-        check_permitted(5)
-        return True
-    except InvalidParameter:
-        return False
 
 
 _CHILD = r'''
@@ -90,16 +80,11 @@ stop.set(); t.join()
 '''
 
 
-@pytest.mark.skipif(not _permitted(), reason='SCHED_FIFO is not permitted on this machine')
+@pytest.mark.skipif(refusal(5) is not None, reason=f'SCHED_FIFO not permitted: {refusal(5)}')
 def test_every_thread_is_raised_in_a_subprocess():
-    env = dict(os.environ, **{ENV_VAR: '5'})
-    env['PYTHONPATH'] = os.pathsep.join(p for p in sys.path if p)
-    r = subprocess.run([sys.executable, '-c', _CHILD], env=env, capture_output=True, text=True,
-                       timeout=60)
-    assert r.returncode == 0, r.stderr
-    lines = r.stdout.splitlines()
+    lines = run_python(_CHILD, **{ENV_VAR: '5'})
     assert lines[0] == 'applied 5'
     threads = [ln for ln in lines if ln.startswith('thread ')]
     assert len(threads) >= 2
-    assert all(ln.endswith(' True 5') for ln in threads), r.stdout
+    assert all(ln.endswith(' True 5') for ln in threads), lines
     assert lines[-1] == 'later True 5'

@@ -91,6 +91,16 @@ def check_permitted(priority: int, what: str = 'thread priority') -> None:
         t.join()
 
 
+def refusal(priority: int) -> str | None:
+    """Why this process could not give a thread ``priority`` (the message of
+    :func:`check_permitted`), or None when it could (tests and benchmarks skip on it)."""
+    try:
+        check_permitted(priority)
+    except InvalidParameter as exc:
+        return str(exc)
+    return None
+
+
 def set_all_threads(priority: int) -> None:
     """Put every thread of this process under SCHED_FIFO at ``priority`` (0: SCHED_OTHER);
     threads that end meanwhile are skipped.

@@ -141,6 +141,8 @@ def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = No
                 'deadline_misses': m.get('deadline_misses'),
                 'sim_time_s': m.get('sim_time_s'), 'run_wall_s': round(wall, 1),
                 'node_tick_us': m.get('metrics', {}).get('node_tick_us'),
+                'recording_lost': sum((m.get('recording', {}).get('lost') or {}).values()) +
+                int(m.get('recording', {}).get('dropped') or 0),
                 'checks_ok': m.get('ok')}
 
 
@@ -190,9 +192,10 @@ def bench_lockstep_all(a, out: dict) -> None:
         rtf = {k: [r.get('real_time_factor') for r in v] for k, v in runs.items()}
         misses = {k: [r.get('deadline_misses') for r in v] for k, v in runs.items()}
         medians[compose] = {k: _median(v) for k, v in rtf.items()}
+        lost = {k: [r.get('recording_lost') for r in v] for k, v in runs.items()}
         print(f'{key} RTF ' + ' | '.join(
-            f'{k} {_fmt(rtf[k])} median {_fmt([medians[compose][k]])[1:-1]} (misses {misses[k]})'
-            for k in configs))
+            f'{k} {_fmt(rtf[k])} median {_fmt([medians[compose][k]])[1:-1]} (misses {misses[k]}, '
+            f'recording lost {lost[k]})' for k in configs))
     rp, rc = medians[False]['unpinned'], medians[True]['unpinned']
     if rp and rc:
         print(f'ratio: lockstep RTF separate processes / composed {rp / rc:.2f}')

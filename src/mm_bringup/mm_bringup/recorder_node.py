@@ -202,7 +202,7 @@ def main(args=None):
     import signal
     import threading
 
-    from mm_common.ros.node_main import apply_process_scheduling
+    from mm_common.ros.node_main import apply_process_scheduling, refuse
     from mm_common.ros_env import apply_ros_env_defaults
     apply_ros_env_defaults()
     refused = apply_process_scheduling()    # MM_CPU_AFFINITY, MM_THREAD_PRIORITY, before rclpy.init
@@ -235,8 +235,7 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except MMError as exc:
-        print(f'[refusing to start] {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
-        status = 2
+        status = refuse(exc)
     finally:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)     # finish the file even on a second Ctrl-C

@@ -1,6 +1,8 @@
-"""What mm-scenario prints about a run (scenario_cli._report): lost messages and SCHED_FIFO."""
+"""A recording that misses messages fails the run (metrics.incomplete_recording), and what
+mm-scenario prints about it (scenario_cli._report)."""
 from pathlib import Path
 
+from mm_bringup.metrics import incomplete_recording
 from mm_bringup.scenario_cli import _report
 
 
@@ -13,22 +15,32 @@ def _metrics(**kw):
     return m
 
 
-def test_lost_messages_are_a_warning(capsys):
-    _report(_metrics(recording={'lost': {'/clock': 5}, 'dropped': 2}), Path('/tmp/r'))
-    err = capsys.readouterr().err
-    assert 'WARNING: the recording misses 7 messages' in err
-    assert 'SCHED_FIFO' not in err
+def test_a_complete_recording_is_no_failure():
+    assert incomplete_recording({'lost': {}, 'dropped': 0}) is None
+    assert incomplete_recording({'lost': {'/clock': 0}, 'dropped': 0}) is None
+    assert incomplete_recording({}) is None                  # no metadata: nothing to say
 
 
-def test_lost_messages_under_sched_fifo_name_the_processes(capsys):
+def test_lost_or_dropped_messages_are_a_failure_that_names_them():
+    msg = incomplete_recording({'lost': {'/clock': 5, '/odom': 0, '/joint_states': 2},
+                                'dropped': 3})
+    assert msg.startswith('the recording is incomplete: 7 messages lost in DDS '
+                          '(/clock: 5, /joint_states: 2) and 3 dropped by the recorder')
+    assert 'checks were computed from part of the run' in msg
+    assert 'dropped by the recorder' in incomplete_recording({'lost': {}, 'dropped': 1})
+
+
+def test_under_sched_fifo_the_processes_are_named(capsys):
     _report(_metrics(recording={'lost': {'/clock': 5}, 'dropped': 0},
+                     failures=[incomplete_recording({'lost': {'/clock': 5}})],
                      thread_priority={'sim_bridge': 20, 'platform_controller': 20,
                                       'recorder': 30}), Path('/tmp/r'))
     err = capsys.readouterr().err
-    assert 'WARNING: sim_bridge, platform_controller ran under SCHED_FIFO' in err
-    assert 'Thread priority' in err
+    assert 'note: sim_bridge, platform_controller ran under SCHED_FIFO' in err
+    assert 'FAILURE: the recording is incomplete: 5 messages lost' in err
 
 
 def test_nothing_lost_nothing_said(capsys):
     _report(_metrics(thread_priority={'sim_bridge': 20}), Path('/tmp/r'))
-    assert 'WARNING' not in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert 'SCHED_FIFO' not in err and 'FAILURE' not in err

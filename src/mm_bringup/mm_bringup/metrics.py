@@ -11,7 +11,8 @@
   ``/sim_bridge/state``); null when the bridge does not publish one;
 * ``checks``: ``{name: {value, limit, op, ok}}`` from the scenario's evaluation function;
   ``metrics``: its extra numbers; ``failed_checks``; ``failures`` (run errors); ``ok``;
-* ``recording``: message count, topics, per-topic counts, messages dropped by the recorder.
+* ``recording``: message count, topics, per-topic counts, messages dropped by the recorder and
+  lost in DDS; a recording that misses any is a failure (the checks read it).
 
 Every number comes from the run (the runner's measurements or the recording), none is
 hard-coded.
@@ -128,6 +129,21 @@ def recording_summary(out_dir: Path) -> dict:
             'lost': lost}
 
 
+def incomplete_recording(recording: dict) -> str | None:
+    """The failure for a recording that misses messages (lost in DDS or dropped by the
+    recorder), or None: the checks read the recording, so they would be computed from part of
+    the run."""
+    lost = {t: int(n) for t, n in (recording.get('lost') or {}).items() if int(n)}
+    dropped = int(recording.get('dropped') or 0)
+    if not lost and not dropped:
+        return None
+    return (f'the recording is incomplete: {sum(lost.values())} messages lost in DDS '
+            f'({", ".join(f"{t}: {n}" for t, n in sorted(lost.items())) or "none"}) and '
+            f'{dropped} dropped by the recorder, so the checks were computed from part of the '
+            'run; the recorder could not keep up (machine overloaded, or processes under '
+            'SCHED_FIFO starving it: docs/mm_bringup.md "Thread priority")')
+
+
 def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]]:
     """Run the scenario's evaluation on the recording; (evaluation, errors)."""
     errors: list[str] = []
@@ -167,6 +183,10 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
     mcap_path = result.out_dir / 'run.mcap'
     rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float('nan')
     failures = list(result.failures) + list(eval_errors)
+    recording = recording_summary(result.out_dir)
+    missing = incomplete_recording(recording)
+    if missing:
+        failures.append(missing)
     checks = {n: c.to_json() for n, c in ev.checks.items()}
     failed = ev.failed()
     return {
@@ -191,7 +211,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'exit_codes': result.exit_codes,
         'events_published': result.events_published,
         'shm_files_removed': result.shm_removed,
-        'recording': recording_summary(result.out_dir),
+        'recording': recording,
     }
 
 

@@ -147,16 +147,11 @@ def _report(m: dict, out: Path) -> None:
               f'{c["limit"]}')
     rec = m.get('recording') or {}
     lost = sum((rec.get('lost') or {}).values()) + int(rec.get('dropped') or 0)
-    if lost:
-        print(f'[mm-scenario] WARNING: the recording misses {lost} messages '
-              f'(lost in DDS: {rec.get("lost")}, dropped by the recorder: {rec.get("dropped")}); '
-              'the machine is too loaded for the recorder at this rate', file=sys.stderr)
-        fifo = {n: p for n, p in (m.get('thread_priority') or {}).items() if n != 'recorder'}
-        if fifo:
-            print('[mm-scenario] WARNING: ' + ', '.join(fifo) + ' ran under SCHED_FIFO: the '
-                  'recorder gets only the CPU time they leave, and a lockstep bridge that does not '
-                  'wait for a reply every step takes a whole CPU (docs/mm_bringup.md "Thread '
-                  'priority")', file=sys.stderr)
+    fifo = {n: p for n, p in (m.get('thread_priority') or {}).items() if n != 'recorder'}
+    if lost and fifo:
+        print('[mm-scenario] note: ' + ', '.join(fifo) + ' ran under SCHED_FIFO: the recorder '
+              'gets only the CPU time they leave, and a lockstep bridge that does not wait for a '
+              'reply every step takes a whole CPU', file=sys.stderr)
     for f in m['failures']:
         print(f'[mm-scenario] FAILURE: {f}', file=sys.stderr)
     if m['failed_checks']:

@@ -21,6 +21,7 @@ def _observe(sim_end_s, wall_timeout_s=150.0):
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
+    from std_srvs.srv import Trigger
 
     from mm_common import topics
 
@@ -42,6 +43,19 @@ def _observe(sim_end_s, wall_timeout_s=150.0):
     ex.add_node(node)
     t0 = time.monotonic()
     try:
+        # Start the bridge (autostart off) only once this observer sees both publishers and has
+        # given the matching time, as mm-scenario does: a late match would miss the first /odom.
+        while time.monotonic() - t0 < 60.0 and not (node.count_publishers(topics.ODOM) and
+                                                    node.count_publishers(topics.CMD_VEL)):
+            ex.spin_once(timeout_sec=0.05)
+        t_settle = time.monotonic() + 1.0
+        while time.monotonic() < t_settle:
+            ex.spin_once(timeout_sec=0.05)
+        start = node.create_client(Trigger, '/sim_bridge/start')
+        assert start.wait_for_service(timeout_sec=30.0), 'no /sim_bridge/start'
+        future = start.call_async(Trigger.Request())
+        ex.spin_until_future_complete(future, timeout_sec=30.0)
+        assert future.done() and future.result().success, 'the bridge did not start'
         while time.monotonic() - t0 < wall_timeout_s:
             ex.spin_once(timeout_sec=0.1)
             if rec['odom'] and rec['odom'][-1] >= sim_end_s:
@@ -56,7 +70,7 @@ def test_node_tracks_curve_against_bridge_in_lockstep(ros_processes):
     """One /cmd_vel per /odom, < 5 mm cross-track on y = sin x after 1 m, stop at the path end."""
     ros_processes.start('sim_bridge', executable('sim_bridge') + [
         '--ros-args', '-p', 'mode:=lockstep', '-p', 'lockstep_inputs:=[cmd_vel]',
-        '-p', 'initial_base_pose:=[0.0, 0.0, 0.7853981634]', '-p', 'autostart:=true'])
+        '-p', 'initial_base_pose:=[0.0, 0.0, 0.7853981634]', '-p', 'autostart:=false'])
     ros_processes.start('platform_controller', executable('platform_controller') + [
         '--ros-args', '-p', 'path_type:=sine', '-p', 'path_x_end_m:=2.0',
         '-p', 'use_laser_speed_law:=false'])

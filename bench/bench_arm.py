@@ -175,8 +175,9 @@ def bench_lockstep_all(a, out: dict) -> None:
     for name, (aff, prio) in configs.items():
         if aff or prio:
             for compose in (False, True):
-                flags = ' '.join([f'--cpu-affinity {n}={c}' for n, c in aff.get(compose, {}).items()] +
-                                 [f'--thread-priority {n}={p}' for n, p in prio.get(compose, {}).items()])
+                flags = ' '.join(
+                    [f'--cpu-affinity {n}={c}' for n, c in aff.get(compose, {}).items()] +
+                    [f'--thread-priority {n}={p}' for n, p in prio.get(compose, {}).items()])
                 print(f'  {name} {"composed" if compose else "separate"}: {flags}')
     medians = {}
     for compose in (False, True):

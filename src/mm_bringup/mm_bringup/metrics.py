@@ -2,8 +2,9 @@
 
 ``metrics.json`` fields:
 
-* ``scenario``, ``variant``, ``seed``, ``duration_s``, ``compose``, ``cpu_affinity`` (process -> CPUs, empty when unpinned), ``thread_priority``
-  (process -> SCHED_FIFO priority, empty when none), ``domain_id``;
+* ``scenario``, ``variant``, ``seed``, ``duration_s``, ``compose``, ``cpu_affinity`` (process
+  -> CPUs, empty when unpinned), ``thread_priority`` (process -> SCHED_FIFO priority, empty
+  when none), ``domain_id``;
 * ``sim_time_s`` (last /clock the runner saw), ``wall_time_s`` (from the start call to the
   stop), ``real_time_factor`` = sim / wall;
 * ``deadline_misses``: the bridge's counter, read from the recording (the last value of a

@@ -135,8 +135,9 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
 
 @dataclass(frozen=True)
 class ProcessSetting:
-    """A per-process setting the runner hands each child in an environment variable: the
-    scenario key, the CLI flag, how a value is parsed and checked against this machine."""
+    """A per-process setting the runner hands each child in an environment variable
+    (:mod:`.runner`): the scenario key, the CLI flag, how a value is parsed and checked against
+    this machine."""
 
     key: str               # scenario key and run-record field, e.g. 'cpu_affinity'
     flag: str              # e.g. '--cpu-affinity'
@@ -145,7 +146,6 @@ class ProcessSetting:
     example: str           # NAME=VALUE examples for the flag's error message
     parse: Callable[[Any, str], Any]          # (value, where) -> parsed, raises InvalidParameter
     check_machine: Callable[[dict], None]     # {name: parsed} -> raises InvalidParameter
-    fmt: Callable[[Any], str]                 # parsed -> the child's environment value
 
     def check_map(self, mapping: dict, nodes: list[str], where: str) -> dict:
         """Process names and values of a mapping (scenario key or the flag's items) ->
@@ -235,17 +235,17 @@ def _check_priorities_permitted(merged: dict) -> None:
 
 
 def _cpu_setting() -> ProcessSetting:
-    from mm_common.cpu_affinity import cpu_set, format_cpu_list
+    from mm_common.cpu_affinity import cpu_set
     return ProcessSetting('cpu_affinity', '--cpu-affinity', 'cpu affinity',
                           'CPUs ("0-1,3", 2 or [0, 1])', 'sim_bridge=0 or recorder=1-3',
-                          cpu_set, _check_cpus_allowed, format_cpu_list)
+                          cpu_set, _check_cpus_allowed)
 
 
 def _priority_setting() -> ProcessSetting:
     from mm_common.thread_priority import parse_priority
     return ProcessSetting('thread_priority', '--thread-priority', 'thread priority',
                           'SCHED_FIFO priority (1-99, 0: none)', 'sim_bridge=20',
-                          parse_priority, _check_priorities_permitted, str)
+                          parse_priority, _check_priorities_permitted)
 
 
 #: The per-process settings, by scenario key.

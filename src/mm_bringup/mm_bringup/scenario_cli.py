@@ -145,10 +145,9 @@ def _report(m: dict, out: Path) -> None:
     for name, c in m['checks'].items():
         print(f'  {"PASS" if c["ok"] else "FAIL"} {name}: {c["value"]} {c.get("op", "<=")} '
               f'{c["limit"]}')
-    rec = m.get('recording') or {}
-    lost = sum((rec.get('lost') or {}).values()) + int(rec.get('dropped') or 0)
-    fifo = {n: p for n, p in (m.get('thread_priority') or {}).items() if n != 'recorder'}
-    if lost and fifo:
+    from .metrics import incomplete_recording
+    fifo = [n for n in (m.get('thread_priority') or {}) if n != 'recorder']
+    if fifo and incomplete_recording(m.get('recording') or {}):
         print('[mm-scenario] note: ' + ', '.join(fifo) + ' ran under SCHED_FIFO: the recorder '
               'gets only the CPU time they leave, and a lockstep bridge that does not wait for a '
               'reply every step takes a whole CPU', file=sys.stderr)

@@ -135,9 +135,8 @@ def apply_thread_priority(environ: Mapping[str, str] | None = None) -> int | Non
     priority = parse_priority(text, f'{ENV_VAR}={text}')
     if priority == 0:
         return None
-    _require_support()
     try:
-        set_all_threads(priority)
+        set_all_threads(priority)                # checks the platform first
     except PermissionError as exc:
         raise _not_permitted(priority, f'{ENV_VAR}={text}', exc) from exc
     return priority

@@ -90,3 +90,26 @@ def test_step_about_is_checked():
     with pytest.raises(InvalidArmParameter):
         ArmControllerParams(replan_step_about='bogus')
     assert ArmControllerParams().replan_step_about == 'rest'
+
+
+def test_step_returns_the_reference_at_this_tick():
+    """u1 compares the reference with the state measured at the same tick: step returns
+    q_r(t), q̇_r(t) (on the first step the measured state it started from) and the acceleration
+    over the period, and holds q_r(t + dt) = q_r(t) + ½(q̇_r(t) + q̇_r(t + dt)) dt."""
+    kin = ArmKinematics()
+    q0 = np.array([0.0, 0.6, -2.9, 0.3, 0.05, 0.1])
+    dq0 = np.array([0.0, 0.1, -0.1, 0.2, -0.3, 0.1])
+    rp = JointReplanner(kin, 1.0, 1.0, np.full(6, 2.0), np.full(6, 6.0))
+    rp.start(q0, dq0)
+    p0, R0 = kin.tool_pose(q0)
+    dt = 1e-3
+    for i in range(3):
+        q_before, dq_before = rp.q.copy(), rp.dq.copy()
+        q, dq, ddq = rp.step(p0 + np.array([0.0, 0.0, 0.01]), R0, np.zeros(6), dt)
+        np.testing.assert_array_equal(q, q_before)
+        np.testing.assert_array_equal(dq, dq_before)
+        if i == 0:
+            np.testing.assert_array_equal(q, q0)
+            np.testing.assert_array_equal(dq, dq0)
+        np.testing.assert_allclose(rp.dq, dq + ddq * dt, atol=1e-15)
+        np.testing.assert_allclose(rp.q, q + 0.5 * (dq + rp.dq) * dt, atol=1e-15)

@@ -286,6 +286,8 @@ class ArmController:
                 status = ControllerStatus.JOINT_LEVEL
                 p_n = p_ref + v_ref[:3] * self.dt
                 R_n = pin.exp3(v_ref[3:] * self.dt) @ R_ref
+                # the reference at this tick (compared with the state measured now) and its
+                # acceleration towards the path due at t + dt
                 q_r, dq_r, ddq_r = self.replanner.step(p_n, R_n, v_ref, self.dt)
                 u1 = joint_computed_torque(k.D, k.h, q, dq, q_r, dq_r, ddq_r, kpq, kvq)
                 u = composite_torque(u1, u3, ms2) if u3 is not None else u1

@@ -125,8 +125,15 @@ class JointReplanner:
         about q̇_r dt (``step_about='velocity'``) or about zero (``'rest'``, as printed).
 
         Returns:
-            (q_r [rad], q̇_r [rad/s], q̈_r [rad/s²]), each (6,).
+            the reference *at this tick* and its acceleration over the period:
+            (q_r(t) [rad], q̇_r(t) [rad/s], q̈_r [rad/s²]), each (6,); the state then holds
+            q_r(t + dt), q̇_r(t + dt). u1 (4.2) compares q_r(t) with the joint state measured at
+            t: comparing q_r(t + dt) would add q̇ dt to the position error, a phantom lead of
+            one period (arm_wrist: 0.57 mrad on q5, a 10 µm bump in the task error after the
+            switch-in). On the first step after :meth:`start` the reference is the measured
+            state, so the feedback terms of u1 start at zero.
         """
+        q_t, dq_t = self.q, self.dq
         p, R, J = self._kin.tool_pose_and_jacobian(self.q)
         residual = np.concatenate([p_next - p, pin.log3(R_next @ R.T)])
         dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual
@@ -137,4 +144,4 @@ class JointReplanner:
         self.ddq = (v - self.dq) / dt
         self.q = self.q + 0.5 * (self.dq + v) * dt
         self.dq = v
-        return self.q, self.dq, self.ddq
+        return q_t, dq_t, self.ddq

@@ -113,3 +113,22 @@ def test_step_returns_the_reference_at_this_tick():
             np.testing.assert_array_equal(dq, dq0)
         np.testing.assert_allclose(rp.dq, dq + ddq * dt, atol=1e-15)
         np.testing.assert_allclose(rp.q, q + 0.5 * (dq + rp.dq) * dt, atol=1e-15)
+
+
+def test_reference_on_a_moving_path_stays_on_it():
+    """On a path moving at constant twist the reference started on it with the path's velocity
+    stays on it (step about the velocity: no damping lag): the residual is taken at this tick (a
+    residual to the next tick's target would count the path increment twice and drive the
+    reference one period ahead of the path, here towards 0.1 mm)."""
+    kin = ArmKinematics()
+    q0 = np.array([0.0, 0.6, -2.9, 0.3, 0.6, 0.1])
+    p0, R0 = kin.tool_pose(q0)
+    v = np.array([0.0, 0.0, 0.1, 0.0, 0.0, 0.0])        # 0.1 m/s up, fixed orientation
+    _, _, J = kin.tool_pose_and_jacobian(q0)
+    rp = JointReplanner(kin, 1.0, 1.0, np.full(6, 2.0), np.full(6, 6.0), step_about='velocity')
+    rp.start(q0, np.linalg.solve(J, v))
+    dt = 1e-3
+    for i in range(200):
+        q, dq, _ = rp.step(p0 + v[:3] * (i + 1) * dt, R0, v, dt)     # target due at t + dt
+        p, _ = kin.tool_pose(q)
+        assert np.linalg.norm(p - (p0 + v[:3] * i * dt)) < 2e-6, i   # q_r(t) is on x^d(t)

@@ -16,9 +16,11 @@ about the velocity the reference stays on its branch (q1 0.0071 → 0.0008). It 
 default: the reference then keeps the measured velocity at the switch while asking for a
 different one within a step, and the switch-in torque step grows (arm_interior 42 N m on joint
 2 against 35.5 N m at most; docs/mm_arm_ctrl.md). Here J is the tool Jacobian at q_r and dx the
-path increment ẋ^d dt plus a share K dt of the residual x^d ⊖ x(q_r) (position difference;
-rotation vector log(R^d R(q_r)ᵀ)); the text takes the whole residual each step (K dt = 1),
-which under acceleration limits becomes a bang-bang limit cycle. The task rows are scaled by
+path increment ẋ^d dt plus a share K dt of the residual x^d(t) ⊖ x(q_r(t)) (position
+difference; rotation vector log(R^d R(q_r)ᵀ)), both at this tick: the residual to the target of
+the next tick would count the path increment twice and keep the reference one period ahead of
+the path. At K dt = 1, dx is the text's whole residual x^d(t + dt) ⊖ x(q_r(t)) each step, which
+under acceleration limits becomes a bang-bang limit cycle. The task rows are scaled by
 ``task_scale`` (default 30 /m) for this step, so w1 = w2 = 1 of §4.5 damp only singular values
 below about 1/30 m/rad (≈ 3 cm/rad): in SI units (scale 1) they damp everything below 1 m/rad and
 the boundary path stalls at γ_b ≈ −0.06; in mm (scale 1000) the interior crossing makes q1 twitch
@@ -120,9 +122,11 @@ class JointReplanner:
         """Advance one period towards the task target (p_next [m], R_next, twist [m/s; rad/s])
         due at t + dt.
 
-        dx = ẋ^d dt + min(1, K dt) (x^d ⊖ x(q_r)): the path increment plus a share K [1/s] of the
-        residual (K dt = 1 is the text's full residual per step); the joint step is penalised
-        about q̇_r dt (``step_about='velocity'``) or about zero (``'rest'``, as printed).
+        dx = ẋ^d dt + min(1, K dt) (x^d(t) ⊖ x(q_r(t))): the path increment plus a share K [1/s]
+        of the residual at this tick, x^d(t) = x^d(t + dt) moved back by ẋ^d dt (K dt = 1 gives
+        the text's full residual x^d(t + dt) ⊖ x(q_r(t)) per step; on the path the residual is
+        zero and dx the path increment); the joint step is penalised about q̇_r dt
+        (``step_about='velocity'``) or about zero (``'rest'``, as printed).
 
         Returns:
             the reference *at this tick* and its acceleration over the period:
@@ -135,7 +139,9 @@ class JointReplanner:
         """
         q_t, dq_t = self.q, self.dq
         p, R, J = self._kin.tool_pose_and_jacobian(self.q)
-        residual = np.concatenate([p_next - p, pin.log3(R_next @ R.T)])
+        w_dt = twist_next[3:] * dt
+        R_now = pin.exp3(-w_dt) @ R_next if w_dt.any() else R_next   # x^d(t) (exp3(0) = I)
+        residual = np.concatenate([p_next - twist_next[:3] * dt - p, pin.log3(R_now @ R.T)])
         dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual
         c = self.task_scale
         dq0 = self.dq * dt if self.step_about == 'velocity' else None

@@ -50,3 +50,20 @@ def test_interior_wrist_side_by_side_with_dls(tmp_path):
     assert side['max_pos_err_passage_m']['dls'] > side['max_pos_err_passage_m']['hybrid']
     d = m['variants']['dls']['checks']
     assert d['enters_region_gamma_i']['ok'] and d['enters_region_gamma_w']['ok']
+
+
+def test_interior_crossing_lower_down_dls_turns_back(tmp_path):
+    """arm_interior 5 cm lower (z = 0.40 m, same orientation: γ_i still crosses zero exactly):
+    dls does not pass through the singular point (the seed's Fig. 4.8: γ_i turns back before
+    zero, q1 swings round and the end of the path is missed by more than 0.1 m at the torque
+    limits), while the hybrid passes it with every check, both comparisons with dls included."""
+    p, m = _run(tmp_path, ['arm_interior', '--variant', 'all', '--set', 'start_xyz_m=[-0.3,0,0.40]',
+                           '--set', 'end_xyz_m=[0.25,0,0.40]'], timeout=900)
+    assert m is not None, p.stdout + p.stderr
+    h, d = m['variants']['hybrid'], m['variants']['dls']
+    assert h['ok'], json.dumps(h['checks'], indent=1)
+    assert h['checks']['lower_passage_error_than_dls']['ok']
+    assert h['checks']['lower_peak_torque_than_dls']['ok']
+    assert h['metrics']['final_pos_err_m'] < 0.005
+    assert d['metrics']['final_pos_err_m'] > 0.1
+    assert d['metrics']['max_pos_err_passage_m'] > 100 * h['metrics']['max_pos_err_passage_m']

@@ -2,7 +2,7 @@
 
 Each tick the reference (q_r, q̇_r) takes the weighted least-squares step
 
-    dq = (w1 JᵀJ + w2 I)⁻¹ (w1 Jᵀ dx + w2 dq₀),   dx = x^d(t + dt) ⊖ x(q_r)
+    dq = (w1 JᵀJ + w2 I)⁻¹ (w1 Jᵀ dx + w2 dq₀),   dx = ẋ^d dt + K dt (x^d(t) ⊖ x(q_r(t)))
 
 the minimiser of w1 ||dx − J dq||² + w2 ||dq − dq₀||². The text's criterion
 min w1 ||dx − J dq||² + w2 ||q^d − q||² gives dq₀ = 0, dq = w1 (w1 JᵀJ + w2 I)⁻¹ Jᵀ dx (the
@@ -12,10 +12,11 @@ minimum-acceleration regularisation): the joints the task cannot determine near 
 keep their velocity instead of taking the minimum-norm step. Near the interior singularity (a
 bifurcation of the inverse kinematics) the minimum-norm step sends q1 towards the other branch
 and back (arm_interior: q1 0.007 → 0.041 → 0.002 rad where the exact solution keeps q1 = 0);
-about the velocity the reference stays on its branch (q1 0.0071 → 0.0008). It is not the
-default: the reference then keeps the measured velocity at the switch while asking for a
-different one within a step, and the switch-in torque step grows (arm_interior 42 N m on joint
-2 against 35.5 N m at most; docs/mm_arm_ctrl.md). Here J is the tool Jacobian at q_r and dx the
+about the velocity the reference stays on its branch (q1 0.0071 → 0.0008), and the peak torque
+drops from 35.5 to 26.2 N m. It is not the default: the passage error grows from 1.02 to
+1.51 mm, because joint 1's Coulomb compensation follows the path-implied velocity, which
+still swings while the reference does not; following the reference's velocity instead gives
+0.71 mm but 34.2 N m (docs/mm_arm_ctrl.md, Results). Here J is the tool Jacobian at q_r and dx the
 path increment ẋ^d dt plus a share K dt of the residual x^d(t) ⊖ x(q_r(t)) (position
 difference; rotation vector log(R^d R(q_r)ᵀ)), both at this tick: the residual to the target of
 the next tick would count the path increment twice and keep the reference one period ahead of

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""Hybrid against dls over variations of the arm scenarios (other speeds, other places), in the
+ROS-free loop of ``arm_offline_loop.py`` (~2 s a run, two runs at a time).
+
+Issue 5 asks the checks to hold "for other speeds and for paths through the same singularities
+at other places". This runs each variation below with ``--variant dls`` and ``hybrid`` and prints,
+per variation, the two numbers the comparison checks read (max position error in the passage,
+peak |tau - g| in the passage) and the final error, then how many variations the hybrid wins or
+ties (<= dls, as the checks count). The numbers are the offline loop's (they agree with
+``mm-scenario run`` to about 1-3 %): an exploration aid; report recorded runs.
+
+Usage (with ``scripts/env.sh`` sourced)::
+
+    python scripts/arm_variation_sweep.py
+    python scripts/arm_variation_sweep.py --arm '{"replan_step_about": "velocity"}' --only arm_interior
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import arm_offline_loop  # noqa: E402 - the loop, from this directory
+
+_WRIST_Y = -0.15005          # the wrist paths' y (the design's, arm_wrist.yaml)
+_IW = (-0.100046, 0.399954)  # arm_interior_wrist's x range
+
+
+def _line(x0, x1, y, z):
+    return {'start_xyz_m': [x0, y, z], 'end_xyz_m': [x1, y, z]}
+
+
+def _vertical(x, y):
+    return {'start_xyz_m': [x, y, -0.3], 'end_xyz_m': [x, y, 0.3]}
+
+
+#: (scenario, settings): the four scenarios as configured, then variations. The interior paths
+#: at other heights keep the design's orientation, so the wrist centre still runs along the line
+#: tangent to the d3 circle and gamma_i crosses zero exactly (at x = -0.06).
+VARIATIONS = [
+    ('arm_boundary', {}), ('arm_interior', {}), ('arm_interior_wrist', {}), ('arm_wrist', {}),
+    ('arm_boundary', {'speed_mps': 0.1}),
+    ('arm_interior', {'speed_mps': 0.05}), ('arm_interior', {'speed_mps': 0.15}),
+    *[('arm_interior', _line(-0.3, 0.25, 0.0, z)) for z in (0.39, 0.395, 0.40, 0.425, 0.475,
+                                                              0.50, 0.55)],
+    ('arm_interior_wrist', {'speed_mps': 0.15}),
+    ('arm_interior_wrist', _line(*_IW, _WRIST_Y, 0.40)),
+    ('arm_wrist', {'speed_mps': 0.1}), ('arm_wrist', {'speed_mps': 0.3}),
+    ('arm_wrist', _vertical(0.50, _WRIST_Y)), ('arm_wrist', _vertical(0.58, _WRIST_Y)),
+]
+
+TOL = 1.0 + 1e-6             # the checks' tolerance (mm_bringup.evaluation.arm)
+
+
+def _label(settings: dict) -> str:
+    """Short text of a variation: 'as configured', 'speed 0.05 m/s', 'z = 0.40 m', ..."""
+    if not settings:
+        return 'as configured'
+    if 'speed_mps' in settings:
+        return f'speed {settings["speed_mps"]} m/s'
+    a, b = settings['start_xyz_m'], settings['end_xyz_m']
+    same = [f'{"xyz"[i]} = {a[i]:g} m' for i in range(3) if a[i] == b[i]]
+    return ', '.join(same)
+
+
+def _one(job):
+    name, settings, variant, arm = job
+    return arm_offline_loop.run(name, variant, settings, arm)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--arm', default='{}', help='arm_controller parameters of the hybrid (JSON)')
+    ap.add_argument('--common', default='{}',
+                    help='arm_controller parameters of both variants (JSON)')
+    ap.add_argument('--only', nargs='*', help='scenario names to keep')
+    ap.add_argument('--jobs', type=int, default=2)
+    a = ap.parse_args(argv)
+    common = json.loads(a.common)
+    hyb = {**common, **json.loads(a.arm)}
+    var = [v for v in VARIATIONS if not a.only or v[0] in a.only]
+    jobs = [(n, s, 'dls', common) for n, s in var] + [(n, s, 'hybrid', hyb) for n, s in var]
+    t0 = time.monotonic()
+    with Pool(a.jobs) as pool:
+        res = pool.map(_one, jobs)
+    dls, hy = res[:len(var)], res[len(var):]
+    print(f'{"scenario":18s} {"variation":26s} {"pass. err hyb/dls [mm]":>24s} '
+          f'{"peak |tau-g| hyb/dls [N m]":>27s} {"final hyb/dls [mm]":>19s}')
+    won = {'err': 0, 'tau': 0, 'both': 0, 'completes': 0, 'dls_completes': 0}
+    for (n, s), h, d in zip(var, hy, dls):
+        e = h['max_pos_err_passage_mm'] <= d['max_pos_err_passage_mm'] * TOL
+        t = h['peak_nongravity_torque_passage_nm'] <= d['peak_nongravity_torque_passage_nm'] * TOL
+        won['err'] += e
+        won['tau'] += t
+        won['both'] += e and t
+        won['completes'] += h['final_pos_err_mm'] <= 5.0
+        won['dls_completes'] += d['final_pos_err_mm'] <= 5.0
+        print(f'{n:18s} {_label(s):26s} '
+              f'{h["max_pos_err_passage_mm"]:10.4f} / {d["max_pos_err_passage_mm"]:9.4f}'
+              f'{"" if e else " *":2s} {h["peak_nongravity_torque_passage_nm"]:9.2f} / '
+              f'{d["peak_nongravity_torque_passage_nm"]:7.2f}{"" if t else " *":2s}'
+              f'{h["final_pos_err_mm"]:9.3f} / {d["final_pos_err_mm"]:.3f}')
+    k = len(var)
+    print(f'hybrid <= dls: error {won["err"]}/{k}, torque {won["tau"]}/{k}, both {won["both"]}/{k}'
+          f'; completes (final error <= 5 mm): hybrid {won["completes"]}/{k}, '
+          f'dls {won["dls_completes"]}/{k}   (* = hybrid above dls; {time.monotonic() - t0:.0f} s)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -129,6 +129,6 @@ def test_reference_on_a_moving_path_stays_on_it():
     rp.start(q0, np.linalg.solve(J, v))
     dt = 1e-3
     for i in range(200):
-        q, dq, _ = rp.step(p0 + v[:3] * (i + 1) * dt, R0, v, dt)     # target due at t + dt
+        q, dq, _ = rp.step(p0 + v[:3] * i * dt, R0, v, dt)           # the path at this tick
         p, _ = kin.tool_pose(q)
         assert np.linalg.norm(p - (p0 + v[:3] * i * dt)) < 2e-6, i   # q_r(t) is on x^d(t)

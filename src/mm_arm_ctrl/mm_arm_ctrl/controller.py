@@ -284,11 +284,9 @@ class ArmController:
             dq_des = path_joint_velocity(k.J, v_ref)
             if ms2 is not None:
                 status = ControllerStatus.JOINT_LEVEL
-                p_n = p_ref + v_ref[:3] * self.dt
-                R_n = pin.exp3(v_ref[3:] * self.dt) @ R_ref
                 # the reference at this tick (compared with the state measured now) and its
-                # acceleration towards the path due at t + dt
-                q_r, dq_r, ddq_r = self.replanner.step(p_n, R_n, v_ref, self.dt)
+                # acceleration over the period
+                q_r, dq_r, ddq_r = self.replanner.step(p_ref, R_ref, v_ref, self.dt)
                 u1 = joint_computed_torque(k.D, k.h, q, dq, q_r, dq_r, ddq_r, kpq, kvq)
                 u = composite_torque(u1, u3, ms2) if u3 is not None else u1
                 # (the Coulomb sign keeps following the path-implied velocity: the replanned
@@ -316,10 +314,6 @@ class ArmController:
                          1.0 if self.replanner.active else 0.0,
                          max(self.m7, self.m8) if ms2 is not None else 0.0)
         return tau
-
-    def _next_pose(self, target: TaskTarget, t: float):
-        p_n, R_n, v_n, _ = extrapolate_target(target, t + self.dt)
-        return p_n, R_n, v_n
 
     def _servo(self, q, dq, k, p_d, R_d, v_d, kpq, kvq):
         p = self.params

@@ -118,15 +118,15 @@ class JointReplanner:
     def stop(self) -> None:
         self.active = False
 
-    def step(self, p_next: np.ndarray, R_next: np.ndarray, twist_next: np.ndarray, dt: float
+    def step(self, p_d: np.ndarray, R_d: np.ndarray, twist_d: np.ndarray, dt: float
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Advance one period towards the task target (p_next [m], R_next, twist [m/s; rad/s])
-        due at t + dt.
+        """Advance one period along the task path, given its pose (p_d [m], R_d) and twist
+        [m/s; rad/s] at this tick t.
 
         dx = ẋ^d dt + min(1, K dt) (x^d(t) ⊖ x(q_r(t))): the path increment plus a share K [1/s]
-        of the residual at this tick, x^d(t) = x^d(t + dt) moved back by ẋ^d dt (K dt = 1 gives
-        the text's full residual x^d(t + dt) ⊖ x(q_r(t)) per step; on the path the residual is
-        zero and dx the path increment); the joint step is penalised about q̇_r dt
+        of the residual at this tick (K dt = 1 gives the text's full residual
+        x^d(t + dt) ⊖ x(q_r(t)) per step, to first order; on the path the residual is zero and
+        dx the path increment); the joint step is penalised about q̇_r dt
         (``step_about='velocity'``) or about zero (``'rest'``, as printed).
 
         Returns:
@@ -140,10 +140,8 @@ class JointReplanner:
         """
         q_t, dq_t = self.q, self.dq
         p, R, J = self._kin.tool_pose_and_jacobian(self.q)
-        w_dt = twist_next[3:] * dt
-        R_now = pin.exp3(-w_dt) @ R_next if w_dt.any() else R_next   # x^d(t) (exp3(0) = I)
-        residual = np.concatenate([p_next - twist_next[:3] * dt - p, pin.log3(R_now @ R.T)])
-        dx = twist_next * dt + min(1.0, self.residual_gain_per_s * dt) * residual
+        residual = np.concatenate([p_d - p, pin.log3(R_d @ R.T)])
+        dx = twist_d * dt + min(1.0, self.residual_gain_per_s * dt) * residual
         c = self.task_scale
         dq0 = self.dq * dt if self.step_about == 'velocity' else None
         dq_step = weighted_least_squares_step(c * J, c * dx, self.w1, self.w2, dq0)

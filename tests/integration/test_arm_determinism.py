@@ -56,3 +56,8 @@ def test_two_lockstep_arm_runs_are_identical(tmp_path, variant):
     assert ma['deadline_misses'] == mb['deadline_misses'] == 0
     assert ma['checks'] and {k: v.get('value') for k, v in ma['checks'].items()} == \
         {k: v.get('value') for k, v in mb['checks'].items()}
+    # the numbers the comparison with the hybrid reads repeat to the bit as well (the passage
+    # torques are paired with their joint states by stamp, not by the recorder's log time)
+    for key in ('max_pos_err_passage_m', 'peak_nongravity_torque_passage_nm',
+                'peak_torque_passage_nm', 'rms_nongravity_torque_passage_nm'):
+        assert ma['metrics'][key] == mb['metrics'][key], key

@@ -95,6 +95,20 @@ def ee_in_arm_base(run: RunData):
     return t, out_p, out_q
 
 
+def _applied_torques(tj: np.ndarray, qj: np.ndarray, ej: np.ndarray, tc: np.ndarray,
+                     tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, q, τ): each torque the bridge applied with the joint state it was computed from.
+
+    /joint_states' effort at step k (the torque applied over the step that led to it) goes with
+    the state at k − 1. Without efforts in /joint_states (another bridge), the commands are
+    paired with the nearest state by the recorder's log time instead (±1 step).
+    """
+    if ej.ndim == 2 and ej.shape == qj.shape and ej.shape[0] >= 2:
+        return tj[:-1], qj[:-1], ej[1:]
+    jc = _nearest(tj, tc)
+    return tc, qj[jc], tau
+
+
 def switch_events(t: np.ndarray, ch: dict, name: str) -> list[dict]:
     """Transitions of the switching variable ``name`` (m7 or m8) with the γ's at that tick."""
     m = ch.get(name)
@@ -121,7 +135,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
     variant = run.variant or prm.variant
 
     # --- configuration from the recorded joint states
-    tj, qj, _, _ = run.joint_states()
+    tj, qj, _, ej = run.joint_states()
     if tj.size < 10:
         raise ValueError('/joint_states has too few messages to evaluate')
     gam = np.array([singular_conditions(q) for q in qj])               # (N, 3)
@@ -186,17 +200,22 @@ def evaluate_arm(run: RunData) -> Evaluation:
     ev.checks['torques_finite'] = Check(1.0 if finite else 0.0, 1.0, '==', 'every command finite')
     ev.checks['torques_within_limits'] = Check(ratio, 1.0 + 1e-9, '<=',
                                                'max |tau_i| / limit_i over the run')
+    ev.metrics['peak_torque_nm'] = np.round(np.max(np.abs(tau), axis=0), 3).tolist()
+    ev.metrics['peak_torque_ratio'] = ratio
+    # The passage torques from /joint_states: its effort at step k is the torque applied over
+    # the step before, the command computed from the state at k - 1, so each is paired with
+    # that state's q and time. Both are stamped, so the pairing is exact and the numbers repeat
+    # to the bit; the command topic has no header, and its log time (the recorder's /clock at
+    # receipt) lands on t_{k-1} or t_k depending on which message the recorder saw first.
+    ta, qa, taua = _applied_torques(tj, qj, ej, tc, tau)
     model = build_model(prm.tool_offset_m, True, prm.payload_mass_kg, prm.payload_com_m)
     data = model.createData()
-    jc = _nearest(tj, tc)
-    g = np.array([pin.computeGeneralizedGravity(model, data, qj[i]) for i in jc])
-    dyn = tau - g
-    cp = (tc >= t_pass[0]) & (tc <= t_pass[1])
+    g = np.array([pin.computeGeneralizedGravity(model, data, q) for q in qa])
+    dyn = taua - g
+    cp = (ta >= t_pass[0]) & (ta <= t_pass[1])
     if not cp.any():
-        cp = np.ones(tc.size, bool)
-    ev.metrics['peak_torque_nm'] = np.round(np.max(np.abs(tau), axis=0), 3).tolist()
-    ev.metrics['peak_torque_passage_nm'] = float(np.max(np.abs(tau[cp])))
-    ev.metrics['peak_torque_ratio'] = ratio
+        cp = np.ones(ta.size, bool)
+    ev.metrics['peak_torque_passage_nm'] = float(np.max(np.abs(taua[cp])))
     ev.metrics['peak_nongravity_torque_passage_nm'] = float(np.max(np.abs(dyn[cp])))
     ev.metrics['rms_nongravity_torque_passage_nm'] = float(np.sqrt(np.mean(dyn[cp] ** 2)))
 

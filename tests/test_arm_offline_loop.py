@@ -27,3 +27,21 @@ def test_hybrid_switches_in_and_out_at_the_wrist():
     out = _load().run('arm_wrist', 'hybrid')
     assert out['switches'] == 2                           # m8 in and out once
     assert out['passage_window_s'][0] < out['passage_window_s'][1]
+
+
+def test_variation_sweep_lists_valid_variations():
+    """scripts/arm_variation_sweep.py: every variation names an arm scenario and only settings
+    that scenario has; the interior heights keep the path's x range and y."""
+    import yaml
+    spec = importlib.util.spec_from_file_location('arm_variation_sweep',
+                                                  ROOT / 'scripts' / 'arm_variation_sweep.py')
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert len(mod.VARIATIONS) == 20
+    for name, settings in mod.VARIATIONS:
+        sc = yaml.safe_load((ROOT / 'config' / 'scenarios' / f'{name}.yaml').read_text())
+        assert set(settings) <= set(sc['settings']), (name, settings)
+        assert mod._label(settings)
+        if name == 'arm_interior' and 'start_xyz_m' in settings:
+            assert settings['start_xyz_m'][:2] == sc['settings']['start_xyz_m'][:2]
+            assert settings['end_xyz_m'][:2] == sc['settings']['end_xyz_m'][:2]

@@ -41,8 +41,10 @@ TARGET_PERIOD_STEPS = 5     # the arm scenarios' ee_target_period_steps / publis
 
 
 def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
-        arm_params: dict | None = None, config_dir: Path = ROOT / 'config') -> dict:
-    """Run scenario ``name`` (an arm_* scenario file) and return its metrics."""
+        arm_params: dict | None = None, config_dir: Path = ROOT / 'config',
+        duration_s: float | None = None) -> dict:
+    """Run scenario ``name`` (an arm_* scenario file) and return its metrics; ``duration_s``
+    replaces the scenario's duration (as ``mm-scenario run --duration``)."""
     import pinocchio as pin
     import yaml
     from mm_arm_ctrl.arm_state import ArmKinematics
@@ -70,7 +72,7 @@ def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
     model = build_model(prm.tool_offset_m, True, prm.payload_mass_kg, prm.payload_com_m)
     data = model.createData()
     conds = TARGETS[S['target_singularity']]
-    n = int(round(sc['duration_s'] / 1e-3))
+    n = int(round((duration_s or sc['duration_s']) / 1e-3))
     t0 = sim.time
     target = None
     T, E, DYN, G, M = [], [], [], [], []
@@ -103,6 +105,7 @@ def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
         'min_abs_gamma': [float(np.abs(G[:, c]).min()) for c in conds],
         'switches': int(np.sum(np.diff(M, axis=0) != 0)),
         'passage_window_s': [float(w[0]), float(w[1])],
+        'path_finished': bool(T[-1] >= task.duration),
     }
 
 
@@ -112,9 +115,11 @@ def main(argv=None) -> int:
     ap.add_argument('--variant', default='hybrid')
     ap.add_argument('--arm', default='{}', help='arm_controller parameters as JSON')
     ap.add_argument('--set', default='{}', help='scenario settings as JSON')
+    ap.add_argument('--duration', type=float, help='sim time [s] (default: the scenario\'s)')
     a = ap.parse_args(argv)
     t = time.monotonic()
-    out = run(a.scenario, a.variant, json.loads(a.set), json.loads(a.arm))
+    out = run(a.scenario, a.variant, json.loads(a.set), json.loads(a.arm),
+              duration_s=a.duration)
     print(json.dumps(out))
     print(f'{time.monotonic() - t:.1f} s wall', file=sys.stderr)
     return 0

@@ -39,19 +39,22 @@ def _vertical(x, y):
     return {'start_xyz_m': [x, y, -0.3], 'end_xyz_m': [x, y, 0.3]}
 
 
-#: (scenario, settings): the four scenarios as configured, then variations. The interior paths
-#: at other heights keep the design's orientation, so the wrist centre still runs along the line
-#: tangent to the d3 circle and gamma_i crosses zero exactly (at x = -0.06).
+#: (scenario, settings, duration [s] or None for the scenario's): the four scenarios as
+#: configured, then variations. The interior paths at other heights keep the design's
+#: orientation, so the wrist centre still runs along the line tangent to the d3 circle and
+#: gamma_i crosses zero exactly (at x = -0.06). Slower or farther paths get the longer run they
+#: need to finish (the evaluation's path_finished_in_run; mm-scenario run --duration).
 VARIATIONS = [
-    ('arm_boundary', {}), ('arm_interior', {}), ('arm_interior_wrist', {}), ('arm_wrist', {}),
-    ('arm_boundary', {'speed_mps': 0.1}),
-    ('arm_interior', {'speed_mps': 0.05}), ('arm_interior', {'speed_mps': 0.15}),
-    *[('arm_interior', _line(-0.3, 0.25, 0.0, z)) for z in (0.39, 0.395, 0.40, 0.425, 0.475,
-                                                              0.50, 0.55)],
-    ('arm_interior_wrist', {'speed_mps': 0.15}),
-    ('arm_interior_wrist', _line(*_IW, _WRIST_Y, 0.40)),
-    ('arm_wrist', {'speed_mps': 0.1}), ('arm_wrist', {'speed_mps': 0.3}),
-    ('arm_wrist', _vertical(0.50, _WRIST_Y)), ('arm_wrist', _vertical(0.58, _WRIST_Y)),
+    ('arm_boundary', {}, None), ('arm_interior', {}, None), ('arm_interior_wrist', {}, None),
+    ('arm_wrist', {}, None),
+    ('arm_boundary', {'speed_mps': 0.1}, None),
+    ('arm_interior', {'speed_mps': 0.05}, 14.0), ('arm_interior', {'speed_mps': 0.15}, None),
+    *[('arm_interior', _line(-0.3, 0.25, 0.0, z), 9.0 if z > 0.5 else None)
+      for z in (0.39, 0.395, 0.40, 0.425, 0.475, 0.50, 0.55)],
+    ('arm_interior_wrist', {'speed_mps': 0.15}, None),
+    ('arm_interior_wrist', _line(*_IW, _WRIST_Y, 0.40), None),
+    ('arm_wrist', {'speed_mps': 0.1}, 8.0), ('arm_wrist', {'speed_mps': 0.3}, None),
+    ('arm_wrist', _vertical(0.50, _WRIST_Y), None), ('arm_wrist', _vertical(0.58, _WRIST_Y), None),
 ]
 
 TOL = 1.0 + 1e-6             # the checks' tolerance (mm_bringup.evaluation.arm)
@@ -69,8 +72,8 @@ def _label(settings: dict) -> str:
 
 
 def _one(job):
-    name, settings, variant, arm = job
-    return arm_offline_loop.run(name, variant, settings, arm)
+    name, settings, duration, variant, arm = job
+    return arm_offline_loop.run(name, variant, settings, arm, duration_s=duration)
 
 
 def main(argv=None) -> int:
@@ -84,7 +87,8 @@ def main(argv=None) -> int:
     common = json.loads(a.common)
     hyb = {**common, **json.loads(a.arm)}
     var = [v for v in VARIATIONS if not a.only or v[0] in a.only]
-    jobs = [(n, s, 'dls', common) for n, s in var] + [(n, s, 'hybrid', hyb) for n, s in var]
+    jobs = ([(n, s, T, 'dls', common) for n, s, T in var]
+            + [(n, s, T, 'hybrid', hyb) for n, s, T in var])
     t0 = time.monotonic()
     with Pool(a.jobs) as pool:
         res = pool.map(_one, jobs)
@@ -92,14 +96,14 @@ def main(argv=None) -> int:
     print(f'{"scenario":18s} {"variation":26s} {"pass. err hyb/dls [mm]":>24s} '
           f'{"peak |tau-g| hyb/dls [N m]":>27s} {"final hyb/dls [mm]":>19s}')
     won = {'err': 0, 'tau': 0, 'both': 0, 'completes': 0, 'dls_completes': 0}
-    for (n, s), h, d in zip(var, hy, dls):
+    for (n, s, _), h, d in zip(var, hy, dls):
         e = h['max_pos_err_passage_mm'] <= d['max_pos_err_passage_mm'] * TOL
         t = h['peak_nongravity_torque_passage_nm'] <= d['peak_nongravity_torque_passage_nm'] * TOL
         won['err'] += e
         won['tau'] += t
         won['both'] += e and t
-        won['completes'] += h['final_pos_err_mm'] <= 5.0
-        won['dls_completes'] += d['final_pos_err_mm'] <= 5.0
+        won['completes'] += h['path_finished'] and h['final_pos_err_mm'] <= 5.0
+        won['dls_completes'] += d['path_finished'] and d['final_pos_err_mm'] <= 5.0
         print(f'{n:18s} {_label(s):26s} '
               f'{h["max_pos_err_passage_mm"]:10.4f} / {d["max_pos_err_passage_mm"]:9.4f}'
               f'{"" if e else " *":2s} {h["peak_nongravity_torque_passage_nm"]:9.2f} / '
@@ -107,7 +111,7 @@ def main(argv=None) -> int:
               f'{h["final_pos_err_mm"]:9.3f} / {d["final_pos_err_mm"]:.3f}')
     k = len(var)
     print(f'hybrid <= dls: error {won["err"]}/{k}, torque {won["tau"]}/{k}, both {won["both"]}/{k}'
-          f'; completes (final error <= 5 mm): hybrid {won["completes"]}/{k}, '
+          f'; completes (path finished, final error <= 5 mm): hybrid {won["completes"]}/{k}, '
           f'dls {won["dls_completes"]}/{k}   (* = hybrid above dls; {time.monotonic() - t0:.0f} s)')
     return 0
 

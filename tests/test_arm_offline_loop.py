@@ -38,7 +38,8 @@ def test_variation_sweep_lists_valid_variations():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert len(mod.VARIATIONS) == 20
-    for name, settings in mod.VARIATIONS:
+    for name, settings, duration in mod.VARIATIONS:
+        assert duration is None or duration > 0
         sc = yaml.safe_load((ROOT / 'config' / 'scenarios' / f'{name}.yaml').read_text())
         assert set(settings) <= set(sc['settings']), (name, settings)
         assert mod._label(settings)

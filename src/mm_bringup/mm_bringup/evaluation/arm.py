@@ -182,7 +182,14 @@ def evaluate_arm(run: RunData) -> Evaluation:
     # the boundary path ends at the singularity and stays there (Fig. 4.6/4.7 compare this part).
     # Reported (and side by side with dls), not a check.
     tcs, cch = run.named(COORD_STATE)
-    if tcs.size and 'done' in cch and (cch['done'] > 0.5).any():
+    done = bool(tcs.size and 'done' in cch and (cch['done'] > 0.5).any())
+    if tcs.size and 'done' in cch:
+        # a run shorter than its path (a slower --set speed, a farther --set start) proves
+        # neither the crossing's end nor "completes the path": say so instead of passing on it
+        ev.checks['path_finished_in_run'] = Check(
+            1.0 if done else 0.0, 1.0, '==', 'the coordinator reported the end of the path '
+            'before the run ended (a slower or longer path needs a longer --duration)')
+    if done:
         t_done = float(tcs[np.argmax(cch['done'] > 0.5)])
         hold = valid & (te >= t_done)
         if hold.any():

@@ -61,3 +61,6 @@ def test_two_lockstep_arm_runs_are_identical(tmp_path, variant):
     for key in ('max_pos_err_passage_m', 'peak_nongravity_torque_passage_nm',
                 'peak_torque_passage_nm', 'rms_nongravity_torque_passage_nm'):
         assert ma['metrics'][key] == mb['metrics'][key], key
+    # 2.5 s is shorter than the path (3.3 s): the run says so instead of "completing" it
+    assert ma['checks']['path_finished_in_run']['ok'] is False
+    assert 'path_finished_in_run' in ma['failed_checks']

@@ -97,6 +97,7 @@ def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
     w = ((T[near][0], min(T[near][-1] + PASSAGE_TAIL_S, T[-1])) if near.any()
          else (T[0], T[-1]))
     ip = (T >= w[0]) & (T <= w[1])
+    finished = bool(T[-1] >= task.duration)
     return {
         'scenario': name, 'variant': variant,
         'max_pos_err_passage_mm': 1e3 * float(E[ip].max()),
@@ -105,7 +106,9 @@ def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
         'min_abs_gamma': [float(np.abs(G[:, c]).min()) for c in conds],
         'switches': int(np.sum(np.diff(M, axis=0) != 0)),
         'passage_window_s': [float(w[0]), float(w[1])],
-        'path_finished': bool(T[-1] >= task.duration),
+        'path_finished': finished,
+        # the evaluation's completes_path, on a path that has ended
+        'completes': finished and bool(E[-1] <= float(S.get('final_error_limit_m', 0.005))),
     }
 
 

@@ -25,7 +25,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import arm_offline_loop  # noqa: E402 - the loop, from this directory
+import arm_offline_loop  # noqa: E402 - the loop, from this directory (it also sets the path)
+from mm_bringup.evaluation.arm import DLS_COMPARISON_TOL as TOL  # noqa: E402 - the checks' own
 
 _WRIST_Y = -0.15005          # the wrist paths' y (the design's, arm_wrist.yaml)
 _IW = (-0.100046, 0.399954)  # arm_interior_wrist's x range
@@ -56,9 +57,6 @@ VARIATIONS = [
     ('arm_wrist', {'speed_mps': 0.1}, 8.0), ('arm_wrist', {'speed_mps': 0.3}, None),
     ('arm_wrist', _vertical(0.50, _WRIST_Y), None), ('arm_wrist', _vertical(0.58, _WRIST_Y), None),
 ]
-
-TOL = 1.0 + 1e-6             # the checks' tolerance (mm_bringup.evaluation.arm)
-
 
 def _label(settings: dict) -> str:
     """Short text of a variation: 'as configured', 'speed 0.05 m/s', 'z = 0.40 m', ..."""
@@ -102,8 +100,8 @@ def main(argv=None) -> int:
         won['err'] += e
         won['tau'] += t
         won['both'] += e and t
-        won['completes'] += h['path_finished'] and h['final_pos_err_mm'] <= 5.0
-        won['dls_completes'] += d['path_finished'] and d['final_pos_err_mm'] <= 5.0
+        won['completes'] += h['completes']
+        won['dls_completes'] += d['completes']
         print(f'{n:18s} {_label(s):26s} '
               f'{h["max_pos_err_passage_mm"]:10.4f} / {d["max_pos_err_passage_mm"]:9.4f}'
               f'{"" if e else " *":2s} {h["peak_nongravity_torque_passage_nm"]:9.2f} / '
@@ -111,8 +109,9 @@ def main(argv=None) -> int:
               f'{h["final_pos_err_mm"]:9.3f} / {d["final_pos_err_mm"]:.3f}')
     k = len(var)
     print(f'hybrid <= dls: error {won["err"]}/{k}, torque {won["tau"]}/{k}, both {won["both"]}/{k}'
-          f'; completes (path finished, final error <= 5 mm): hybrid {won["completes"]}/{k}, '
-          f'dls {won["dls_completes"]}/{k}   (* = hybrid above dls; {time.monotonic() - t0:.0f} s)')
+          f'; completes (path finished, final error within the scenario\'s limit): '
+          f'hybrid {won["completes"]}/{k}, dls {won["dls_completes"]}/{k}   '
+          f'(* = hybrid above dls; {time.monotonic() - t0:.0f} s)')
     return 0
 
 

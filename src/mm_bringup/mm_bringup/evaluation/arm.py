@@ -38,6 +38,9 @@ COORD_STATE = '/coordinator/state'
 TARGETS = {'boundary': (0,), 'interior': (1,), 'wrist': (2,), 'interior_wrist': (1, 2)}
 COND_NAMES = ('gamma_b', 'gamma_i', 'gamma_w')
 PASSAGE_TAIL_S = 0.3
+#: The comparisons with dls accept the hybrid up to this factor (1e-6 relative): where both
+#: maxima fall before the switch (where the two run the same law) they are equal by construction.
+DLS_COMPARISON_TOL = 1.0 + 1e-6
 
 
 def _arm_params(run: RunData):
@@ -182,8 +185,9 @@ def evaluate_arm(run: RunData) -> Evaluation:
     # the boundary path ends at the singularity and stays there (Fig. 4.6/4.7 compare this part).
     # Reported (and side by side with dls), not a check.
     tcs, cch = run.named(COORD_STATE)
-    done = bool(tcs.size and 'done' in cch and (cch['done'] > 0.5).any())
-    if tcs.size and 'done' in cch:
+    reports_done = bool(tcs.size) and 'done' in cch
+    done = reports_done and bool((cch['done'] > 0.5).any())
+    if reports_done:
         # a run shorter than its path (a slower --set speed, a farther --set start) proves
         # neither the crossing's end nor "completes the path": say so instead of passing on it
         ev.checks['path_finished_in_run'] = Check(
@@ -289,9 +293,7 @@ def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
         if k in m:
             side[k] = {'hybrid': h.get(k), 'dls': m[k]}
     ev.metrics['comparison_with_dls'] = side
-    # Not higher than dls (within 1e-6 relative): where both maxima fall before the switch (in
-    # the part of the passage where the two run the same law) they are equal by construction.
-    tol = 1.0 + 1e-6
+    tol = DLS_COMPARISON_TOL
     if 'max_pos_err_passage_m' in m:
         ev.checks['lower_passage_error_than_dls'] = Check(
             h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']) * tol, '<=',

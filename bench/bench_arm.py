@@ -137,12 +137,13 @@ def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = No
         if not mpath.is_file():
             return {'error': f'no metrics.json (exit {r.returncode}): {r.stderr[-400:]}'}
         m = json.loads(mpath.read_text())
+        from mm_bringup.metrics import missing_messages
+        lost, dropped = missing_messages(m.get('recording') or {})
         return {'real_time_factor': m.get('real_time_factor'),
                 'deadline_misses': m.get('deadline_misses'),
                 'sim_time_s': m.get('sim_time_s'), 'run_wall_s': round(wall, 1),
                 'node_tick_us': m.get('metrics', {}).get('node_tick_us'),
-                'recording_lost': sum((m.get('recording', {}).get('lost') or {}).values()) +
-                int(m.get('recording', {}).get('dropped') or 0),
+                'recording_lost': sum(lost.values()) + dropped,
                 'checks_ok': m.get('ok')}
 
 

@@ -130,12 +130,18 @@ def recording_summary(out_dir: Path) -> dict:
             'lost': lost}
 
 
+def missing_messages(recording: dict) -> tuple[dict[str, int], int]:
+    """({topic: messages lost in DDS}, messages dropped by the recorder) of a ``recording``
+    summary; topics that lost none are left out."""
+    lost = {t: int(n) for t, n in (recording.get('lost') or {}).items() if int(n)}
+    return lost, int(recording.get('dropped') or 0)
+
+
 def incomplete_recording(recording: dict) -> str | None:
     """The failure for a recording that misses messages (lost in DDS or dropped by the
     recorder), or None: the checks read the recording, so they would be computed from part of
     the run."""
-    lost = {t: int(n) for t, n in (recording.get('lost') or {}).items() if int(n)}
-    dropped = int(recording.get('dropped') or 0)
+    lost, dropped = missing_messages(recording)
     if not lost and not dropped:
         return None
     return (f'the recording is incomplete: {sum(lost.values())} messages lost in DDS '

@@ -40,8 +40,12 @@ test: build
 test-unit: build
 	$(ENV) python -m pytest tests -m "not integration" $(PYTEST_ARGS)
 
+# Every scenario for its full duration, then the arm family checks (hybrid against dls over 20
+# variations of the arm paths, scripts/arm_variation_sweep.py); fails if either fails.
 paper: build
-	$(ENV) mm-scenario paper --out runs/paper
+	$(ENV) rc=0; mm-scenario paper --out runs/paper || rc=1; \
+	python scripts/arm_variation_sweep.py --out runs/paper/arm_variation_sweep.json || rc=1; \
+	exit $$rc
 
 bench: build
 	$(ENV) python bench/run.py

@@ -1,18 +1,27 @@
 #!/usr/bin/env python3
 """Hybrid against dls over variations of the arm scenarios (other speeds, other places), in the
-ROS-free loop of ``arm_offline_loop.py`` (~2 s a run, two runs at a time).
+ROS-free loop of ``arm_offline_loop.py`` (~2 s a run, two runs at a time), and the family checks.
 
 Issue 5 asks the checks to hold "for other speeds and for paths through the same singularities
 at other places". This runs each variation below with ``--variant dls`` and ``hybrid`` and prints,
-per variation, the two numbers the comparison checks read (max position error in the passage,
+per variation, the two numbers the comparison reads (max position error in the passage,
 peak |tau - g| in the passage) and the final error, then how many variations the hybrid wins or
-ties (<= dls, as the checks count). The numbers are the offline loop's (they agree with
-``mm-scenario run`` to about 1-3 %): an exploration aid; report recorded runs.
+ties (<= dls), and the checks over the whole family (:func:`family_checks`):
+
+* the hybrid completes every variation (path finished, final error within the scenario's limit);
+* the family includes variations dls does not complete, and on each of them the hybrid's passage
+  error and peak torque are lower than dls's (what the hybrid is for: Fig. 4.6 / 4.8);
+* the hybrid's worst passage error and worst peak torque over the family are below dls's.
+
+The exit status is 1 when a family check fails. ``--out FILE`` writes every number and the checks
+as JSON. The numbers are the offline loop's (they agree with ``mm-scenario run`` to about 1-3 %;
+the family's margins are tens of times larger).
 
 Usage (with ``scripts/env.sh`` sourced)::
 
-    python scripts/arm_variation_sweep.py
+    python scripts/arm_variation_sweep.py [--out sweep.json]
     python scripts/arm_variation_sweep.py --arm '{"replan_step_about": "velocity"}' --only arm_interior
+    python scripts/arm_variation_sweep.py --common '{"friction_velocity_width_rps": 0.05}'
 """
 from __future__ import annotations
 
@@ -26,6 +35,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import arm_offline_loop  # noqa: E402 - the loop, from this directory (it also sets the path)
+from mm_bringup.evaluation.api import Check  # noqa: E402
 from mm_bringup.evaluation.arm import DLS_COMPARISON_TOL as TOL  # noqa: E402 - the checks' own
 
 _WRIST_Y = -0.15005          # the wrist paths' y (the design's, arm_wrist.yaml)
@@ -69,6 +79,32 @@ def _label(settings: dict) -> str:
     return ', '.join(same)
 
 
+def family_checks(hybrid: list[dict], dls: list[dict]) -> dict[str, Check]:
+    """The checks over the family of variations, from the offline loop's results of each
+    variant (same order). See the module docstring."""
+    err, tau = 'max_pos_err_passage_mm', 'peak_nongravity_torque_passage_nm'
+    n = len(hybrid)
+    failing = [i for i, d in enumerate(dls) if not d['completes']]
+    lost = [i for i in failing
+            if hybrid[i][err] > dls[i][err] * TOL or hybrid[i][tau] > dls[i][tau] * TOL]
+    return {
+        'hybrid_completes_every_variation': Check(
+            sum(h['completes'] for h in hybrid), n, '==',
+            'variations the hybrid completes (path finished, final error within the limit)'),
+        'family_has_variations_dls_does_not_complete': Check(
+            len(failing), 1, '>=', 'variations dls does not complete'),
+        'hybrid_lower_where_dls_does_not_complete': Check(
+            len(lost), 0, '==', 'of those, variations where the hybrid is not lower than dls on '
+            'both the passage error and the peak torque'),
+        'worst_passage_error_below_dls_worst': Check(
+            max(h[err] for h in hybrid), max(d[err] for d in dls), '<',
+            'largest passage error over the family [mm], hybrid (limit: dls\'s largest)'),
+        'worst_peak_torque_below_dls_worst': Check(
+            max(h[tau] for h in hybrid), max(d[tau] for d in dls), '<',
+            'largest peak |tau - g| over the family [N m], hybrid (limit: dls\'s largest)'),
+    }
+
+
 def _one(job):
     name, settings, duration, variant, arm = job
     return arm_offline_loop.run(name, variant, settings, arm, duration_s=duration)
@@ -81,6 +117,7 @@ def main(argv=None) -> int:
                     help='arm_controller parameters of both variants (JSON)')
     ap.add_argument('--only', nargs='*', help='scenario names to keep')
     ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--out', type=Path, help='write the numbers and the family checks as JSON')
     a = ap.parse_args(argv)
     common = json.loads(a.common)
     hyb = {**common, **json.loads(a.arm)}
@@ -112,7 +149,19 @@ def main(argv=None) -> int:
           f'; completes (path finished, final error within the scenario\'s limit): '
           f'hybrid {won["completes"]}/{k}, dls {won["dls_completes"]}/{k}   '
           f'(* = hybrid above dls; {time.monotonic() - t0:.0f} s)')
-    return 0
+    checks = family_checks(hy, dls)
+    for name, c in checks.items():
+        print(f'  {"ok  " if c.ok else "FAIL"} {name}: {c.value:g} {c.op} {c.limit:g}  ({c.note})')
+    ok = all(c.ok for c in checks.values())
+    if a.out:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps({
+            'ok': ok, 'checks': {k: c.to_json() for k, c in checks.items()},
+            'arm_params': {'common': common, 'hybrid': hyb},
+            'variations': [{'scenario': n, 'variation': _label(s), 'settings': s,
+                            'duration_s': T, 'hybrid': h, 'dls': d}
+                           for (n, s, T), h, d in zip(var, hy, dls)]}, indent=1))
+    return 0 if ok else 1
 
 
 if __name__ == '__main__':

@@ -27,3 +27,55 @@ def test_without_efforts_commands_go_with_the_nearest_state():
     np.testing.assert_array_equal(ta, tc)
     np.testing.assert_array_equal(qa, q[[1, 3]])
     np.testing.assert_array_equal(taua, tau)
+
+
+def _dls_dir(tmp_path, final_err_m, finished=True, err_m=1e-3, tau_nm=30.0):
+    import json
+    d = tmp_path / 'dls'
+    d.mkdir(parents=True)
+    (d / 'metrics.json').write_text(json.dumps({
+        'metrics': {'max_pos_err_passage_m': err_m, 'peak_nongravity_torque_passage_nm': tau_nm,
+                    'final_pos_err_m': final_err_m},
+        'checks': {'path_finished_in_run': {'ok': finished}}}))
+    plots = tmp_path / 'hybrid' / 'plots'
+    plots.mkdir(parents=True)
+    return plots
+
+
+class _Run:
+    def __init__(self, plots):
+        self.plots_dir = str(plots)
+
+
+def _hybrid_eval(err_m, tau_nm):
+    from mm_bringup.evaluation.api import Evaluation
+    ev = Evaluation()
+    ev.metrics.update(max_pos_err_passage_m=err_m, peak_nongravity_torque_passage_nm=tau_nm,
+                      final_pos_err_m=1e-5)
+    return ev
+
+
+def test_dls_comparison_is_a_check_only_where_dls_does_not_complete(tmp_path):
+    """dls completes (final error within the limit, path finished): the hybrid being higher is
+    reported in comparison_with_dls['hybrid_lower'], not a check. dls misses the end, or does not
+    finish the path in the run: the two comparisons are checks, and a higher hybrid fails them."""
+    from mm_bringup.evaluation.arm import _compare_with_dls
+    for case, final, finished, gated in (('completes', 0.001, True, False),
+                                         ('misses_end', 0.2, True, True),
+                                         ('not_finished', 0.001, False, True)):
+        plots = _dls_dir(tmp_path / case, final, finished)
+        ev = _hybrid_eval(2e-3, 35.0)          # above dls on both
+        _compare_with_dls(_Run(plots), ev, 0.005)
+        side = ev.metrics['comparison_with_dls']
+        assert side['dls_completes_path'] is (not gated), case
+        assert side['hybrid_lower']['passage_error']['ok'] is False
+        assert side['hybrid_lower']['peak_torque']['ok'] is False
+        names = {'lower_passage_error_than_dls', 'lower_peak_torque_than_dls'}
+        assert (names <= set(ev.checks)) is gated, case
+        if gated:
+            assert not any(ev.checks[n].ok for n in names)
+    plots = _dls_dir(tmp_path / 'lower', 0.2)
+    ev = _hybrid_eval(0.5e-3, 20.0)
+    _compare_with_dls(_Run(plots), ev, 0.005)
+    assert ev.checks['lower_passage_error_than_dls'].ok
+    assert ev.checks['lower_peak_torque_than_dls'].ok

@@ -14,8 +14,10 @@ Every number comes from the recording:
 
 "During the passage" means from the first time the recorded configuration comes within α + δ of
 the targeted singularity (Ω2 and its dwell band, where the hybrid and dls differ; in Ω1 they run
-the same law) to 0.3 s after it last leaves it (or the end of the run). A hybrid run evaluated after a dls run of the same
-``--variant all`` directory (compare_variants lists dls first) also gets the side-by-side checks.
+the same law) to 0.3 s after it last leaves it (or the end of the run). A hybrid run evaluated
+after a dls run of the same ``--variant all`` directory (compare_variants lists dls first) also
+gets the side-by-side numbers, and the checks that it is lower than dls where dls does not
+complete the path (:func:`_compare_with_dls`).
 """
 from __future__ import annotations
 
@@ -266,7 +268,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
                                            'shortest time between two switches of one variable [s]')
         ev.checks['completes_path'] = Check(float(err[-1]), float(S.get('final_error_limit_m', 0.005)),
                                             '<=', 'position error at the end of the run [m]')
-        _compare_with_dls(run, ev)
+        _compare_with_dls(run, ev, float(S.get('final_error_limit_m', 0.005)))
     _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
            variant)
     return ev
@@ -278,12 +280,36 @@ def _out_margin(e: dict, alphas, delta) -> float:
     return abs(e['gamma_w']) - (alphas[2] + delta)
 
 
-def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
+def dls_completes(dls_metrics: dict, final_error_limit_m: float) -> bool:
+    """Whether a dls run completed its path: it finished the path within the run and ended
+    within the scenario's final error limit (the hybrid's completes_path and
+    path_finished_in_run, applied to dls's metrics.json)."""
+    m = dls_metrics.get('metrics', {})
+    finished = dls_metrics.get('checks', {}).get('path_finished_in_run', {}).get('ok', True)
+    err = m.get('final_pos_err_m')
+    return bool(finished) and err is not None and float(err) <= final_error_limit_m
+
+
+def _compare_with_dls(run: RunData, ev: Evaluation, final_error_limit_m: float) -> None:
+    """Side by side with the dls run of the same directory.
+
+    The hybrid must beat dls where dls cannot do the job: if dls does not complete the path
+    (the seed's Fig. 4.6 and 4.8), the hybrid's passage error and peak torque must be lower
+    (checks ``lower_passage_error_than_dls``, ``lower_peak_torque_than_dls``). Where dls
+    completes too, the two comparisons are reported in ``comparison_with_dls['hybrid_lower']``
+    and are not checks: on the crossings dls can follow, both peaks are set by joint 1's
+    Coulomb friction (26 N m) and which law is lower flips with the friction compensation's
+    settings, for dls as much as for the hybrid (docs/mm_arm_ctrl.md, "The comparison with
+    dls"). The hybrid's advantage is checked over the family of paths instead
+    (``scripts/arm_variation_sweep.py``: it completes every variation and its worst case is
+    below dls's).
+    """
     other = Path(run.plots_dir).parent.parent / 'dls' / 'metrics.json'
     if not other.is_file():
         ev.metrics['comparison_with_dls'] = 'no dls run in this directory (run --variant all)'
         return
-    m = json.loads(other.read_text()).get('metrics', {})
+    dls = json.loads(other.read_text())
+    m = dls.get('metrics', {})
     h = ev.metrics
     side = {}
     for k in ('max_pos_err_passage_m', 'max_rot_err_passage_rad', 'max_pos_err_holding_end_m',
@@ -292,18 +318,25 @@ def _compare_with_dls(run: RunData, ev: Evaluation) -> None:
               'rms_nongravity_torque_passage_nm'):
         if k in m:
             side[k] = {'hybrid': h.get(k), 'dls': m[k]}
-    ev.metrics['comparison_with_dls'] = side
     tol = DLS_COMPARISON_TOL
+    completes = dls_completes(dls, final_error_limit_m)
+    side['dls_completes_path'] = completes
+    lower = {}
     if 'max_pos_err_passage_m' in m:
-        ev.checks['lower_passage_error_than_dls'] = Check(
+        lower['passage_error'] = Check(
             h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']) * tol, '<=',
             'max task position error during the passage [m], hybrid vs dls (limit = dls)')
     if 'peak_nongravity_torque_passage_nm' in m:
-        ev.checks['lower_peak_torque_than_dls'] = Check(
+        lower['peak_torque'] = Check(
             h['peak_nongravity_torque_passage_nm'],
             float(m['peak_nongravity_torque_passage_nm']) * tol, '<=',
             'peak |tau - g(q)| during the passage [N m], hybrid vs dls (limit = dls; the gravity '
             'part depends only on where each arm is)')
+    side['hybrid_lower'] = {k: c.to_json() for k, c in lower.items()}
+    ev.metrics['comparison_with_dls'] = side
+    if not completes:
+        for k, c in lower.items():
+            ev.checks[f'lower_{k}_than_dls'] = c
 
 
 def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,

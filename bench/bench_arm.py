@@ -144,7 +144,9 @@ def bench_lockstep(sim_seconds: float, compose: bool, affinity: dict | None = No
                 'sim_time_s': m.get('sim_time_s'), 'run_wall_s': round(wall, 1),
                 'node_tick_us': m.get('metrics', {}).get('node_tick_us'),
                 'recording_lost': sum(lost.values()) + dropped,
-                'checks_ok': m.get('ok')}
+                # a run shorter than the path (5.5 s) fails path_finished_in_run by design:
+                # list what failed instead of one flag that is always false
+                'failed_checks': m.get('failed_checks', [])}
 
 
 def _median(xs):

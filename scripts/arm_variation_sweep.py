@@ -13,7 +13,8 @@ ties (<= dls), and the checks over the whole family (:func:`family_checks`):
   error and peak torque are lower than dls's (what the hybrid is for: Fig. 4.6 / 4.8);
 * the hybrid's worst passage error and worst peak torque over the family are below dls's.
 
-The exit status is 1 when a family check fails. ``--out FILE`` writes every number and the checks
+The exit status is 1 when a family check fails (with ``--only``, ``--arm`` or ``--common`` the
+checks are over that subset or those settings). ``--out FILE`` writes every number and the checks
 as JSON. The numbers are the offline loop's (they agree with ``mm-scenario run`` to about 1-3 %;
 the family's margins are tens of times larger).
 

@@ -40,7 +40,7 @@ def test_hybrid_arm_scenario_checks_pass(tmp_path, args):
 def test_interior_wrist_side_by_side_with_dls(tmp_path):
     """--variant all on the double singularity: both variants enter both regions, the hybrid's own
     checks pass, and metrics.json carries both sides. dls completes this path, so the two
-    comparisons are reported in comparison_with_dls['hybrid_lower'] and are not checks."""
+    comparisons are under 'reported' and are not checks."""
     p, m = _run(tmp_path, ['arm_interior_wrist', '--variant', 'all'], timeout=900)
     assert m is not None, p.stdout + p.stderr
     assert set(m['variants']) == {'dls', 'hybrid'}
@@ -48,8 +48,8 @@ def test_interior_wrist_side_by_side_with_dls(tmp_path):
     assert h['ok'], json.dumps(h['checks'], indent=1)
     side = h['metrics']['comparison_with_dls']
     assert side['dls_completes_path'] is True
-    assert 'lower_passage_error_than_dls' not in h['checks']
-    assert set(side['hybrid_lower']) == {'passage_error', 'peak_torque'}
+    names = {'lower_passage_error_than_dls', 'lower_peak_torque_than_dls'}
+    assert set(h['reported']) == names and not names & set(h['checks'])
     for k in ('max_pos_err_passage_m', 'peak_nongravity_torque_passage_nm'):
         assert all(math.isfinite(side[k][v]) and side[k][v] > 0 for v in ('hybrid', 'dls'))
     d = m['variants']['dls']['checks']

@@ -57,7 +57,7 @@ def _hybrid_eval(err_m, tau_nm):
 
 def test_dls_comparison_is_a_check_only_where_dls_does_not_complete(tmp_path):
     """dls completes (final error within the limit, path finished): the hybrid being higher is
-    reported in comparison_with_dls['hybrid_lower'], not a check. dls misses the end, or does not
+    reported (Evaluation.reported), not a check. dls misses the end, or does not
     finish the path in the run: the two comparisons are checks, and a higher hybrid fails them."""
     from mm_bringup.evaluation.arm import _compare_with_dls
     for case, final, finished, gated in (('completes', 0.001, True, False),
@@ -68,12 +68,10 @@ def test_dls_comparison_is_a_check_only_where_dls_does_not_complete(tmp_path):
         _compare_with_dls(_Run(plots), ev, 0.005)
         side = ev.metrics['comparison_with_dls']
         assert side['dls_completes_path'] is (not gated), case
-        assert side['hybrid_lower']['passage_error']['ok'] is False
-        assert side['hybrid_lower']['peak_torque']['ok'] is False
         names = {'lower_passage_error_than_dls', 'lower_peak_torque_than_dls'}
-        assert (names <= set(ev.checks)) is gated, case
-        if gated:
-            assert not any(ev.checks[n].ok for n in names)
+        judged, other = (ev.checks, ev.reported) if gated else (ev.reported, ev.checks)
+        assert set(judged) == names and not names & set(other), case
+        assert not any(judged[n].ok for n in names), case      # higher on both, either way
     plots = _dls_dir(tmp_path / 'lower', 0.2)
     ev = _hybrid_eval(0.5e-3, 20.0)
     _compare_with_dls(_Run(plots), ev, 0.005)

@@ -46,16 +46,17 @@ def test_nothing_lost_nothing_said(capsys):
     assert 'SCHED_FIFO' not in err and 'FAILURE' not in err
 
 
-def test_dls_comparisons_that_are_not_checks_are_printed_as_info(capsys):
-    """Where dls completes the path, the hybrid's comparisons with it are reported: INFO lines
-    with both values; where it does not, they are checks (PASS/FAIL lines) and no INFO."""
-    lower = {'passage_error': {'value': 1.0e-3, 'limit': 0.9e-3, 'op': '<=', 'ok': False},
-             'peak_torque': {'value': 26.0, 'limit': 27.0, 'op': '<=', 'ok': True}}
-    _report(_metrics(metrics={'comparison_with_dls': {'dls_completes_path': True,
-                                                      'hybrid_lower': lower}}), Path('/tmp/r'))
+def test_reported_comparisons_are_printed_as_info(capsys):
+    """An evaluation's reported comparisons (not checks) are printed as INFO lines with both
+    values and whether they hold; a run without any prints no INFO."""
+    reported = {'lower_passage_error_than_dls': {'value': 1.0e-3, 'limit': 0.9e-3, 'op': '<=',
+                                                 'ok': False},
+                'lower_peak_torque_than_dls': {'value': 26.0, 'limit': 27.0, 'op': '<=',
+                                               'ok': True}}
+    _report(_metrics(reported=reported), Path('/tmp/r'))
     out = capsys.readouterr().out
-    assert 'INFO hybrid vs dls, passage_error: 0.001 vs 0.0009 (above dls;' in out
-    assert 'INFO hybrid vs dls, peak_torque: 26 vs 27 (not above dls;' in out
-    _report(_metrics(metrics={'comparison_with_dls': {'dls_completes_path': False,
-                                                      'hybrid_lower': lower}}), Path('/tmp/r'))
+    assert ('INFO lower_passage_error_than_dls: 0.001 <= 0.0009 (does not hold; reported, not a '
+            'check)') in out
+    assert 'INFO lower_peak_torque_than_dls: 26.0 <= 27.0 (holds; reported, not a check)' in out
+    _report(_metrics(), Path('/tmp/r'))
     assert 'INFO' not in capsys.readouterr().out

@@ -11,7 +11,8 @@
   ``deadline_misses`` key of the bridge's /diagnostics status, else the channel of that name on
   ``/sim_bridge/state``); null when the bridge does not publish one;
 * ``checks``: ``{name: {value, limit, op, ok}}`` from the scenario's evaluation function;
-  ``metrics``: its extra numbers; ``failed_checks``; ``failures`` (run errors); ``ok``;
+  ``reported``: comparisons of the same form it reports without judging them (they never fail
+  the run); ``metrics``: its extra numbers; ``failed_checks``; ``failures`` (run errors); ``ok``;
 * ``recording``: message count, topics, per-topic counts, messages dropped by the recorder and
   lost in DDS; a recording that misses any is a failure (the checks read it).
 
@@ -211,6 +212,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'real_time_factor': _jsonable(round(rtf, 4) if math.isfinite(rtf) else rtf),
         'deadline_misses': bridge_deadline_misses(mcap_path) if mcap_path.is_file() else None,
         'checks': checks,
+        'reported': {n: c.to_json() for n, c in ev.reported.items()},
         'metrics': {k: _jsonable(v) for k, v in ev.metrics.items()},
         'failed_checks': failed,
         'failures': failures,

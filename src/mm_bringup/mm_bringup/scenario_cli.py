@@ -145,13 +145,9 @@ def _report(m: dict, out: Path) -> None:
     for name, c in m['checks'].items():
         print(f'  {"PASS" if c["ok"] else "FAIL"} {name}: {c["value"]} {c.get("op", "<=")} '
               f'{c["limit"]}')
-    side = (m.get('metrics') or {}).get('comparison_with_dls')
-    if isinstance(side, dict) and side.get('dls_completes_path'):
-        # reported, not checks (mm_bringup.evaluation.arm._compare_with_dls)
-        for name, c in (side.get('hybrid_lower') or {}).items():
-            print(f'  INFO hybrid vs dls, {name}: {c["value"]:.6g} vs {c["limit"]:.6g} '
-                  f'({"not above" if c["ok"] else "above"} dls; dls completes this path, so '
-                  f'reported, not a check)')
+    for name, c in (m.get('reported') or {}).items():
+        print(f'  INFO {name}: {c["value"]} {c.get("op", "<=")} {c["limit"]} '
+              f'({"holds" if c["ok"] else "does not hold"}; reported, not a check)')
     from .metrics import incomplete_recording
     fifo = [n for n in (m.get('thread_priority') or {}) if n != 'recorder']
     if fifo and incomplete_recording(m.get('recording') or {}):

@@ -40,10 +40,12 @@ class Check:
 
 @dataclass
 class Evaluation:
-    """Checks (all must pass) and extra metrics (reported, not judged)."""
+    """Checks (all must pass), comparisons reported but not judged (``reported``: in
+    metrics.json and printed with their values, never failing the run), and extra metrics."""
 
     checks: dict[str, Check] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
+    reported: dict[str, Check] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:

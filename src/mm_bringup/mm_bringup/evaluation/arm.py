@@ -296,8 +296,8 @@ def _compare_with_dls(run: RunData, ev: Evaluation, final_error_limit_m: float) 
     The hybrid must beat dls where dls cannot do the job: if dls does not complete the path
     (the seed's Fig. 4.6 and 4.8), the hybrid's passage error and peak torque must be lower
     (checks ``lower_passage_error_than_dls``, ``lower_peak_torque_than_dls``). Where dls
-    completes too, the two comparisons are reported in ``comparison_with_dls['hybrid_lower']``
-    and are not checks: on the crossings dls can follow, both peaks are set by joint 1's
+    completes too, the same two comparisons are in ``ev.reported`` (metrics.json's
+    ``reported``), not checks: on the crossings dls can follow, both peaks are set by joint 1's
     Coulomb friction (26 N m) and which law is lower flips with the friction compensation's
     settings, for dls as much as for the hybrid (docs/mm_arm_ctrl.md, "The comparison with
     dls"). The hybrid's advantage is checked over the family of paths instead
@@ -323,20 +323,20 @@ def _compare_with_dls(run: RunData, ev: Evaluation, final_error_limit_m: float) 
     side['dls_completes_path'] = completes
     lower = {}
     if 'max_pos_err_passage_m' in m:
-        lower['passage_error'] = Check(
+        lower['lower_passage_error_than_dls'] = Check(
             h['max_pos_err_passage_m'], float(m['max_pos_err_passage_m']) * tol, '<=',
             'max task position error during the passage [m], hybrid vs dls (limit = dls)')
     if 'peak_nongravity_torque_passage_nm' in m:
-        lower['peak_torque'] = Check(
+        lower['lower_peak_torque_than_dls'] = Check(
             h['peak_nongravity_torque_passage_nm'],
             float(m['peak_nongravity_torque_passage_nm']) * tol, '<=',
             'peak |tau - g(q)| during the passage [N m], hybrid vs dls (limit = dls; the gravity '
             'part depends only on where each arm is)')
-    side['hybrid_lower'] = {k: c.to_json() for k, c in lower.items()}
     ev.metrics['comparison_with_dls'] = side
-    if not completes:
-        for k, c in lower.items():
-            ev.checks[f'lower_{k}_than_dls'] = c
+    if completes:
+        ev.reported.update(lower)
+    else:
+        ev.checks.update(lower)
 
 
 def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,

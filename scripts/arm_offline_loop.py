@@ -35,7 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 for _pkg in ('mm_common', 'mm_sim_bridge', 'mm_arm_ctrl', 'mm_coordinator', 'mm_bringup'):
     sys.path.insert(0, str(ROOT / 'src' / _pkg))
 
-from mm_bringup.evaluation.arm import PASSAGE_TAIL_S, TARGETS  # noqa: E402 - the evaluation's
+from mm_bringup.evaluation.arm import (PASSAGE_TAIL_S, TARGETS,  # noqa: E402 - the evaluation's
+                                       final_error_limit_m)
 
 TARGET_PERIOD_STEPS = 5     # the arm scenarios' ee_target_period_steps / publish_every_n
 
@@ -108,7 +109,7 @@ def run(name: str, variant: str = 'hybrid', settings: dict | None = None,
         'passage_window_s': [float(w[0]), float(w[1])],
         'path_finished': finished,
         # the evaluation's completes_path, on a path that has ended
-        'completes': finished and bool(E[-1] <= float(S.get('final_error_limit_m', 0.005))),
+        'completes': finished and bool(E[-1] <= final_error_limit_m(S)),
     }
 
 

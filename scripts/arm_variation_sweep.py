@@ -80,14 +80,22 @@ def _label(settings: dict) -> str:
     return ', '.join(same)
 
 
+_ERR, _TAU = 'max_pos_err_passage_mm', 'peak_nongravity_torque_passage_nm'
+
+
+def not_above(h: dict, d: dict) -> tuple[bool, bool]:
+    """(passage error, peak torque): the hybrid's result ``h`` not above dls's ``d``, within
+    the evaluation's DLS_COMPARISON_TOL."""
+    return h[_ERR] <= d[_ERR] * TOL, h[_TAU] <= d[_TAU] * TOL
+
+
 def family_checks(hybrid: list[dict], dls: list[dict]) -> dict[str, Check]:
     """The checks over the family of variations, from the offline loop's results of each
     variant (same order). See the module docstring."""
-    err, tau = 'max_pos_err_passage_mm', 'peak_nongravity_torque_passage_nm'
+    err, tau = _ERR, _TAU
     n = len(hybrid)
     failing = [i for i, d in enumerate(dls) if not d['completes']]
-    lost = [i for i in failing
-            if hybrid[i][err] > dls[i][err] * TOL or hybrid[i][tau] > dls[i][tau] * TOL]
+    lost = [i for i in failing if not all(not_above(hybrid[i], dls[i]))]
     return {
         'hybrid_completes_every_variation': Check(
             sum(h['completes'] for h in hybrid), n, '==',
@@ -133,8 +141,7 @@ def main(argv=None) -> int:
           f'{"peak |tau-g| hyb/dls [N m]":>27s} {"final hyb/dls [mm]":>19s}')
     won = {'err': 0, 'tau': 0, 'both': 0, 'completes': 0, 'dls_completes': 0}
     for (n, s, _), h, d in zip(var, hy, dls):
-        e = h['max_pos_err_passage_mm'] <= d['max_pos_err_passage_mm'] * TOL
-        t = h['peak_nongravity_torque_passage_nm'] <= d['peak_nongravity_torque_passage_nm'] * TOL
+        e, t = not_above(h, d)
         won['err'] += e
         won['tau'] += t
         won['both'] += e and t

@@ -40,9 +40,17 @@ COORD_STATE = '/coordinator/state'
 TARGETS = {'boundary': (0,), 'interior': (1,), 'wrist': (2,), 'interior_wrist': (1, 2)}
 COND_NAMES = ('gamma_b', 'gamma_i', 'gamma_w')
 PASSAGE_TAIL_S = 0.3
+#: "Completes the path": position error at the end [m], unless the scenario sets
+#: final_error_limit_m (:func:`final_error_limit_m`).
+DEFAULT_FINAL_ERROR_LIMIT_M = 0.005
 #: The comparisons with dls accept the hybrid up to this factor (1e-6 relative): where both
 #: maxima fall before the switch (where the two run the same law) they are equal by construction.
 DLS_COMPARISON_TOL = 1.0 + 1e-6
+
+
+def final_error_limit_m(settings: dict) -> float:
+    """The scenario's final_error_limit_m [m], else :data:`DEFAULT_FINAL_ERROR_LIMIT_M`."""
+    return float(settings.get('final_error_limit_m', DEFAULT_FINAL_ERROR_LIMIT_M))
 
 
 def _arm_params(run: RunData):
@@ -266,9 +274,10 @@ def evaluate_arm(run: RunData) -> Evaluation:
         gaps = [b - a for v in per_var.values() for a, b in zip(v[:-1], v[1:])]
         ev.checks['no_chattering'] = Check(min(gaps) if gaps else math.inf, 0.05, '>=',
                                            'shortest time between two switches of one variable [s]')
-        ev.checks['completes_path'] = Check(float(err[-1]), float(S.get('final_error_limit_m', 0.005)),
-                                            '<=', 'position error at the end of the run [m]')
-        _compare_with_dls(run, ev, float(S.get('final_error_limit_m', 0.005)))
+        limit = final_error_limit_m(S)
+        ev.checks['completes_path'] = Check(float(err[-1]), limit, '<=',
+                                            'position error at the end of the run [m]')
+        _compare_with_dls(run, ev, limit)
     _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
            variant)
     return ev
@@ -280,17 +289,17 @@ def _out_margin(e: dict, alphas, delta) -> float:
     return abs(e['gamma_w']) - (alphas[2] + delta)
 
 
-def dls_completes(dls_metrics: dict, final_error_limit_m: float) -> bool:
+def dls_completes(dls_metrics: dict, limit_m: float) -> bool:
     """Whether a dls run completed its path: it finished the path within the run and ended
     within the scenario's final error limit (the hybrid's completes_path and
     path_finished_in_run, applied to dls's metrics.json)."""
     m = dls_metrics.get('metrics', {})
     finished = dls_metrics.get('checks', {}).get('path_finished_in_run', {}).get('ok', True)
     err = m.get('final_pos_err_m')
-    return bool(finished) and err is not None and float(err) <= final_error_limit_m
+    return bool(finished) and err is not None and float(err) <= limit_m
 
 
-def _compare_with_dls(run: RunData, ev: Evaluation, final_error_limit_m: float) -> None:
+def _compare_with_dls(run: RunData, ev: Evaluation, limit_m: float) -> None:
     """Side by side with the dls run of the same directory.
 
     The hybrid must beat dls where dls cannot do the job: if dls does not complete the path
@@ -319,7 +328,7 @@ def _compare_with_dls(run: RunData, ev: Evaluation, final_error_limit_m: float) 
         if k in m:
             side[k] = {'hybrid': h.get(k), 'dls': m[k]}
     tol = DLS_COMPARISON_TOL
-    completes = dls_completes(dls, final_error_limit_m)
+    completes = dls_completes(dls, limit_m)
     side['dls_completes_path'] = completes
     lower = {}
     if 'max_pos_err_passage_m' in m:

@@ -7,7 +7,7 @@ nodes: [sim_bridge]
 settings:
   rate_tolerance: 0.05        # accepted relative shortfall of a measured rate
   min_sim_fraction: 0.95      # the last /clock must reach this fraction of the duration
-  expected_rates_hz:          # sim-time rates (DESIGN.md §4)
+  expected_rates_hz:          # sim-time rates (the README's topic table)
     /clock: 1000
     /joint_states: 1000
     /wrist_ft: 1000

@@ -1,4 +1,4 @@
-"""platform_controller against mm_sim_bridge in lockstep on a short curve (DESIGN.md §4, tier 3).
+"""platform_controller against mm_sim_bridge in lockstep on a short curve (tier 3: the graph in lockstep).
 
 Both executables run as their own processes (as ``ros2 run`` would) in this test run's domain; an
 in-process observer records /odom, /cmd_vel, the ground truth and the controller's state until

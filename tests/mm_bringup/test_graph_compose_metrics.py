@@ -10,7 +10,7 @@ from mm_bringup.runner import choose_domain_id, fill_message
 
 
 def test_registry_matches_the_design():
-    """Every node of DESIGN.md §3 maps to its package, executable and class."""
+    """Every node of the package table (docs/architecture.md) maps to its package, executable and class."""
     assert NODES['sim_bridge'].node_class == 'mm_sim_bridge.sim_bridge_node:SimBridgeNode'
     assert NODES['cart_pusher'].package == 'mm_cart_pushing'
     assert NODES['sim_bridge'].clock_source and not NODES['sim_bridge'].use_sim_time

@@ -1,6 +1,6 @@
 """Damping vector Λ (4.9) and the damped inverse J_w^# (4.11) of §4.3.3, and J^# = J_w^# [I W; 0 I]⁻¹.
 
-How Λ is applied (DESIGN.md §5.2 leaves the choice; this is the one we use): J_w is block
+How Λ is applied ((4.11) leaves the choice; ours, docs/errata.md#eq-4-9): J_w is block
 lower-triangular, J_w = [J11 0; J21 J22], so J11 (arm, wrist-centre position) and J22 (wrist,
 orientation) are damped separately, each with the form of (4.11) on its own SVD,
 

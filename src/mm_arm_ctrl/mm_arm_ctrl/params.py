@@ -2,8 +2,8 @@
 
 All gains and thresholds are those of the dissertation's §4.5 experiments unless stated:
 β_i = β_w = 0.15, β_b = 0.25, δ = 0.04, α_i = α_b = 0.08, α_w = 0.03, k_i0 = k_w0 = 0.2, k_b0 = 1,
-w1 = w2 = 1, K_Px, K_Vx, K_Pq, K_Vq as printed (K_Pq's missing sixth value taken as 1100, DESIGN
-§7), period 1 ms. γ_b, γ_i are lengths [m]; γ_w = -s5 is dimensionless.
+w1 = w2 = 1, K_Px, K_Vx, K_Pq, K_Vq as printed (K_Pq's missing sixth value taken as 1100,
+docs/errata.md#kpq), period 1 ms. γ_b, γ_i are lengths [m]; γ_w = -s5 is dimensionless.
 """
 from __future__ import annotations
 

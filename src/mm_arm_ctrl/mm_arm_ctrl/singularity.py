@@ -1,7 +1,7 @@
 """Singular conditions Γ of the PUMA 560 and the workspace regions Ω0/Ω1/Ω2 (§4.2).
 
 Standard-DH convention of :mod:`mm_common.puma560_params` (Robotics Toolbox), not the
-Fu–Gonzalez–Lee convention the text prints (DESIGN.md §5.2):
+Fu–Gonzalez–Lee convention the text prints (docs/errata.md#puma-convention):
 
 * γ_b = d4 c3 + a3 s3                 boundary (elbow fully extended or folded), (4.3) of §4.2.1
 * γ_i = a2 c2 + a3 c23 − d4 s23       interior (wrist centre on the shoulder axis), (4.4) of §4.2.1

@@ -1,10 +1,10 @@
 """Max-plus switching functions m_s1, m7, m8, m_s2 of §4.3 ((4.3) of §4.3.2, (4.17)–(4.18) of §4.3.3).
 
 Max-plus algebra: a ⊕ b = max(a, b), a ⊗ b = a + b, and the power a^⊗b is the ordinary product
-b·a (DESIGN.md §7). So m(t⁻)^⊗e with e ∈ {0, 1} keeps the previous value while e = 1 (inside
+b·a (docs/errata.md#eq-4-17). So m(t⁻)^⊗e with e ∈ {0, 1} keeps the previous value while e = 1 (inside
 Ω2 ∪ Δ) and clears it when e = 0 (an ordinary power would latch: m⁰ = 1).
 
-Errata applied (DESIGN.md §7): the first dwell term of m7 tests |γ_i| against α_i + δ (the text
+Errata applied (docs/errata.md#eq-4-17): the first dwell term of m7 tests |γ_i| against α_i + δ (the text
 prints |γ_b|), and m8's exponent uses α_w + δ (the text prints α_i + δ).
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ def oplus(*xs: float) -> float:
 
 
 def mp_power(a: float, b: float) -> float:
-    """Max-plus power a^⊗b = b·a (DESIGN.md §7)."""
+    """Max-plus power a^⊗b = b·a (docs/errata.md#eq-4-17)."""
     return b * a
 
 

@@ -8,7 +8,7 @@ Usage::
 ``NAME`` is a node of the registry (:mod:`mm_bringup.graph`) or ``module:Class``; each node is
 constructed as ``Class(cli_args=['--ros-args', '--params-file', PARAMS_FILE])`` (node classes
 accept ``**kwargs`` for ``rclpy.node.Node``). In-process messages avoid the DDS round trip
-(about 45 us instead of 220 us, DESIGN.md §2). Exit status 0 after SIGINT/SIGTERM, 2 when a node
+(about 45 us instead of 220 us, docs/mm_bringup.md). Exit status 0 after SIGINT/SIGTERM, 2 when a node
 refuses to start (its reason is printed), 1 on a bad command line.
 """
 from __future__ import annotations

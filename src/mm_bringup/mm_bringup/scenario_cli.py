@@ -1,4 +1,4 @@
-"""``mm-scenario``: list and run the scenarios (DESIGN.md §6; usage in docs/mm_bringup.md).
+"""``mm-scenario``: list and run the scenarios (the README's scenario table; usage in docs/mm_bringup.md).
 
     mm-scenario list
     mm-scenario run NAME --out DIR [--variant V|all] [--set key=value ...] [--duration S]

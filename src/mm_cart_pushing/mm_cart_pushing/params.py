@@ -1,4 +1,4 @@
-"""``CartPusherParams``: the cart_pusher node's parameters (the cart model assumptions of DESIGN.md §5.4).
+"""``CartPusherParams``: the cart_pusher node's parameters (cart assumptions: docs/errata.md#cart-model).
 
 The cart-pushing capability (EKF, motion and force planning of Ch. 6) is a later issue; the node
 declares these parameters, validates them, starts and shuts down cleanly, and publishes nothing yet.

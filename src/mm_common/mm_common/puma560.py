@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from . import puma560_params as P
 
-#: Gripper plus wrist F/T sensor along the flange z axis [m] (DESIGN.md §5.2: one tool of about
+#: Gripper plus wrist F/T sensor along the flange z axis [m] (docs/errata.md#tool: one tool of about
 #: 0.17 m serves the boundary and interior experiments).
 DEFAULT_TOOL_OFFSET_M = 0.17
 

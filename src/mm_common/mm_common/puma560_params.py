@@ -4,7 +4,7 @@ Source: P. Corke and B. Armstrong-Hélouvry, "A search for consensus among model
 reported for the PUMA 560 robot", ICRA 1994, as carried by Peter Corke's Robotics Toolbox
 (``mdl_puma560`` / ``roboticstoolbox.models.DH.Puma560``). Standard (Denavit-Hartenberg) DH
 convention, SI units. The arm frame has its origin on the shoulder: d1 (0.6718 m on the real arm)
-is dropped, as the dissertation's experiment coordinates assume (DESIGN.md §5.2).
+is dropped, as the dissertation's experiment coordinates assume (docs/errata.md#arm-frame).
 
 Per link i (1..6): ``d``, ``a``, ``alpha`` of the standard DH row; ``mass`` [kg]; ``com`` [m]
 in DH frame i; ``inertia`` (Ixx, Iyy, Izz) [kg m^2] about the centre of mass, in frame i (the

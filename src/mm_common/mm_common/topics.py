@@ -1,4 +1,4 @@
-"""Topic names of the node graph (DESIGN.md §4, the contract tests rely on) and their QoS.
+"""Topic names of the node graph (the README's topic table, the contract tests rely on) and their QoS.
 
 ``/motion_reference`` is a ``geometry_msgs/Vector3Stamped``: x = s, y = ds/dt, z = d²s/dt²
 (units of s: metres for s = x paths, radians for polar paths), stamped with sim time.

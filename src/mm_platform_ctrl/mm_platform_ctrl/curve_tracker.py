@@ -8,7 +8,7 @@ motion reference (s, s', s'', s''') = (v(t), v'(t), ...): x_d = s, y_d = y_d(s).
 u_1 (3.2) is the relative-degree law (2.37) with r = 1 and k_1 = ``x_gain`` (= -1 in the text):
     u_1 = (x_d' + k_1 (x - x_d)) / cos(theta).
 u_2 (3.11) linearises z_1..z_3 of (3.3) so that the errors (3.5) obey e' = u_1 A e (3.10), with
-(3.7) corrected (DESIGN.md §7: the first term is y_d''' / u_1^2).
+(3.7) corrected (docs/errata.md#eq-3-7: the first term is y_d''' / u_1^2).
 """
 from __future__ import annotations
 

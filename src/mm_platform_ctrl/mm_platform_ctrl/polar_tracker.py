@@ -1,4 +1,4 @@
-"""Tracking circles and ellipses: the polar controller (3.14)-(3.28) with the errata of DESIGN.md §7.
+"""Tracking circles and ellipses: the polar controller (3.14)-(3.28) with its errata (docs/errata.md#eq-3-23).
 
 Polar coordinates about the path centre (3.14) with psi = atan2(y, x); the model (3.18). The law is
 the time-based u(x, t) whose time dependence enters through the motion reference psi_d = s = v(t),

@@ -4,7 +4,7 @@ Lookahead point at arc length L ahead of the closest path point, curvature kappa
 the base frame, omega = v kappa, the linear speed regulated down on tight curvature (RPP's
 ``regulated_linear_scaling_min_radius``) and by the same laser speed scale as the other controllers.
 Defaults scaled from RPP (lookahead 0.6 m, min radius 0.9 m for a ~0.5 m robot) to this base at 0.2 m/s:
-lookahead 0.3 m (DESIGN.md §5.1), min radius 0.25 m.
+lookahead 0.3 m (the peer of docs/mm_platform_ctrl.md), min radius 0.25 m.
 """
 from __future__ import annotations
 

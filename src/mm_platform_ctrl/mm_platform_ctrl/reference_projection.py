@@ -29,7 +29,7 @@ def project_polar_angle(position_xy, centre_xy=(0.0, 0.0)) -> float:
 
 class AngleUnwrapper:
     """Turns a sequence of wrapped angles into a continuous one (the polar virtual time needs the
-    unwrapped psi, DESIGN.md §7). Holds only the previous value."""
+    unwrapped psi, docs/errata.md#eq-3-14). Holds only the previous value."""
 
     def __init__(self, initial: float | None = None):
         self.value = initial

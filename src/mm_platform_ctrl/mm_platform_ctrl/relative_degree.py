@@ -5,7 +5,7 @@ has relative degree r, with xi_i = L_f^{i-1} T (2.36):
 
     xi_1' = xi_2, ..., xi_r' = b(x) + a_1(x) u_1 + ... + a_m(x) u_m,   a_1 != 0.
 
-The feedback (2.37), with the ERRATUM of DESIGN.md §7 (the printed form has u_1 on both sides):
+The feedback (2.37), with the erratum of docs/errata.md#eq-2-37 (the printed form has u_1 on both sides):
 
     u_1 = [-b - sum_{j>=2} a_j u_j + c_r + k_1 (xi_1 - t) + k_2 (xi_2 - 1) + sum_{i>=3} k_i xi_i] / a_1,
 
@@ -94,7 +94,7 @@ def gains_from_poles(poles: Sequence[complex]) -> np.ndarray:
 
 def relative_degree_u1(a: Sequence[float], b: float, xi: Sequence[float], t: float,
                        k: Sequence[float], u_rest: Sequence[float] = ()) -> float:
-    """First input u_1 of (2.37) (corrected, DESIGN.md §7).
+    """First input u_1 of (2.37) (corrected, docs/errata.md#eq-2-37).
 
     Args:
         a: (a_1, ..., a_m) of (2.36), a_1 != 0.

@@ -1,4 +1,4 @@
-"""The ``sim_bridge`` node: the MuJoCo hardware substitute (DESIGN.md §4, docs/mm_sim_bridge.md).
+"""The ``sim_bridge`` node: the MuJoCo hardware substitute (docs/mm_sim_bridge.md; topics in the README).
 
 Thin: the physics, drives and sensors are :class:`mm_sim_bridge.simulation.Simulation`. This node
 declares :class:`SimBridgeParams`, owns the stepping thread (lockstep or realtime), converts

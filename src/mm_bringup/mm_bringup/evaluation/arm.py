@@ -133,7 +133,7 @@ def switch_events(t: np.ndarray, ch: dict, name: str) -> list[dict]:
 
 
 def evaluate_arm(run: RunData) -> Evaluation:
-    """Checks of DESIGN.md §6 / issue 5 for one arm run (hybrid or a baseline)."""
+    """Checks of one arm run, hybrid or a baseline (docs/mm_arm_ctrl.md, Evaluation)."""
     from mm_arm_ctrl.singularity import singular_conditions
     from mm_common import puma560_params as P
     from mm_common.puma560 import build_model

@@ -6,7 +6,7 @@ from mm_arm_ctrl.params import ArmControllerParams
 
 
 def test_defaults_are_section_4_5():
-    """Thresholds, damping and gains of §4.5 (K_Pq's sixth value 1100, DESIGN §7)."""
+    """Thresholds, damping and gains of §4.5 (K_Pq's sixth value 1100, docs/errata.md#kpq)."""
     p = ArmControllerParams()
     assert p.alphas == (0.08, 0.08, 0.03) and p.betas == (0.25, 0.15, 0.15) and p.delta == 0.04
     assert (p.k_b0, p.k_i0, p.k_w0) == (1.0, 0.2, 0.2) and (p.w1, p.w2) == (1.0, 1.0)

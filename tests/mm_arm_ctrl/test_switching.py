@@ -9,7 +9,7 @@ AW = 0.03
 
 
 def test_max_plus_operations():
-    """a ⊕ b = max, a^⊗b = b·a (DESIGN §7), sgn as usual."""
+    """a ⊕ b = max, a^⊗b = b·a (docs/errata.md#eq-4-17), sgn as usual."""
     assert oplus(-1.0, 0.0, 0.5) == 0.5
     assert mp_power(1.0, 0.0) == 0.0 and mp_power(1.0, 1.0) == 1.0 and mp_power(0.0, 1.0) == 0.0
     assert (sgn(-2.0), sgn(0.0), sgn(3.0)) == (-1.0, 0.0, 1.0)

@@ -63,12 +63,12 @@ def _det_jw_max() -> float:
     return A2 * best
 
 
-#: max |det J_w| = max a2 |γ_b γ_i γ_w| [m^2] (Yoshikawa's measure for J_w, DESIGN §5.3).
+#: max |det J_w| = max a2 |γ_b γ_i γ_w| [m^2] (Yoshikawa's measure for J_w, docs/errata.md#manipulability).
 DET_JW_MAX = _det_jw_max()
 
 
 def manipulability(gammas: np.ndarray) -> float:
-    """Yoshikawa's measure of J_w, |det J_w| = a2 |γ_b γ_i γ_w| [m^2] (§4.2.1, DESIGN §5.3)."""
+    """Yoshikawa's measure of J_w, |det J_w| = a2 |γ_b γ_i γ_w| [m^2] (§4.2.1, docs/errata.md#manipulability)."""
     return A2 * abs(gammas[0] * gammas[1] * gammas[2])
 
 

@@ -117,7 +117,7 @@ def executable_path(spec: NodeSpec) -> list[str]:
 
 def declared_parameters(spec: NodeSpec) -> set[str]:
     """Parameter names the node declares, from the frozen dataclass(es) in ``<package>.params``
-    (the one source of truth, STYLE.md §5); empty when the package has none (placeholders)."""
+    (the one source of truth, docs/architecture.md); empty when the package has none (placeholders)."""
     return set(declared_defaults(spec))
 
 

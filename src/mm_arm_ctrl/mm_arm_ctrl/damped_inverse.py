@@ -62,12 +62,6 @@ def _damped_from_svd(U, s, V, lam) -> np.ndarray:
     return (V * (s / (s * s + lam))) @ U.T
 
 
-def damped_block_inverse(J11: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """(J11ᵀJ11 + V diag(lam) Vᵀ)⁻¹ J11ᵀ with lam given per singular value (descending order)."""
-    U, s, V = svd3(J11)
-    return _damped_from_svd(U, s, V, lam)
-
-
 def arm_block_damping(U11: np.ndarray, z1: np.ndarray, p_wc: np.ndarray, lam_b: float,
                       lam_i: float) -> np.ndarray:
     """λ per singular direction of J11 (columns of U11, descending σ), shape (3,)."""

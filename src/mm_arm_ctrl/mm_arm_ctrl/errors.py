@@ -8,7 +8,3 @@ class ArmControlError(MMError):
 
 class InvalidArmParameter(InvalidParameter, ArmControlError):
     """An arm controller parameter is out of range or inconsistent."""
-
-
-class InvalidInput(ArmControlError, ValueError):
-    """A joint state or target is malformed or not finite (the node holds position)."""

@@ -40,6 +40,8 @@ import eigenpy
 import numpy as np
 import pinocchio as pin
 
+from .errors import InvalidArmParameter
+
 
 STEP_ABOUT = ('velocity', 'rest')
 
@@ -83,7 +85,7 @@ class JointReplanner:
     def __init__(self, kin, w1: float, w2: float, v_max, a_max, residual_gain_per_s: float = 30.0,
                  task_scale: float = 30.0, step_about: str = 'rest'):
         if step_about not in STEP_ABOUT:
-            raise ValueError(f'step_about must be one of {STEP_ABOUT}, got {step_about!r}')
+            raise InvalidArmParameter(f'step_about must be one of {STEP_ABOUT}, got {step_about!r}')
         self.step_about = step_about
         self._kin = kin
         self.task_scale = task_scale

@@ -77,7 +77,7 @@ def interior_design():
     return np.array([-0.3, 0.0, 0.45]), np.array([0.25, 0.0, 0.45]), R
 
 
-def _solve_q2q3(kin, target_fn, q0):
+def _solve_q2q3(target_fn, q0):
     q = np.array(q0, dtype=float)
     for _ in range(100):
         f = target_fn(q)
@@ -107,7 +107,7 @@ def wrist_design(kin: ArmKinematics):
     def f(q):
         p, _ = kin.tool_pose(q)
         return np.array([p[0] - 0.55, p[2] - 0.0])
-    q = _solve_q2q3(kin, f, [0.0, -0.3, -2.6, 0.0, 0.0, 0.0])
+    q = _solve_q2q3(f, [0.0, -0.3, -2.6, 0.0, 0.0, 0.0])
     p, R = kin.tool_pose(q)
     return p + np.array([0, 0, -0.3]), p + np.array([0, 0, 0.3]), R, q
 
@@ -117,7 +117,7 @@ def interior_wrist_design(kin: ArmKinematics):
         g = singular_conditions(q)
         p, _ = kin.tool_pose(q)
         return np.array([g[1], p[2] - 0.45])
-    q = _solve_q2q3(kin, f, [0.0, 1.2, -2.2, 0.0, 0.0, 0.0])
+    q = _solve_q2q3(f, [0.0, 1.2, -2.2, 0.0, 0.0, 0.0])
     p, R = kin.tool_pose(q)
     return p + np.array([-0.25, 0, 0]), p + np.array([0.25, 0, 0]), R, q
 

@@ -33,7 +33,7 @@ def _to_ros_value(value: Any) -> Any:
     return value
 
 
-def _from_ros_value(value: Any, field_type: Any, default: Any) -> Any:
+def _from_ros_value(value: Any, default: Any) -> Any:
     if isinstance(default, tuple):
         return tuple(float(v) if isinstance(d, float) else v
                      for v, d in zip(value, list(default) + [0.0] * len(value))) \
@@ -78,7 +78,7 @@ def declare_parameters(node: Node, cls: type[T]) -> T:
     for f in dataclasses.fields(cls):
         default = _default(f)
         node.declare_parameter(f.name, _to_ros_value(default), _descriptor(f))
-        values[f.name] = _from_ros_value(node.get_parameter(f.name).value, f.type, default)
+        values[f.name] = _from_ros_value(node.get_parameter(f.name).value, default)
     for name, v in values.items():
         if isinstance(v, float) and not math.isfinite(v):
             raise InvalidParameter(f'parameter {name} must be finite, got {v}')
@@ -106,7 +106,7 @@ class ParameterSnapshot(Generic[T]):
         for p in params:
             if p.name not in names:
                 continue
-            changes[p.name] = _from_ros_value(p.value, None, self._defaults[p.name])
+            changes[p.name] = _from_ros_value(p.value, self._defaults[p.name])
         try:
             self._pending = dataclasses.replace(self.value, **changes) if changes else None
         except (InvalidParameter, TypeError, ValueError) as exc:

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from mm_platform_ctrl.errors import NotHurwitz
+from mm_platform_ctrl.errors import NotHurwitz, SizeMismatch
 from mm_platform_ctrl.relative_degree import (check_relative_degree_gains, gains_from_poles,
                                               relative_degree_u1)
 
@@ -46,6 +46,12 @@ def test_r1_law_is_equation_3_2():
     v0, th, x, t = 0.2, 0.4, 1.3, 5.0
     u1 = relative_degree_u1([np.cos(th) / v0], 0.0, [x / v0], t, [-1.0])
     assert u1 == pytest.approx((v0 - (x - v0 * t)) / np.cos(th))
+
+
+def test_u1_refuses_xi_of_another_size():
+    """xi must have one entry per gain; a mismatch raises SizeMismatch naming both sizes."""
+    with pytest.raises(SizeMismatch, match='xi has 2 entries, the gains 1'):
+        relative_degree_u1([1.0], 0.0, [1.0, 0.0], 0.0, [-1.0])
 
 
 def test_r2_closed_loop_drives_virtual_time_to_time():

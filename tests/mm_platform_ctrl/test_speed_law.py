@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from mm_platform_ctrl.errors import InvalidLawSetting
 from mm_platform_ctrl.speed_law import (LinearSpeedLaw, SpeedScaleFilter, nearest_obstacle_ahead,
                                         obstacle_speed_scale)
 
@@ -42,3 +43,11 @@ def test_linear_law_inverse():
     """v^-1(v(t)) = t."""
     law = LinearSpeedLaw(0.3, -1.0)
     assert law.inverse(law(4.2)) == pytest.approx(4.2)
+
+
+@pytest.mark.parametrize('make', [lambda: LinearSpeedLaw(0.0), lambda: SpeedScaleFilter(-0.1)])
+def test_non_positive_settings_refused(make):
+    """A rate or time constant <= 0 raises InvalidLawSetting, which is also a ValueError."""
+    with pytest.raises(InvalidLawSetting, match='must be > 0') as exc:
+        make()
+    assert isinstance(exc.value, ValueError)

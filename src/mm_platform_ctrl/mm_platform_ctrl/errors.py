@@ -12,3 +12,12 @@ class NotHurwitz(InvalidParameter, PlatformControlError):
 
 class InvalidPath(InvalidParameter, PlatformControlError):
     """A path description is inconsistent (e.g. non-positive radius, x_end <= x_start)."""
+
+
+class InvalidLawSetting(InvalidParameter, PlatformControlError):
+    """A law's setting is out of range (a speed-law rate, a filter time constant); the message
+    says what would be valid."""
+
+
+class SizeMismatch(PlatformControlError, ValueError):
+    """Arrays that must have the same size do not; the message gives both sizes."""

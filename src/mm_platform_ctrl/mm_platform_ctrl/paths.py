@@ -72,11 +72,6 @@ class SinePath:
             x = x - np.clip(g / h, -0.2, 0.2)
         return np.hypot(x - px, self.y(x) - py)
 
-    def signed_lateral(self, pts) -> np.ndarray:
-        """y - y_d(x) [m] (the e_1 of (3.5) when s = x)."""
-        pts = np.atleast_2d(np.asarray(pts, dtype=float))
-        return pts[:, 1] - self.y(pts[:, 0])
-
 
 @dataclass(frozen=True)
 class PolarPath:
@@ -162,13 +157,6 @@ class PolarPath:
             h = np.where(h > 1e-3, h, 1e-3)
             t = t - np.clip(g / h, -0.3, 0.3)
         return np.hypot(a * np.cos(t) - d[:, 0], b * np.sin(t) - d[:, 1])
-
-    def signed_radial(self, pts) -> np.ndarray:
-        """e_r = r - r_d(psi) [m] of (3.22) with psi the measured angle."""
-        pts = np.atleast_2d(np.asarray(pts, dtype=float))
-        d = pts - np.array(self.centre)
-        psi = np.arctan2(d[:, 1], d[:, 0])
-        return np.hypot(d[:, 0], d[:, 1]) - self.r(psi)
 
 
 def make_path(path_type: str, **kw):

@@ -2,6 +2,8 @@
 
 A time-based feedback u(x, t) tracks y_d(v(t)). With a projection gamma and the speed law's
 inverse v^-1, the non-time feedback is u(x, T(x)) with T(x) = v^-1(gamma(x)) (2.3)-(2.4).
+The paths' own projections (s = x, s = psi) are ``SinePath.project`` and ``PolarPath.project`` of
+:mod:`mm_platform_ctrl.paths`.
 """
 from __future__ import annotations
 
@@ -9,22 +11,6 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-
-
-def project_onto_x(position_xy) -> float:
-    """gamma for graphs y = f(x): s = x [m] (the projection of §3.3.1).
-
-    Args:
-        position_xy: (2,) point [m].
-    """
-    return float(position_xy[0])
-
-
-def project_polar_angle(position_xy, centre_xy=(0.0, 0.0)) -> float:
-    """gamma for star-shaped closed paths around ``centre_xy``: s = psi = atan2(y - c_y, x - c_x)
-    [rad] in (-pi, pi] ((3.14) with the erratum psi = atan2(y, x)). Use :class:`AngleUnwrapper`
-    for a continuous s."""
-    return math.atan2(float(position_xy[1]) - centre_xy[1], float(position_xy[0]) - centre_xy[0])
 
 
 class AngleUnwrapper:

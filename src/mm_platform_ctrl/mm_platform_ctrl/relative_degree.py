@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import NotHurwitz
+from .errors import NotHurwitz, SizeMismatch
 
 
 def characteristic_polynomial(k: Sequence[float]) -> np.ndarray:
@@ -112,7 +112,7 @@ def relative_degree_u1(a: Sequence[float], b: float, xi: Sequence[float], t: flo
     k = np.asarray(k, dtype=float)
     r = k.size
     if xi.size != r:
-        raise ValueError(f'xi has {xi.size} entries, the gains {r}')
+        raise SizeMismatch(f'xi has {xi.size} entries, the gains {r}')
     if a[0] == 0.0:
         raise ZeroDivisionError('a_1(x) = 0: the reference projection has no relative degree here')
     acc = -b - float(np.dot(a[1:], np.asarray(u_rest, dtype=float)))

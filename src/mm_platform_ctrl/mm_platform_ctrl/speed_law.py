@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InvalidLawSetting
+
 
 @dataclass(frozen=True)
 class LinearSpeedLaw:
@@ -27,7 +29,7 @@ class LinearSpeedLaw:
 
     def __post_init__(self):
         if not self.rate > 0.0:
-            raise ValueError(f'speed law rate must be > 0, got {self.rate}')
+            raise InvalidLawSetting(f'speed law rate must be > 0, got {self.rate}')
 
     def __call__(self, t: float) -> float:
         return self.s0 + self.rate * t
@@ -87,7 +89,7 @@ class SpeedScaleFilter:
 
     def __init__(self, time_constant_s: float, freeze_below: float = 0.02, initial: float = 1.0):
         if not time_constant_s > 0.0:
-            raise ValueError(f'time constant must be > 0, got {time_constant_s}')
+            raise InvalidLawSetting(f'time constant must be > 0, got {time_constant_s}')
         self.tau = time_constant_s
         self.freeze_below = freeze_below
         self.value = initial

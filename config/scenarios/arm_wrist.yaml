@@ -11,7 +11,12 @@ duration_s: 5.5
 ci_duration_s: 5.5
 nodes: [sim_bridge, coordinator, arm_controller]
 default_variant: hybrid
-compare_variants: [dls, hybrid]     # dls first: the hybrid's evaluation compares against it
+compare_variants: [dls, hybrid]
+baseline_variant: dls     # --variant all runs it first and hands its metrics to the others' evaluation
+# The coordinator's /ee_target every 5 bridge steps (200 Hz), a lockstep input of the bridge: the
+# runner derives sim_bridge.ee_target_period_steps, coordinator.publish_every_n and
+# arm_controller.lockstep_target_period_s (each tick uses the newest target stamped before it).
+target_period_steps: 5
 settings:
   start_xyz_m: [0.550000, -0.150050, -0.300000]
   end_xyz_m: [0.550000, -0.150050, 0.300000]
@@ -30,7 +35,6 @@ variants:
 parameters:
   sim_bridge:
     lockstep_inputs: [arm_effort, ee_target]   # the coordinator's target is a lockstep input too
-    ee_target_period_steps: 5
     wrist_ft_rate_hz: 100.0         # not used by the arm scenarios: 100 Hz saves a 1 kHz stream
     base_fixed: true
     initial_arm_q: "${initial_arm_q}"
@@ -42,8 +46,6 @@ parameters:
     speed_mps: "${speed_mps}"
     accel_mps2: "${accel_mps2}"
     start_delay_s: "${start_delay_s}"
-    publish_every_n: 5              # 200 Hz targets (= the bridge's ee_target_period_steps)
   arm_controller:
-    lockstep_target_period_s: 0.005 # each tick uses the newest target stamped before it (deterministic)
     state_publish_every: 5          # 200 Hz, plus every tick where m7, m8, region or status change
 evaluate: mm_bringup.evaluation.arm:evaluate_arm

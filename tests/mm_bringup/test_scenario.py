@@ -159,6 +159,9 @@ def test_substitute_unknown_reference():
     ({'duration_s': 1, 'nodes': ['sim_bridge'], 'default_variant': 'a'}, 'not among'),
     ({'duration_s': 1, 'nodes': ['sim_bridge'], 'parameters': {'coordinator': {}}},
      'not in nodes'),
+    ({'duration_s': 1, 'nodes': ['sim_bridge'], 'variants': {'a': {}, 'b': {}},
+      'compare_variants': ['a'], 'baseline_variant': 'b'}, "baseline_variant 'b' is not among"),
+    ({'duration_s': 1, 'nodes': ['sim_bridge'], 'target_period_steps': 0}, 'positive integer'),
 ])
 def test_invalid_scenarios(tmp_path, bad, message):
     """Structural errors in a scenario file are reported with what is valid."""

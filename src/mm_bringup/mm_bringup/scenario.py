@@ -9,8 +9,10 @@ resolved into a :class:`ResolvedRun`: every node's parameters, merged in this or
 4. ``--set <node>.<param>=<value>`` from the command line;
 
 then ``${setting}`` references are replaced by the scenario settings (after ``--set
-<setting>=<value>``). The config directory is ``$MM_CONFIG_DIR``, else the repository's
-``config/``.
+<setting>=<value>``), and the scenario's ``target_period_steps`` (after ``--set
+target_period_steps=N``) gives the three node parameters of the lockstep target period
+(:mod:`.lockstep_target`; a ``--set`` of one of them wins, and a run whose three disagree is
+refused). The config directory is ``$MM_CONFIG_DIR``, else the repository's ``config/``.
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ from typing import Any
 
 import yaml
 
+from . import lockstep_target
 from .errors import ScenarioError
 from .graph import declared_defaults, declared_parameters, node_specs
 
@@ -33,13 +36,14 @@ SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
     'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s', 'cpu_affinity',
-    'thread_priority',
+    'thread_priority', lockstep_target.KEY, 'baseline_variant',
 }
 #: ``cpu_affinity`` / ``thread_priority`` names besides the scenario's nodes: the composition
 #: process of --compose, the recorder and the mm-scenario process itself.
 AFFINITY_PROCESSES = ('compose', 'recorder', 'runner')
 #: Top-level run settings reachable with ``--set name=value`` besides the scenario's settings.
-RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s', 'stall_timeout_s')
+RUN_KEYS = ('duration_s', 'seed', 'wall_timeout_s', 'stall_timeout_s',
+            lockstep_target.KEY)
 
 _REF = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 
@@ -111,14 +115,9 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
     for node in (sc.get('parameters') or {}):
         if node not in specs:
             raise ScenarioError(f'{where}: parameters for {node!r}, not in nodes {list(specs)}')
-    dv = sc.get('default_variant')
-    if dv is not None and dv not in variants:
-        raise ScenarioError(f'{where}: default_variant {dv!r} is not among variants '
-                            f'{sorted(variants)}')
-    for v in sc.get('compare_variants') or []:
-        if v not in variants:
-            raise ScenarioError(f'{where}: compare_variants lists {v!r}; variants: '
-                                f'{sorted(variants)}')
+    _check_variant_keys(sc, variants, where)
+    if lockstep_target.KEY in sc:
+        lockstep_target.period_steps(sc[lockstep_target.KEY], f'{where}: {lockstep_target.KEY}')
     for kind in PROCESS_SETTINGS.values():
         m = sc.get(kind.key)
         if m is not None:
@@ -131,6 +130,24 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         raise ScenarioError(f'{where}: evaluate must be "module:function", got {ev!r}')
     for i, e in enumerate(sc.get('events') or []):
         parse_event(e, f'{where}: events[{i}]')
+
+
+def _check_variant_keys(sc: dict, variants: dict, where: str) -> None:
+    """``default_variant`` and ``compare_variants`` name variants; ``baseline_variant`` is one
+    of the compared ones."""
+    dv = sc.get('default_variant')
+    if dv is not None and dv not in variants:
+        raise ScenarioError(f'{where}: default_variant {dv!r} is not among variants '
+                            f'{sorted(variants)}')
+    for v in sc.get('compare_variants') or []:
+        if v not in variants:
+            raise ScenarioError(f'{where}: compare_variants lists {v!r}; variants: '
+                                f'{sorted(variants)}')
+    base = sc.get('baseline_variant')
+    compared = sc.get('compare_variants') or list(variants)
+    if base is not None and base not in compared:
+        raise ScenarioError(f'{where}: baseline_variant {base!r} is not among the compared '
+                            f'variants {compared}')
 
 
 @dataclass(frozen=True)
@@ -427,37 +444,82 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
             or for ``--set`` also its defaults file), when that is known.
 
     Raises:
-        ScenarioError: unknown variant, node, parameter or setting (the message lists valid ones).
+        ScenarioError: unknown variant, node, parameter or setting (the message lists valid
+            ones), or nodes that disagree on the lockstep target period
+            (:func:`mm_bringup.lockstep_target.check_agreement`).
     """
     sc = copy.deepcopy(sc)
     specs = node_specs(sc)
+    variant = _chosen_variant(sc, variant)
+    settings = dict(sc.get('settings') or {})
+    run_values = {'duration_s': float(sc['duration_s']), 'seed': int(sc.get('seed', 0)),
+                  'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0)),
+                  'stall_timeout_s': float(sc.get('stall_timeout_s', 30.0)),
+                  lockstep_target.KEY: sc.get(lockstep_target.KEY)}
+    defaults = {n: node_defaults(n, cfg) for n in specs}
+    params = _merged_params(sc, specs, defaults, variant)
+    explicit = _apply_sets(sc, sets or [], specs, defaults, params, settings, run_values,
+                           strict_params)
+    if duration_s is not None:
+        run_values['duration_s'] = duration_s
+    if seed is not None:
+        run_values['seed'] = seed
+    _positive(run_values['duration_s'], 'duration_s')
+    settings = substitute(settings, settings, 'settings')   # settings may refer to each other
+    params = {n: substitute(p, settings, n) for n, p in params.items()}
+    if strict_params:
+        _check_declared(sc['name'], specs, params)
+    typed = {n: {**declared_defaults(spec), **(defaults[n] or {})} for n, spec in specs.items()}
+    _lockstep_target(sc['name'], run_values[lockstep_target.KEY], params, typed, explicit)
+    _runner_params(specs, params, run_values, explicit)
+    params = {n: {k: ros_param_value(coerce_like(v, typed[n].get(k)), f'{n}.{k}')
+                  for k, v in p.items()} for n, p in params.items()}
+    events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
+                   for i, e in enumerate(sc.get('events') or []))
+    duration = float(run_values['duration_s'])
+    wall_timeout = float(run_values['wall_timeout_s']) or max(60.0, 30.0 * duration)
+    return ResolvedRun(scenario=sc['name'], variant=variant, duration_s=duration,
+                       seed=int(run_values['seed']), settings=settings, params=params,
+                       nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
+                       smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
+                       definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
+
+
+def _chosen_variant(sc: dict, variant: str | None) -> str | None:
     variants = sc.get('variants') or {}
     if variant is None:
         variant = sc.get('default_variant')
     if variant is not None and variant not in variants:
         raise ScenarioError(f'scenario {sc["name"]!r} has no variant {variant!r}; variants: '
                             f'{", ".join(sorted(variants)) or "(none)"}')
-    settings = dict(sc.get('settings') or {})
-    run_values = {'duration_s': float(sc['duration_s']), 'seed': int(sc.get('seed', 0)),
-                  'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0)),
-                  'stall_timeout_s': float(sc.get('stall_timeout_s', 30.0))}
-    defaults = {n: node_defaults(n, cfg) for n in specs}
+    return variant
+
+
+def _merged_params(sc: dict, specs: dict, defaults: dict, variant: str | None) -> dict:
+    """``config/<node>.yaml`` < the scenario's ``parameters`` < the variant's."""
     params: dict[str, dict] = {n: dict(defaults[n] or {}) for n in specs}
     for n, p in (sc.get('parameters') or {}).items():
         params[n].update(p or {})
     if variant is not None:
-        for n, p in (variants[variant] or {}).items():
+        for n, p in ((sc.get('variants') or {})[variant] or {}).items():
             params[n].update(p or {})
+    return params
+
+
+def _apply_sets(sc: dict, sets: list[tuple[str, Any]], specs: dict, defaults: dict,
+                params: dict, settings: dict, run_values: dict, strict: bool) -> set[str]:
+    """Apply ``--set`` items to ``params``, ``settings`` or ``run_values`` (in place); return
+    the ``node.param`` keys given."""
     explicit: set[str] = set()
-    for key, value in sets or []:
+    for key, value in sets:
         node, dot, pname = key.partition('.')
         if dot:
             if node not in specs:
                 raise ScenarioError(f'--set {key}: no node {node!r} in this scenario; nodes: '
                                     f'{", ".join(specs)}')
-            declared = declared_parameters(specs[node]) if strict_params else set()
+            declared = declared_parameters(specs[node]) if strict else set()
             known = set(defaults[node] or {}) | set(params[node]) | declared | {'use_sim_time'}
-            if strict_params and (defaults[node] is not None or declared) and pname not in known:
+            if strict and (defaults[node] is not None or declared) and pname not in known:
                 raise ScenarioError(f'--set {key}: {node} has no parameter {pname!r}; '
                                     f'parameters: {", ".join(sorted(known))}')
             params[node][pname] = value
@@ -470,45 +532,44 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
             raise ScenarioError(f'--set {key}: not a setting of {sc["name"]!r}; settings: '
                                 f'{", ".join(sorted(settings)) or "(none)"}; run keys: '
                                 f'{", ".join(RUN_KEYS)}; node parameters: <node>.<param>')
-    if duration_s is not None:
-        run_values['duration_s'] = duration_s
-    if seed is not None:
-        run_values['seed'] = seed
-    _positive(run_values['duration_s'], 'duration_s')
-    settings = substitute(settings, settings, 'settings')   # settings may refer to each other
-    params = {n: substitute(p, settings, n) for n, p in params.items()}
-    if strict_params:
-        for n, p in params.items():
-            declared = declared_parameters(specs[n])
-            unknown = sorted(set(p) - declared - {'use_sim_time'}) if declared else []
-            if unknown:
-                raise ScenarioError(
-                    f'{sc["name"]}: {n} declares no parameter {", ".join(unknown)} (from '
-                    f'config/{n}.yaml, the scenario or its variant); parameters: '
-                    f'{", ".join(sorted(declared))}')
+    return explicit
+
+
+def _check_declared(name: str, specs: dict, params: dict) -> None:
+    for n, p in params.items():
+        declared = declared_parameters(specs[n])
+        unknown = sorted(set(p) - declared - {'use_sim_time'}) if declared else []
+        if unknown:
+            raise ScenarioError(
+                f'{name}: {n} declares no parameter {", ".join(unknown)} (from '
+                f'config/{n}.yaml, the scenario or its variant); parameters: '
+                f'{", ".join(sorted(declared))}')
+
+
+def _lockstep_target(name: str, steps: Any, params: dict, typed: dict,
+                     explicit: set[str]) -> None:
+    """The scenario's ``target_period_steps`` (when set) written into the three node
+    parameters it gives, then their agreement checked (:mod:`.lockstep_target`)."""
+    if steps is not None:
+        lockstep_target.derive(lockstep_target.period_steps(steps), params, typed, explicit)
+    lockstep_target.check_agreement(params, typed, name)
+
+
+def _runner_params(specs: dict, params: dict, run_values: dict, explicit: set[str]) -> None:
+    """What the runner sets itself: ``use_sim_time``; the clock source's ``autostart``,
+    ``seed`` and ``max_sim_time_s`` (unless given with ``--set``)."""
     for n, spec in specs.items():
         params[n]['use_sim_time'] = bool(spec.use_sim_time)
-        if spec.clock_source:
-            params[n]['autostart'] = False
-            if f'{n}.seed' not in explicit:
-                params[n]['seed'] = int(run_values['seed'])
-            if f'{n}.max_sim_time_s' not in explicit and (
-                    'max_sim_time_s' in params[n] or
-                    'max_sim_time_s' in declared_parameters(spec)):
-                # the bridge stops stepping exactly at the duration, the runner then tears down
-                params[n]['max_sim_time_s'] = float(run_values['duration_s'])
-        typed = {**declared_defaults(spec), **(defaults[n] or {})}
-        params[n] = {k: ros_param_value(coerce_like(v, typed.get(k)), f'{n}.{k}')
-                     for k, v in params[n].items()}
-    events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
-                   for i, e in enumerate(sc.get('events') or []))
-    duration = float(run_values['duration_s'])
-    wall_timeout = float(run_values['wall_timeout_s']) or max(60.0, 30.0 * duration)
-    return ResolvedRun(scenario=sc['name'], variant=variant, duration_s=duration,
-                       seed=int(run_values['seed']), settings=settings, params=params,
-                       nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
-                       smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
-                       definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
+        if not spec.clock_source:
+            continue
+        params[n]['autostart'] = False
+        if f'{n}.seed' not in explicit:
+            params[n]['seed'] = int(run_values['seed'])
+        if f'{n}.max_sim_time_s' not in explicit and (
+                'max_sim_time_s' in params[n] or
+                'max_sim_time_s' in declared_parameters(spec)):
+            # the bridge stops stepping exactly at the duration, the runner then tears down
+            params[n]['max_sim_time_s'] = float(run_values['duration_s'])
 
 
 def coerce_like(value: Any, default: Any) -> Any:

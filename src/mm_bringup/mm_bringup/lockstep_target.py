@@ -1,0 +1,125 @@
+"""The lockstep target period: one scenario setting, three node parameters that must agree.
+
+ROS-free. In lockstep the coordinator's /ee_target is a lockstep input of the bridge
+(``lockstep_inputs`` lists ``ee_target``), and three nodes describe its one period:
+
+* ``sim_bridge.ee_target_period_steps``: the bridge waits for a target every N physics steps;
+* ``coordinator.publish_every_n``: the coordinator replies to the /joint_states whose step
+  index round(stamp / ``joint_state_period_s``) is a multiple of n;
+* ``arm_controller.lockstep_target_period_s``: each tick uses the newest target stamped before
+  it, one due every P seconds.
+
+A scenario sets the period once, as ``target_period_steps: N`` (bridge steps; ``--set
+target_period_steps=N``), and :func:`derive` writes the three: N, N × ``timestep_s`` /
+``joint_state_period_s`` and N × ``timestep_s``. A ``--set`` of one of the node parameters
+still wins, and :func:`check_agreement` then refuses the run unless the three periods are equal.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from .errors import ScenarioError
+
+#: The scenario key (and ``--set`` run key) holding N.
+KEY = 'target_period_steps'
+BRIDGE, COORDINATOR, ARM = 'sim_bridge', 'coordinator', 'arm_controller'
+#: The three derived parameters, as ``node.param``.
+DERIVED = (f'{BRIDGE}.ee_target_period_steps', f'{COORDINATOR}.publish_every_n',
+           f'{ARM}.lockstep_target_period_s')
+#: The bridge's physics step when the run has no bridge to say it [s].
+DEFAULT_TIMESTEP_S = 0.001
+_TOL_S = 1e-9
+
+
+def _value(params: dict, defaults: dict, node: str, name: str) -> Any:
+    return params.get(node, {}).get(name, defaults.get(node, {}).get(name))
+
+
+def _timestep_s(params: dict, defaults: dict) -> float:
+    return float(_value(params, defaults, BRIDGE, 'timestep_s') or DEFAULT_TIMESTEP_S)
+
+
+def period_steps(value: Any, where: str = KEY) -> int:
+    """``value`` as N (a positive integer).
+
+    Raises:
+        ScenarioError: anything else.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ScenarioError(f'{where} must be a positive integer (bridge steps of the '
+                            f'/ee_target period), got {value!r}')
+    return value
+
+
+def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
+           explicit: set[str]) -> None:
+    """Write the three node parameters of a period of ``steps`` bridge steps into ``params``
+    (``{node: {param: value}}``, changed in place), for the nodes the run has, except those in
+    ``explicit`` (``node.param`` given with ``--set``). ``defaults``: each node's declared and
+    configured defaults (for ``timestep_s`` and ``joint_state_period_s``).
+
+    Raises:
+        ScenarioError: the run has none of the three nodes, or the period is not a whole
+            number of the coordinator's /joint_states periods.
+    """
+    if not {BRIDGE, COORDINATOR, ARM} & set(params):
+        raise ScenarioError(f'{KEY}: the run has none of {BRIDGE}, {COORDINATOR}, {ARM}')
+    dt = _timestep_s(params, defaults)
+    values = {DERIVED[0]: steps, DERIVED[2]: round(steps * dt, 12)}
+    if COORDINATOR in params:
+        js = float(_value(params, defaults, COORDINATOR, 'joint_state_period_s'))
+        n = steps * dt / js
+        if abs(n - round(n)) > 1e-6 or round(n) < 1:
+            raise ScenarioError(f'{KEY}={steps}: {steps} x {dt:g} s is not a whole number of '
+                                f'the coordinator\'s joint_state_period_s ({js:g} s)')
+        values[DERIVED[1]] = int(round(n))
+    for key, v in values.items():
+        node, _, name = key.partition('.')
+        if node in params and key not in explicit:
+            params[node][name] = v
+
+
+def periods_s(params: dict[str, dict], defaults: dict[str, dict]) -> dict[str, float]:
+    """``{node.param: the period it gives [s]}`` for the nodes the run has."""
+    out = {}
+    if BRIDGE in params:
+        dt = _timestep_s(params, defaults)
+        out[DERIVED[0]] = int(_value(params, defaults, BRIDGE, 'ee_target_period_steps')) * dt
+    if COORDINATOR in params:
+        js = float(_value(params, defaults, COORDINATOR, 'joint_state_period_s'))
+        out[DERIVED[1]] = int(_value(params, defaults, COORDINATOR, 'publish_every_n')) * js
+    if ARM in params:
+        out[DERIVED[2]] = float(_value(params, defaults, ARM, 'lockstep_target_period_s'))
+    return out
+
+
+def in_use(params: dict[str, dict], defaults: dict[str, dict]) -> bool:
+    """Whether the run paces targets: the bridge waits for /ee_target in lockstep, or the arm
+    controller expects lockstep targets."""
+    inputs = _value(params, defaults, BRIDGE, 'lockstep_inputs') or ()
+    bridge = BRIDGE in params and 'ee_target' in inputs and \
+        _value(params, defaults, BRIDGE, 'mode') != 'realtime'
+    arm = ARM in params and float(_value(params, defaults, ARM,
+                                         'lockstep_target_period_s') or 0.0) > 0.0
+    return bridge or arm
+
+
+def check_agreement(params: dict[str, dict], defaults: dict[str, dict],
+                    where: str = 'run') -> None:
+    """Refuse a run whose nodes disagree on the lockstep target period.
+
+    Only a run that paces targets (:func:`in_use`) is checked; its bridge, coordinator and arm
+    controller (those it has) must give the same period.
+
+    Raises:
+        ScenarioError: naming each parameter, its value and the period it gives.
+    """
+    if not in_use(params, defaults):
+        return
+    got = periods_s(params, defaults)
+    if max(got.values()) - min(got.values()) <= _TOL_S:
+        return
+    listed = ', '.join(f'{k}={_value(params, defaults, *k.split("."))} ({v * 1e3:g} ms)'
+                       for k, v in got.items())
+    raise ScenarioError(f'{where}: the lockstep target period disagrees: {listed}; set it once '
+                        f'with --set {KEY}=N (bridge steps) instead of the node parameters')

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from mm_common.errors import MMError
 from mm_coordinator.path_task import (PathTask, PathTaskError, TrapezoidLaw, line_task,
                                       rpy_to_matrix)
 
@@ -57,8 +58,9 @@ def test_rotation_segment_twist_matches_motion():
 
 
 def test_bad_tasks_are_refused():
-    """Fewer than two poses or non-positive speeds raise PathTaskError."""
+    """Fewer than two poses or non-positive speeds raise PathTaskError (MMError, ValueError)."""
     with pytest.raises(PathTaskError):
         PathTask([(np.zeros(3), np.eye(3))], 0.1, 0.5)
     with pytest.raises(PathTaskError):
         TrapezoidLaw(1.0, 0.0, 1.0)
+    assert issubclass(PathTaskError, MMError) and issubclass(PathTaskError, ValueError)

@@ -17,9 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mm_common.errors import InvalidParameter
 
-class PathTaskError(ValueError):
-    """A path task is malformed (too few points, non-positive speed, ...)."""
+
+class PathTaskError(InvalidParameter):
+    """A path task is malformed (too few points, non-positive speed, ...); a ValueError too."""
 
 
 def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:

@@ -1,7 +1,5 @@
 """PUMA 560 model (mm_common.puma560): forward kinematics, gravity and Jacobians checked against
 references computed here independently from the DH table (no Pinocchio in the references)."""
-import math
-
 import numpy as np
 import pinocchio as pin
 import pytest

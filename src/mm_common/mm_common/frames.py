@@ -1,4 +1,4 @@
-"""Small frame math shared by the packages: SE(2), angle wrapping, rotations."""
+"""Small frame math shared by the packages: angle wrapping, rotations, quaternions (x, y, z, w)."""
 from __future__ import annotations
 
 import math
@@ -17,18 +17,12 @@ def rot_z(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def se2_compose(a, b) -> np.ndarray:
-    """(x, y, theta) of pose ``a`` composed with pose ``b`` expressed in ``a``."""
-    x, y, t = a
-    c, s = math.cos(t), math.sin(t)
-    return np.array([x + c * b[0] - s * b[1], y + s * b[0] + c * b[1], wrap_angle(t + b[2])])
-
-
-def se2_inverse(a) -> np.ndarray:
-    """Inverse of the SE(2) pose (x, y, theta)."""
-    x, y, t = a
-    c, s = math.cos(t), math.sin(t)
-    return np.array([-c * x - s * y, s * x - c * y, wrap_angle(-t)])
+def yaw_from_quat_xyzw(q) -> np.ndarray:
+    """Yaw [rad] of quaternions (x, y, z, w), shape (..., 4) -> (...): the rotation about z of the
+    z-y-x Euler angles, atan2(2 (w z + x y), 1 - 2 (y^2 + z^2))."""
+    q = np.asarray(q, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y ** 2 + z ** 2))
 
 
 def quat_xyzw_from_matrix(R: np.ndarray) -> np.ndarray:

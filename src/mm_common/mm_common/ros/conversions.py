@@ -11,7 +11,12 @@ def stamp_to_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
-def s_to_stamp(t: float, msg_type=None):
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds (exact, for keys and comparisons)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def s_to_stamp(t: float):
     """Seconds -> builtin_interfaces/Time."""
     from builtin_interfaces.msg import Time
     sec = int(math.floor(t))
@@ -22,7 +27,8 @@ def s_to_stamp(t: float, msg_type=None):
 
 
 def quat_to_yaw(q) -> float:
-    """geometry_msgs/Quaternion (or x, y, z, w sequence) -> yaw [rad]."""
+    """geometry_msgs/Quaternion (or x, y, z, w sequence) -> yaw [rad] (one quaternion; arrays of
+    them: :func:`mm_common.frames.yaw_from_quat_xyzw`)."""
     if hasattr(q, 'w'):
         x, y, z, w = q.x, q.y, q.z, q.w
     else:

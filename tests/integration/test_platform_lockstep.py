@@ -24,6 +24,7 @@ def _observe(sim_end_s, wall_timeout_s=150.0):
     from std_srvs.srv import Trigger
 
     from mm_common import topics
+    from mm_common.ros.conversions import stamp_to_s
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
@@ -31,11 +32,11 @@ def _observe(sim_end_s, wall_timeout_s=150.0):
     rec = {'odom': [], 'cmd': 0, 'gt': [], 'state': []}
     qos = topics.sensor_qos(100)
     node.create_subscription(Odometry, topics.ODOM, lambda m: rec['odom'].append(
-        m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), qos)
+        stamp_to_s(m.header.stamp)), qos)
     node.create_subscription(Twist, topics.CMD_VEL, lambda m: rec.__setitem__('cmd', rec['cmd'] + 1),
                              qos)
     node.create_subscription(PoseStamped, topics.GT_BASE_POSE, lambda m: rec['gt'].append(
-        (m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.pose.position.x, m.pose.position.y)),
+        (stamp_to_s(m.header.stamp), m.pose.position.x, m.pose.position.y)),
         qos)
     node.create_subscription(JointState, '/platform_controller/state',
                              lambda m: rec['state'].append(dict(zip(m.name, m.position))), qos)

@@ -279,6 +279,8 @@ def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
     all it takes)."""
     import numpy as np
     from mcap_ros2.reader import read_ros2_messages
+
+    from mm_common.ros.conversions import stamp_to_s
     first, again = tmp_path / 'first', tmp_path / 'again'
     # a generous lockstep timeout: on a loaded machine a late reply is a deadline miss, the
     # bridge holds the last command, and the run depends on wall-clock timing
@@ -289,7 +291,7 @@ def test_repeat_from_file_reproduces_the_run(tmp_path, shm_guard):
     assert (again / 'run.mcap').is_file(), r.stdout + r.stderr
 
     def odom(d):
-        return np.array([[m.ros_msg.header.stamp.sec + 1e-9 * m.ros_msg.header.stamp.nanosec,
+        return np.array([[stamp_to_s(m.ros_msg.header.stamp),
                           m.ros_msg.pose.pose.position.x, m.ros_msg.pose.pose.position.y]
                          for m in read_ros2_messages(str(d / 'run.mcap'), topics=['/odom'])])
     a, b = odom(first), odom(again)

@@ -17,6 +17,7 @@ from std_srvs.srv import Trigger
 
 from mm_common import topics as T
 from mm_common.puma560 import Puma560
+from mm_common.ros.conversions import stamp_to_s
 from mm_sim_bridge.sim_bridge_node import SimBridgeNode
 
 
@@ -67,7 +68,7 @@ class Harness:
             self.q0 = q.copy()
         tau = self.robot.gravity(q) + 300.0 * (self.q0 - q) - 30.0 * dq
         if self.ee_target_every:               # a stand-in coordinator: a target on every n-th step
-            step = round(_stamp(msg) * 1000)
+            step = round(stamp_to_s(msg.header.stamp) * 1000)
             if step % self.ee_target_every == 0:
                 tg = PoseStamped()
                 tg.header.stamp = msg.header.stamp
@@ -119,10 +120,6 @@ def harness():
         h.close()
 
 
-def _stamp(m):
-    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
-
-
 def test_lockstep_publishes_every_topic_at_its_rate_without_misses(harness):
     """0.5 s in lockstep with arm and base in the loop: rates, formats, frames, no deadline misses."""
     h = harness({'lockstep_inputs': ['arm_effort', 'cmd_vel'], 'autostart': False,
@@ -146,7 +143,7 @@ def test_lockstep_publishes_every_topic_at_its_rate_without_misses(harness):
     assert h.bridge.sim.counters.arm_received == 501 and h.bridge.sim.counters.base_received == 51
     js = m[T.JOINT_STATES]
     assert list(js[0].name) == list(T.ARM_JOINT_NAMES)
-    assert [round(_stamp(x), 6) for x in js[:3]] == [0.0, 0.001, 0.002]
+    assert [round(stamp_to_s(x.header.stamp), 6) for x in js[:3]] == [0.0, 0.001, 0.002]
     assert m[T.CLOCK][-1].clock.sec == 0 and m[T.CLOCK][-1].clock.nanosec == 500_000_000
     assert len(js[-1].position) == len(js[-1].velocity) == len(js[-1].effort) == 6
     assert m[T.WRIST_FT][0].header.frame_id == T.FT_FRAME

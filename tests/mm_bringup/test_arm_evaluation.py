@@ -29,22 +29,18 @@ def test_without_efforts_commands_go_with_the_nearest_state():
     np.testing.assert_array_equal(taua, tau)
 
 
-def _dls_dir(tmp_path, final_err_m, finished=True, err_m=1e-3, tau_nm=30.0):
-    import json
-    d = tmp_path / 'dls'
-    d.mkdir(parents=True)
-    (d / 'metrics.json').write_text(json.dumps({
+def _dls_baseline(final_err_m, finished=True, err_m=1e-3, tau_nm=30.0):
+    from mm_bringup.evaluation.api import Baseline
+    return Baseline('dls', {
         'metrics': {'max_pos_err_passage_m': err_m, 'peak_nongravity_torque_passage_nm': tau_nm,
                     'final_pos_err_m': final_err_m},
-        'checks': {'path_finished_in_run': {'ok': finished}}}))
-    plots = tmp_path / 'hybrid' / 'plots'
-    plots.mkdir(parents=True)
-    return plots
+        'checks': {'path_finished_in_run': {'ok': finished}}})
 
 
 class _Run:
-    def __init__(self, plots):
-        self.plots_dir = str(plots)
+    def __init__(self, baseline, plots_dir='.'):
+        self.baseline = baseline
+        self.plots_dir = str(plots_dir)
 
 
 def _hybrid_eval(err_m, tau_nm):
@@ -55,7 +51,7 @@ def _hybrid_eval(err_m, tau_nm):
     return ev
 
 
-def test_dls_comparison_is_a_check_only_where_dls_does_not_complete(tmp_path):
+def test_dls_comparison_is_a_check_only_where_dls_does_not_complete():
     """dls completes (final error within the limit, path finished): the hybrid being higher is
     reported (Evaluation.reported), not a check. dls misses the end, or does not
     finish the path in the run: the two comparisons are checks, and a higher hybrid fails them."""
@@ -63,17 +59,33 @@ def test_dls_comparison_is_a_check_only_where_dls_does_not_complete(tmp_path):
     for case, final, finished, gated in (('completes', 0.001, True, False),
                                          ('misses_end', 0.2, True, True),
                                          ('not_finished', 0.001, False, True)):
-        plots = _dls_dir(tmp_path / case, final, finished)
         ev = _hybrid_eval(2e-3, 35.0)          # above dls on both
-        _compare_with_dls(_Run(plots), ev, 0.005)
+        _compare_with_dls(_Run(_dls_baseline(final, finished)), ev, 0.005)
         side = ev.metrics['comparison_with_dls']
         assert side['dls_completes_path'] is (not gated), case
         names = {'lower_passage_error_than_dls', 'lower_peak_torque_than_dls'}
         judged, other = (ev.checks, ev.reported) if gated else (ev.reported, ev.checks)
         assert set(judged) == names and not names & set(other), case
         assert not any(judged[n].ok for n in names), case      # higher on both, either way
-    plots = _dls_dir(tmp_path / 'lower', 0.2)
     ev = _hybrid_eval(0.5e-3, 20.0)
-    _compare_with_dls(_Run(plots), ev, 0.005)
+    _compare_with_dls(_Run(_dls_baseline(0.2)), ev, 0.005)
     assert ev.checks['lower_passage_error_than_dls'].ok
     assert ev.checks['lower_peak_torque_than_dls'].ok
+
+
+def test_dls_comparison_reads_only_the_baseline_it_is_given(tmp_path):
+    """No baseline handed over (a single-variant run): no comparison, even with a dls run's
+    metrics.json next to the run directory (a stale run); a baseline of another variant is not
+    taken for dls either."""
+    import json
+    from mm_bringup.evaluation.api import Baseline
+    from mm_bringup.evaluation.arm import _compare_with_dls
+    (tmp_path / 'dls').mkdir()
+    (tmp_path / 'dls' / 'metrics.json').write_text(json.dumps(_dls_baseline(0.2).metrics))
+    plots = tmp_path / 'hybrid' / 'plots'
+    plots.mkdir(parents=True)
+    for baseline in (None, Baseline('task_inverse', _dls_baseline(0.2).metrics)):
+        ev = _hybrid_eval(2e-3, 35.0)
+        _compare_with_dls(_Run(baseline, plots), ev, 0.005)
+        assert ev.metrics['comparison_with_dls'].startswith('no dls run in this invocation')
+        assert not ev.checks and not ev.reported

@@ -212,3 +212,17 @@ def test_repo_scenarios_are_valid():
         sc = load_scenario(name)
         for variant in list(sc.get('variants') or {}) or [None]:
             resolve(sc, variant)        # strict: every parameter is one the node declares
+
+
+def test_differences_between_variants_of_one_invocation():
+    """Two variants resolved with the same --set differ only in what their variants set; another
+    setting, duration or node parameter is named."""
+    from mm_bringup.scenario import differences
+    sc = load_scenario('arm_wrist')
+    dls, hybrid = resolve(sc, 'dls'), resolve(sc, 'hybrid')
+    assert differences(dls, hybrid) == []
+    assert differences(dls, resolve(sc, 'hybrid', parse_set(['speed_mps=0.1']))) == [
+        'settings.speed_mps: 0.2 vs 0.1', 'coordinator.speed_mps: 0.2 vs 0.1']
+    assert differences(dls, resolve(sc, 'hybrid', duration_s=2.0))[0] == 'duration_s: 5.5 vs 2.0'
+    other = resolve(sc, 'hybrid', parse_set(['arm_controller.delta=0.05']))
+    assert differences(dls, other) == ['arm_controller.delta: 0.04 vs 0.05']

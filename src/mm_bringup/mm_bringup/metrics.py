@@ -30,7 +30,7 @@ from typing import Any
 
 import yaml
 
-from .evaluation.api import Evaluation, RunData, _jsonable
+from .evaluation.api import Baseline, Evaluation, RunData, _jsonable
 from .runner import RunResult
 from .scenario import ResolvedRun
 
@@ -152,8 +152,10 @@ def incomplete_recording(recording: dict) -> str | None:
             'SCHED_FIFO starving it: docs/mm_bringup.md "Thread priority")')
 
 
-def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]]:
-    """Run the scenario's evaluation on the recording; (evaluation, errors)."""
+def evaluate(run: ResolvedRun, result: RunResult,
+             baseline: Baseline | None = None) -> tuple[Evaluation, list[str]]:
+    """Run the scenario's evaluation on the recording (``baseline``: the run it compares
+    against, from the same invocation); (evaluation, errors)."""
     errors: list[str] = []
     mcap_path = result.out_dir / 'run.mcap'
     plots = result.out_dir / 'plots'
@@ -174,7 +176,7 @@ def evaluate(run: ResolvedRun, result: RunResult) -> tuple[Evaluation, list[str]
         return Evaluation(), errors + [f'cannot load evaluate {run.evaluate}: {exc}']
     try:
         data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots,
-                       scenario=run.to_json(), lazy=True)
+                       scenario=run.to_json(), lazy=True, baseline=baseline)
         ev = fn(data)
         if not isinstance(ev, Evaluation):
             raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')
@@ -224,13 +226,15 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
     }
 
 
-def write_metrics(run: ResolvedRun, result: RunResult) -> dict[str, Any]:
-    """Evaluate and write ``DIR/metrics.json``; return the metrics."""
+def write_metrics(run: ResolvedRun, result: RunResult,
+                  baseline: Baseline | None = None) -> dict[str, Any]:
+    """Evaluate (against ``baseline`` when given) and write ``DIR/metrics.json``; return the
+    metrics."""
     if result.failures and result.sim_time_s <= 0.0:
         ev, errors = Evaluation(), ['not evaluated: the simulation never started']
         (result.out_dir / 'plots').mkdir(parents=True, exist_ok=True)
     else:
-        ev, errors = evaluate(run, result)
+        ev, errors = evaluate(run, result, baseline)
     metrics = build_metrics(run, result, ev, errors)
     (result.out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2, default=str))
     return metrics

@@ -572,6 +572,32 @@ def _runner_params(specs: dict, params: dict, run_values: dict, explicit: set[st
             params[n]['max_sim_time_s'] = float(run_values['duration_s'])
 
 
+def variant_keys(definition: dict) -> set[tuple[str, str]]:
+    """``(node, param)`` of every parameter some variant of the scenario sets."""
+    return {(n, k) for v in (definition.get('variants') or {}).values()
+            for n, p in (v or {}).items() for k in (p or {})}
+
+
+def differences(base: ResolvedRun, run: ResolvedRun) -> list[str]:
+    """What differs between two resolved runs besides what their variants set: empty when
+    they are the same scenario with the same settings, duration, seed, events and parameters
+    (what a comparison of their results needs)."""
+    out = [f'{f}: {getattr(base, f)!r} vs {getattr(run, f)!r}'
+           for f in ('scenario', 'duration_s', 'seed', 'nodes', 'events')
+           if getattr(base, f) != getattr(run, f)]
+    out += _mapping_differences('settings', base.settings, run.settings, set())
+    skip = variant_keys(base.definition) | variant_keys(run.definition)
+    for n in sorted(set(base.params) | set(run.params)):
+        out += _mapping_differences(n, base.params.get(n, {}), run.params.get(n, {}),
+                                    {k for m, k in skip if m == n})
+    return out
+
+
+def _mapping_differences(name: str, a: dict, b: dict, skip: set[str]) -> list[str]:
+    return [f'{name}.{k}: {a.get(k)!r} vs {b.get(k)!r}' for k in sorted(set(a) | set(b))
+            if k not in skip and a.get(k) != b.get(k)]
+
+
 def coerce_like(value: Any, default: Any) -> Any:
     """``value`` with ints turned into floats where the node's default is a float (or a list
     of floats): ROS refuses an INTEGER for a DOUBLE parameter (``--set x.gain=20``)."""

@@ -17,11 +17,15 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .errors import BringupError, ScenarioError
 from .scenario import (AFFINITY_PROCESSES, PROCESS_SETTINGS, ResolvedRun, config_dir,
-                       load_scenario, parse_event, parse_set, resolve, scenario_names,
-                       validate_scenario)
+                       differences, load_scenario, parse_event, parse_set, resolve,
+                       scenario_names, validate_scenario)
+
+if TYPE_CHECKING:
+    from .evaluation.api import Baseline
 
 _AFFINITY_HELP = ('pin process NAME (a node of the scenario, compose, recorder or runner) to '
                   'CPUS ("0", "0,1", "0-3"); repeatable; overrides the scenario\'s cpu_affinity')
@@ -125,15 +129,16 @@ def resolved_from_file(path: Path) -> ResolvedRun:
 
 
 def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool,
-            plan: dict | None = None) -> dict:
+            plan: dict | None = None, baseline: Baseline | None = None) -> dict:
     """Run, evaluate, write metrics.json; return the metrics. ``plan``: the
-    :func:`_process_plan` (``{'cpu_affinity': {...}, 'thread_priority': {...}}``)."""
+    :func:`_process_plan` (``{'cpu_affinity': {...}, 'thread_priority': {...}}``);
+    ``baseline``: the run the evaluation compares against (:func:`run_variants`)."""
     from . import metrics, runner
     plan = plan or {}
     result = runner.run(run, out, compose=compose, progress=progress,
                         cpu_affinity=plan.get('cpu_affinity'),
                         thread_priority=plan.get('thread_priority'))
-    m = metrics.write_metrics(run, result)
+    m = metrics.write_metrics(run, result, baseline)
     _report(m, out)
     return m
 
@@ -213,16 +218,48 @@ def cmd_run(a) -> int:
 
 def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress,
                  process_overrides: dict | None = None) -> int:
-    """Each of compare_variants into DIR/<variant>/; DIR/metrics.json holds them all."""
+    """Each of compare_variants into DIR/<variant>/; DIR/metrics.json holds them all.
+
+    The scenario's ``baseline_variant`` runs first; every other variant's evaluation gets its
+    metrics (:class:`~.evaluation.api.Baseline`), after the runs were checked to differ in
+    nothing but what their variants set (before any process starts).
+    """
+    from .evaluation.api import Baseline
     variants = sc.get('compare_variants') or list(sc.get('variants') or {})
     if not variants:
         raise ScenarioError(f'scenario {sc["name"]} has no variants to compare')
-    runs = [resolve(sc, v, sets, duration, seed) for v in variants]   # validate all first
-    plan = _process_plan(runs[0].nodes, compose, _scenario_maps(sc), process_overrides or {})
-    allm = {}
-    for run in runs:
-        allm[run.variant] = run_one(run, out / run.variant, compose, progress, plan)
-    default = sc.get('default_variant') or variants[0]
+    base = sc.get('baseline_variant')
+    order = [base] + [v for v in variants if v != base] if base else variants
+    runs = {v: resolve(sc, v, sets, duration, seed) for v in order}   # validate all first
+    if base:
+        _check_comparable(runs, base)
+    plan = _process_plan(runs[order[0]].nodes, compose, _scenario_maps(sc),
+                         process_overrides or {})
+    allm: dict[str, dict] = {}
+    baseline = None
+    for v, run in runs.items():
+        allm[v] = run_one(run, out / v, compose, progress, plan, baseline)
+        if v == base:
+            baseline = Baseline(v, allm[v])
+    return _write_variants(sc, out, {v: allm[v] for v in variants})
+
+
+def _check_comparable(runs: dict[str, ResolvedRun], base: str) -> None:
+    """Every run is the baseline's scenario with its settings (:func:`.scenario.differences`).
+
+    Raises:
+        ScenarioError: naming what differs.
+    """
+    for v, run in runs.items():
+        diff = differences(runs[base], run)
+        if diff:
+            raise ScenarioError(f'variant {v} cannot be compared with the baseline {base}: '
+                                f'they differ in {"; ".join(diff)}')
+
+
+def _write_variants(sc: dict, out: Path, allm: dict[str, dict]) -> int:
+    """DIR/metrics.json: the default variant's fields plus ``variants``; the exit status."""
+    default = sc.get('default_variant') or next(iter(allm))
     top = dict(allm.get(default) or next(iter(allm.values())))
     top['variants'] = allm
     top['ok'] = all(m['ok'] for m in allm.values())

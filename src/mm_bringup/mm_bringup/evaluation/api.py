@@ -55,6 +55,23 @@ class Evaluation:
         return [n for n, c in self.checks.items() if not c.ok]
 
 
+@dataclass(frozen=True)
+class Baseline:
+    """The finished run of another variant that an evaluation compares against.
+
+    The runner hands it over (``mm-scenario run --variant all`` runs the scenario's
+    ``baseline_variant`` first, checked to be the same scenario with the same settings as the
+    others, :func:`mm_bringup.scenario.differences`); an evaluation never looks for one on disk.
+
+    Attributes:
+        variant: the baseline's variant, e.g. ``dls``.
+        metrics: its ``metrics.json`` mapping (checks, metrics, ...).
+    """
+
+    variant: str
+    metrics: dict
+
+
 def _jsonable(v):
     if isinstance(v, (np.floating, np.integer)):
         v = v.item()
@@ -82,11 +99,15 @@ class RunData:
         topics: read only these topics (all when None).
         lazy: decode a topic only when it is first asked for (same results; a run's 1 kHz
             streams are then decoded only if the evaluation uses them).
+        baseline: the run of the scenario's baseline variant in the same invocation, when
+            there is one (:class:`Baseline`).
     """
 
     def __init__(self, mcap_path: Path, settings: dict, params: dict, variant: str,
-                 plots_dir: Path, scenario: dict | None = None, topics=None, lazy: bool = False):
+                 plots_dir: Path, scenario: dict | None = None, topics=None, lazy: bool = False,
+                 baseline: Baseline | None = None):
         self.mcap_path = Path(mcap_path)
+        self.baseline = baseline
         self.settings = settings
         self.params = params
         self.variant = variant

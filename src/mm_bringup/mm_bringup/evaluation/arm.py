@@ -14,14 +14,14 @@ Every number comes from the recording:
 
 "During the passage" means from the first time the recorded configuration comes within α + δ of
 the targeted singularity (Ω2 and its dwell band, where the hybrid and dls differ; in Ω1 they run
-the same law) to 0.3 s after it last leaves it (or the end of the run). A hybrid run evaluated
-after a dls run of the same ``--variant all`` directory (compare_variants lists dls first) also
-gets the side-by-side numbers, and the checks that it is lower than dls where dls does not
-complete the path (:func:`_compare_with_dls`).
+the same law) to 0.3 s after it last leaves it (or the end of the run). A hybrid run of a
+``--variant all`` invocation gets the dls run of that invocation from the runner
+(``run.baseline``; the arm scenarios' ``baseline_variant: dls``) and with it the side-by-side
+numbers, and the checks that it is lower than dls where dls does not complete the path
+(:func:`_compare_with_dls`).
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -46,6 +46,8 @@ DEFAULT_FINAL_ERROR_LIMIT_M = 0.005
 #: The comparisons with dls accept the hybrid up to this factor (1e-6 relative): where both
 #: maxima fall before the switch (where the two run the same law) they are equal by construction.
 DLS_COMPARISON_TOL = 1.0 + 1e-6
+#: The variant the hybrid is compared against (the arm scenarios' baseline_variant).
+BASELINE_VARIANT = 'dls'
 
 
 def final_error_limit_m(settings: dict) -> float:
@@ -300,7 +302,8 @@ def dls_completes(dls_metrics: dict, limit_m: float) -> bool:
 
 
 def _compare_with_dls(run: RunData, ev: Evaluation, limit_m: float) -> None:
-    """Side by side with the dls run of the same directory.
+    """Side by side with the dls run of the same invocation (``run.baseline``, handed over by
+    the runner; none in a single-variant run).
 
     The hybrid must beat dls where dls cannot do the job: if dls does not complete the path
     (the seed's Fig. 4.6 and 4.8), the hybrid's passage error and peak torque must be lower
@@ -313,11 +316,12 @@ def _compare_with_dls(run: RunData, ev: Evaluation, limit_m: float) -> None:
     (``scripts/arm_variation_sweep.py``: it completes every variation and its worst case is
     below dls's).
     """
-    other = Path(run.plots_dir).parent.parent / 'dls' / 'metrics.json'
-    if not other.is_file():
-        ev.metrics['comparison_with_dls'] = 'no dls run in this directory (run --variant all)'
+    base = run.baseline
+    if base is None or base.variant != BASELINE_VARIANT:
+        ev.metrics['comparison_with_dls'] = ('no dls run in this invocation '
+                                             '(mm-scenario run --variant all)')
         return
-    dls = json.loads(other.read_text())
+    dls = base.metrics
     m = dls.get('metrics', {})
     h = ev.metrics
     side = {}

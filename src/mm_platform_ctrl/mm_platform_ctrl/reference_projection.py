@@ -12,6 +12,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from mm_common.frames import wrap_angle
+
 
 class AngleUnwrapper:
     """Turns a sequence of wrapped angles into a continuous one (the polar virtual time needs the
@@ -24,8 +26,7 @@ class AngleUnwrapper:
         if self.value is None:
             self.value = float(wrapped)
         else:
-            d = (wrapped - self.value + math.pi) % (2.0 * math.pi) - math.pi
-            self.value = self.value + d
+            self.value = self.value + wrap_angle(wrapped - self.value)
         return self.value
 
 

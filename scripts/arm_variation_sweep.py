@@ -2,8 +2,8 @@
 """Hybrid against dls over variations of the arm scenarios (other speeds, other places), in the
 ROS-free loop of ``arm_offline_loop.py`` (~2 s a run, two runs at a time), and the family checks.
 
-Issue 5 asks the checks to hold "for other speeds and for paths through the same singularities
-at other places". This runs each variation below with ``--variant dls`` and ``hybrid`` and prints,
+The scenarios must also hold for other speeds and for paths through the same singularities at
+other places. This runs each variation below with ``--variant dls`` and ``hybrid`` and prints,
 per variation, the two numbers the comparison reads (max position error in the passage,
 peak |tau - g| in the passage) and the final error, then how many variations the hybrid wins or
 ties (<= dls), and the checks over the whole family (:func:`family_checks`):

@@ -44,7 +44,7 @@ LINKS: tuple[dict, ...] = (
 
 N_JOINTS = 6
 
-#: Link-side torque limits [N m] (the issue's table; Armstrong-Hélouvry's peak joint torques).
+#: Link-side torque limits [N m] (Armstrong-Hélouvry's peak joint torques).
 TORQUE_LIMITS_NM = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
 
 #: Shoulder height of the real PUMA above its mounting flange [m] (the dropped d1).

@@ -17,7 +17,7 @@ Scene layout (world frame = ``odom``, z up, metres):
   so the MuJoCo kinematics equal ``prod_i Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` exactly.
   Inertial: mass, COM and principal inertias of the table in frame i; armature Jm G^2; viscous
   damping B G^2; Coulomb friction (``frictionloss``) mean(|Tc+|, |Tc-|) |G|, both scaled by
-  ``friction_scale``; joint limits; torque motors limited to the issue's 97.6 ... 21.3 N m.
+  ``friction_scale``; joint limits; torque motors limited to the peak torques 97.6 ... 21.3 N m.
 * ``ft_sensor``: a body fixed to ``link6`` at ``ft_offset_m`` along the flange z axis carrying
   the 6-axis force/torque sensor site ``ft_sensor`` (the measuring plane; the sensor's own mass
   sits in ``ft_housing`` on the arm side, so only the gripper and its load are measured); ``gripper`` below it with the ``tool`` site at

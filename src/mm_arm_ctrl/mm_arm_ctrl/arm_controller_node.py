@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
@@ -30,11 +29,13 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from mm_common import topics
-from mm_common.ros.conversions import stamp_to_s
+from mm_common.input_buffer import StampedInputs
+from mm_common.ros.conversions import stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
+from .command_age import CommandAgeTracker
 from .controller import STATE_CHANNELS, ArmController, ControllerStatus
 from .conversions import joint_index_map, target_from_messages
 from .params import ArmControllerParams
@@ -51,16 +52,16 @@ class NodeStatus(Status):
     BAD_TARGET = ('ERROR', '/ee_target not finite or not in frame arm_base: holding position')
     BAD_JOINT_STATE = ('ERROR', '/joint_states malformed or not finite: holding last gravity torque')
     JOINT_STATES_STALE = ('ERROR', '/joint_states older than joint_state_timeout_s (wall)')
+    JOINT_STATES_LATE = ('WARN', '/joint_states older than joint_state_timeout_s (sim time) when '
+                         'processed: holding position')
     SATURATED = ('WARN', 'torque command clamped to the joint limits')
 
 
 _I_M7, _I_M8, _I_REGION, _I_STATUS = (STATE_CHANNELS.index(n) for n in ('m7', 'm8', 'region',
                                                                         'status'))
-_LOCKSTEP_KEEP = 32      # targets kept by stamp in lockstep (0.16 s at 200 Hz)
-
-
-def _stamp_ns(stamp) -> int:
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
+_TARGETS_KEPT = 32       # target stamps kept (0.16 s at 200 Hz)
+_NO_LIMIT_NS = 1 << 62
+_STEP_NS = 1_000_000     # the bridge's step: /joint_states' effort is the torque of the step before
 
 
 _STATUS_MAP = {
@@ -87,9 +88,8 @@ class ArmControllerNode(Node):
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
         self._cmd = Float64MultiArray()
-        self._pose: PoseStamped | None = None
-        self._twists: deque = deque(maxlen=16)     # recent feed-forwards: matched by stamp
-        self._accels: deque = deque(maxlen=16)
+        self._targets = StampedInputs(('pose', 'twist', 'accel'), keep=_TARGETS_KEPT)
+        self._ages = CommandAgeTracker()
         self._index: list[int] | None = None
         self._target = None
         self._target_key = None
@@ -100,19 +100,18 @@ class ArmControllerNode(Node):
         self._bad_joint_states = 0
         self._bad_targets = 0
         self._saturated = 0
+        self._stale_states = 0
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, qos)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                 topics.control_qos())
         # Wall-clock (steady) timers: on sim time they would never fire while the lockstep
         # bridge waits for this node, which is exactly when they are needed.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._watchdog, clock=steady)
-        # Lockstep targets (lockstep_target_period_s > 0): by stamp [ns], the tick waiting for one.
+        # Lockstep targets (lockstep_target_period_s > 0): the tick waiting for its target.
         self._lockstep_ns = int(round(self._params.value.lockstep_target_period_s * 1e9))
-        self._ls_poses: dict = {}
-        self._ls_twists: dict = {}
-        self._ls_accels: dict = {}
         self._pending_js: JointState | None = None
         self._pending_wall = 0.0
         self._target_waits_expired = 0
@@ -129,38 +128,39 @@ class ArmControllerNode(Node):
 
     # ------------------------------------------------------------------ targets
     def _on_pose(self, msg: PoseStamped) -> None:
-        self._pose = msg
-        self._keep_lockstep_part(self._ls_poses, msg)
+        self._on_target_part('pose', msg)
 
     def _on_twist(self, msg: TwistStamped) -> None:
-        self._twists.append(msg)
-        self._keep_lockstep_part(self._ls_twists, msg)
+        self._on_target_part('twist', msg)
 
     def _on_accel(self, msg: AccelStamped) -> None:
-        self._accels.append(msg)
-        self._keep_lockstep_part(self._ls_accels, msg)
+        self._on_target_part('accel', msg)
 
-    def _keep_lockstep_part(self, by_stamp: dict, msg) -> None:
-        """Lockstep: file one part (pose, twist or accel) of a target by its stamp and retry the
-        joint state waiting for a complete target."""
+    def _on_target_part(self, part: str, msg) -> None:
+        """File one part (pose, twist or accel) of a target by its stamp; in lockstep, retry
+        the joint state waiting for a complete target."""
+        self._targets.add(part, stamp_to_ns(msg.header.stamp), msg)
         if self._lockstep_ns:
-            by_stamp[_stamp_ns(msg.header.stamp)] = msg
-            self._trim(by_stamp)
             self._try_pending()
 
-    @staticmethod
-    def _trim(d: dict) -> None:
-        while len(d) > _LOCKSTEP_KEEP:
-            del d[next(iter(d))]                  # oldest inserted first
-
-    def _target_for(self, key, pose, twists, accels):
-        """TaskTarget of these messages, rebuilt only when ``key`` changes."""
-        if key != self._target_key:
-            target = target_from_messages(pose, twists, accels)
+    def _target_at(self, stamp_ns: int):
+        """TaskTarget of the target parts stamped ``stamp_ns`` (missing feed-forward parts are
+        zero), rebuilt only when the stamp changes."""
+        if stamp_ns != self._target_key:
+            pose = self._targets.get('pose', stamp_ns)
+            tw, ac = self._targets.get('twist', stamp_ns), self._targets.get('accel', stamp_ns)
+            target = target_from_messages(pose, (tw,) if tw else (), (ac,) if ac else ())
             if pose.header.frame_id not in ('', topics.ARM_BASE_FRAME):
                 target.p = np.full(3, np.nan)    # wrong frame: treated as an invalid target
-            self._target, self._target_key = target, key
+            self._target, self._target_key = target, stamp_ns
         return self._target
+
+    def _latest_target(self):
+        """Realtime: the newest complete target (else the newest pose alone), as it came."""
+        s = self._targets.newest_complete_before(_NO_LIMIT_NS)
+        if s is None:
+            s = self._targets.newest_before('pose', _NO_LIMIT_NS)
+        return None if s is None else self._target_at(s)
 
     def _lockstep_target(self, t_ns: int, expired: bool):
         """(ready, target) for the joint state stamped t_ns in lockstep.
@@ -173,32 +173,20 @@ class ArmControllerNode(Node):
         required = ((t_ns - 1) // period) * period
         if required < 0:                          # before the first target is due
             return True, None
-        best = None
-        for s in self._ls_poses:
-            if required <= s < t_ns and s in self._ls_twists and s in self._ls_accels and \
-                    (best is None or s > best):
-                best = s
+        best = self._targets.newest_complete_before(t_ns, required)
         if best is not None:
-            m = self._ls_poses[best]
-            return True, self._target_for(('ls', best), m, (self._ls_twists[best],),
-                                          (self._ls_accels[best],))
+            return True, self._target_at(best)
         if not expired:
             return False, None
         self._target_waits_expired += 1
-        older = [s for s in self._ls_poses if s < t_ns]
-        if not older:
-            return True, None
-        s = max(older)
-        m = self._ls_poses[s]
-        tw = (self._ls_twists[s],) if s in self._ls_twists else ()
-        ac = (self._ls_accels[s],) if s in self._ls_accels else ()
-        return True, self._target_for(('ls', s), m, tw, ac)
+        s = self._targets.newest_before('pose', t_ns)
+        return True, (None if s is None else self._target_at(s))
 
     def _try_pending(self, expired: bool = False) -> None:
         msg = self._pending_js
         if msg is None:
             return
-        ready, target = self._lockstep_target(_stamp_ns(msg.header.stamp), expired)
+        ready, target = self._lockstep_target(stamp_to_ns(msg.header.stamp), expired)
         if ready:
             self._pending_js = None
             self._process(msg, target)
@@ -218,35 +206,60 @@ class ArmControllerNode(Node):
             self._pending_js, self._pending_wall = msg, self._last_js_wall
             self._try_pending()
             return
-        target = None
-        if self._pose is not None:               # realtime: the latest target as it came
-            key = (id(self._pose), id(self._twists[-1]) if self._twists else 0,
-                   id(self._accels[-1]) if self._accels else 0)
-            target = self._target_for(key, self._pose, self._twists, self._accels)
-        self._process(msg, target)
+        self._process(msg, self._latest_target())
 
-    def _process(self, msg: JointState, target) -> None:
-        self._timer.start()
-        p = self._params.value
-        t = stamp_to_s(msg.header.stamp)
+    def _state_arrays(self, msg: JointState):
+        """(q, dq) of joint1..joint6 by name (NaNs when malformed)."""
         names = tuple(msg.name)
         if names != self._index_names:
             self._index = joint_index_map(names)
             self._index_names = names
         idx = self._index
         if idx is None or len(msg.position) != len(names) or len(msg.velocity) != len(names):
-            q = dq = np.full(6, np.nan)
-        else:
-            pos, vel = msg.position, msg.velocity
-            q = np.array([pos[i] for i in idx])
-            dq = np.array([vel[i] for i in idx])
+            return np.full(6, np.nan), np.full(6, np.nan)
+        pos, vel = msg.position, msg.velocity
+        return np.array([pos[i] for i in idx]), np.array([vel[i] for i in idx])
+
+    def _echo(self, msg: JointState, stamp_ns: int) -> None:
+        """Match the applied effort this state reports to the command that produced it."""
+        idx = self._index
+        if idx is not None and len(msg.effort) == len(msg.name):
+            eff = msg.effort
+            self._ages.echoed([eff[i] for i in idx], stamp_ns, _STEP_NS)
+
+    def _process(self, msg: JointState, target) -> None:
+        self._timer.start()
+        p = self._params.value
+        stamp_ns = stamp_to_ns(msg.header.stamp)
+        t = stamp_ns / 1e9
+        q, dq = self._state_arrays(msg)
+        self._echo(msg, stamp_ns)
+        stale = self._late(stamp_ns, p.joint_state_timeout_s)
+        if stale:
+            self._stale_states += 1
+            target = None
         fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
         tau = self._core.tick(t, q, dq, target, fresh)
-        self._cmd.data = tau.tolist()
+        data = tau.tolist()
+        self._cmd.data = data
         self._cmd_pub.publish(self._cmd)
+        self._ages.sent(data, stamp_ns)
         dt = self._timer.stop()
+        self._after_tick(msg, dt, stale)
+
+    def _late(self, stamp_ns: int, timeout_s: float) -> bool:
+        """True when the state of ``stamp_ns`` is older than ``timeout_s`` on this node's clock
+        (sim time from /clock, or a robot's wall clock) when it is processed: a loaded machine in
+        realtime mode. Stamps more than a day away from the clock (a test's made-up stamps on
+        the wall clock) are not judged."""
+        age_s = (self.get_clock().now().nanoseconds - stamp_ns) / 1e9
+        return timeout_s < age_s < 86400.0
+
+    def _after_tick(self, msg: JointState, dt: float, stale: bool) -> None:
+        """Status, counters, the decimated state vector and diagnostics after a tick."""
+        p = self._params.value
         core_status = self._core.status
-        self._status = _STATUS_MAP[core_status]
+        self._status = NodeStatus.JOINT_STATES_LATE if stale else _STATUS_MAP[core_status]
         if core_status is ControllerStatus.INVALID_STATE:
             self._bad_joint_states += 1
         elif core_status is ControllerStatus.INVALID_TARGET:
@@ -287,6 +300,7 @@ class ArmControllerNode(Node):
             'ticks': self._ticks, 'bad_joint_states': self._bad_joint_states,
             'bad_targets': self._bad_targets, 'saturated_ticks': self._saturated,
             'target_waits_expired': self._target_waits_expired,
+            'stale_states': self._stale_states, **self._ages.summary_ms(),
         }, force=force)
 
 

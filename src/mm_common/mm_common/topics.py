@@ -57,6 +57,18 @@ def sensor_qos(depth: int = 100):
                       history=HistoryPolicy.KEEP_LAST)
 
 
+def control_qos():
+    """QoS of a controller's synchronous inputs and of the bridge's command inputs: reliable,
+    keep-last 1 (the input policy of docs/architecture.md).
+
+    The newest sample wins: a reader that fell behind (a loaded machine in realtime mode) takes
+    the newest state or command, never a queue of old ones. Lockstep loses nothing with it: the
+    bridge publishes the next sample of a synchronous stream only after the reply to this one.
+    Publishers keep their deep history (:func:`sensor_qos`) for observers such as the recorder.
+    """
+    return sensor_qos(depth=1)
+
+
 def latched_qos():
     """QoS for /estop and other latched state: reliable, transient local, depth 1."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

@@ -125,6 +125,9 @@ class SimBridgeParams:
     seed: int = _v(0, 'seed of the sensor noise generators', read_only=True)
     timestep_s: float = _f(0.001, 'physics step [s]', 1e-4, 0.01, read_only=True)
     # --- publication rates (sim time) -------------------------------------------------------
+    clock_rate_hz: float = _f(1000.0, '/clock rate [Hz]: every step at 1000; nodes with use_sim_time '
+                              'see sim time advance in steps of its period', 1.0, 1000.0,
+                              read_only=True)
     joint_states_rate_hz: float = _f(1000.0, '/joint_states rate [Hz]', 1.0, 1000.0, read_only=True)
     wrist_ft_rate_hz: float = _f(1000.0, '/wrist_ft rate [Hz]', 1.0, 1000.0, read_only=True)
     odom_rate_hz: float = _f(100.0, '/odom rate [Hz]', 1.0, 1000.0, read_only=True)
@@ -211,8 +214,8 @@ class SimBridgeParams:
             if not isinstance(v, int) or v < 1:
                 raise InvalidParameter(f'{name} must be an integer >= 1, got {v!r}')
         step_hz = 1.0 / self.timestep_s
-        for name in ('joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
-                     'ground_truth_rate_hz', 'state_rate_hz'):
+        for name in ('clock_rate_hz', 'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz',
+                     'scan_rate_hz', 'ground_truth_rate_hz', 'state_rate_hz'):
             n = step_hz / getattr(self, name)
             if abs(n - round(n)) > 1e-6 or round(n) < 1:
                 raise InvalidParameter(f'{name} must divide the step rate {step_hz:g} Hz, got '

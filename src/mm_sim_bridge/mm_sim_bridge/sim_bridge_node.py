@@ -79,7 +79,7 @@ class SimBridgeNode(Node):
         self._dt_ns = int(round(p.timestep_s * 1e9))
         self._sync = p.sync_inputs
         self._periods = {name: p.period_steps(name) for name in (
-            'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
+            'clock_rate_hz', 'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
             'ground_truth_rate_hz', 'state_rate_hz')}
         self._make_publishers(p)
         # Inputs: stored by callbacks, applied by the stepping thread.
@@ -346,9 +346,10 @@ class SimBridgeNode(Node):
         per = self._periods
         sim = self.sim
         dt_ns = self._dt_ns
-        c = self._m_clock
-        _set_stamp(c.clock, k, dt_ns)
-        self._pub_clock.publish(c)
+        if k % per['clock_rate_hz'] == 0:
+            c = self._m_clock
+            _set_stamp(c.clock, k, dt_ns)
+            self._pub_clock.publish(c)
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
             m = self._m_js

@@ -183,14 +183,20 @@ def test_node_killed_by_pid_and_runner_sigint(tmp_path, fake_config, shm_guard):
 
 
 def test_compose_variants_and_repeat(tmp_path, fake_config, shm_guard):
-    """--variant all runs each compare_variant into DIR/<variant>; --compose runs the nodes in
-    one process; --from repeats a run from its recording with the same parameters."""
+    """--variant all runs each compare_variant into DIR/<variant>, the baseline_variant first;
+    --compose runs the nodes in one process; --from repeats a run from its recording with the
+    same parameters."""
+    (fake_config / 'scenarios' / 'fake.yaml').write_text(yaml.safe_dump(
+        fake_scenario(baseline_variant='fast')))
     out = tmp_path / 'all'
     r = run_scenario(['run', 'fake', '--out', str(out), '--variant', 'all', '--compose',
                       '--no-progress', '--duration', '1.0'], fake_config)
     assert r.returncode == 0, r.stdout + r.stderr
     m = json.loads((out / 'metrics.json').read_text())
     assert set(m['variants']) == {'slow', 'fast'} and m['variant'] == 'slow'
+    assert list(m['variants']) == ['slow', 'fast']          # in compare_variants order
+    assert (out / 'fast' / 'metrics.json').stat().st_mtime < \
+        (out / 'slow' / 'run_info.json').stat().st_mtime   # but the baseline ran first
     for v in ('slow', 'fast'):
         assert (out / v / 'run.mcap').is_file()
         assert set(_pids(out / v)) == {'recorder', 'compose'}
@@ -246,6 +252,19 @@ def test_usage_errors(tmp_path, fake_config):
     assert not (tmp_path / 'x').exists()
     r = run_scenario(['list'], fake_config)
     assert r.returncode == 0 and 'fake' in r.stdout and 'smoke' in r.stdout
+
+
+def test_disagreeing_lockstep_target_period_is_refused(tmp_path):
+    """A --set that makes the bridge, coordinator and arm controller disagree on the lockstep
+    target period: exit 2 naming the three values, nothing started."""
+    out = tmp_path / 'x'
+    r = run_scenario(['run', 'arm_wrist', '--out', str(out), '--variant', 'all',
+                      '--set', 'coordinator.publish_every_n=10'])
+    assert r.returncode == 2, r.stdout + r.stderr
+    for part in ('sim_bridge.ee_target_period_steps=5', 'coordinator.publish_every_n=10',
+                 'arm_controller.lockstep_target_period_s=0.005', 'target_period_steps=N'):
+        assert part in r.stderr, r.stderr
+    assert not out.exists()
 
 
 @pytest.mark.parametrize('compose', [False, True])

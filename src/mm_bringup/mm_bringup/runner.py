@@ -1,22 +1,24 @@
 """Runs one resolved scenario: processes up, lockstep start, timed events, teardown, evaluation.
 
-Sequence (docs/mm_bringup.md has the user's view):
+:func:`run` takes a run through the steps of :class:`_Session` (docs/mm_bringup.md has the
+user's view):
 
-1. choose ROS_DOMAIN_ID (the user's if set, else a random one in [1, 101]) and keep DDS on
-   localhost unless a discovery range is set; write ``DIR/params/<node>.yaml`` and
+1. **prepare**: choose ROS_DOMAIN_ID (the user's if set, else a random one in [1, 101]) and
+   keep DDS on localhost unless a discovery range is set; write ``DIR/params/<node>.yaml`` and
    ``DIR/run_info.json`` (the ``mm_run`` record);
-2. start the recorder, then every node (its installed executable with ``--params-file``), or
-   with ``compose`` all of them in one process; logs go to ``DIR/logs/<name>.log``; a process
-   with a ``cpu_affinity`` entry gets ``MM_CPU_AFFINITY``, one with a ``thread_priority``
-   entry ``MM_THREAD_PRIORITY`` (the others neither), then the runner applies its own
-   (``runner``) until the run is over;
-3. wait until every node is in the graph and the recorder subscribes to every topic they
-   publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
-4. follow /clock: progress (sim time, real-time factor), runner-level ``events``, stop at the
-   duration, on a node's death (failure with its log tail) or on Ctrl-C/SIGTERM;
-5. tear down by PID (SIGINT -> SIGTERM -> SIGKILL; the recorder last so it closes its file),
-   remove the run's leftover FastDDS shared-memory files;
-6. evaluate (:mod:`.metrics`): ``DIR/metrics.json`` and ``DIR/plots/``.
+2. **start**: the recorder, then every node (its installed executable with
+   ``--params-file``), or with ``compose`` all of them in one process; logs go to
+   ``DIR/logs/<name>.log``; a process with a ``cpu_affinity`` entry gets ``MM_CPU_AFFINITY``,
+   one with a ``thread_priority`` entry ``MM_THREAD_PRIORITY`` (the others neither), then the
+   runner applies its own (``runner``) until the run is over;
+3. **connect**: wait until every node is in the graph and the recorder subscribes to every
+   topic they publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
+4. **follow**: /clock: progress (sim time, real-time factor), runner-level ``events``, stop at
+   the duration, on a node's death (failure with its log tail) or on Ctrl-C/SIGTERM;
+5. **teardown**: by PID (SIGINT -> SIGTERM -> SIGKILL; the recorder last so it closes its
+   file), remove the run's leftover FastDDS shared-memory files.
+
+Evaluation follows (:mod:`.metrics`): ``DIR/metrics.json`` and ``DIR/plots/``.
 """
 from __future__ import annotations
 
@@ -201,6 +203,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         cpu_affinity: dict | None = None, thread_priority: dict | None = None) -> RunResult:
     """Run ``run`` into ``out_dir`` and tear everything down; never leaves a process behind.
 
+    The steps of :class:`_Session`: prepare, start, connect, follow, teardown.
+
     Args:
         cpu_affinity: ``{process: CPUs}`` checked by
             :func:`mm_bringup.scenario.resolve_cpu_affinity` (node names, ``compose``,
@@ -213,164 +217,15 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
 
     Returns the :class:`RunResult` (failures listed there; evaluation is separate).
     """
-    affinity = {n: format_cpu_list(c) for n, c in (cpu_affinity or {}).items()}
-    priority = {n: int(p) for n, p in (thread_priority or {}).items() if int(p)}
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / 'params').mkdir(exist_ok=True)
-    env = apply_ros_env_defaults(dict(os.environ))
-    env.pop(AFFINITY_ENV, None)     # only processes with an entry are pinned
-    env.pop(PRIORITY_ENV, None)     # or raised
-    domain_id = choose_domain_id(env)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    os.environ['ROS_DOMAIN_ID'] = str(domain_id)        # the runner's own participant
-    for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH'):
-        if k in env:
-            os.environ[k] = env[k]
-    result = RunResult(out_dir, domain_id, compose, cpu_affinity=affinity,
-                       thread_priority=priority)
-    print(f'[mm-scenario] {run.scenario} variant={run.variant} seed={run.seed} '
-          f'duration={run.duration_s:g} s  ROS_DOMAIN_ID={domain_id} '
-          f'discovery={env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}  -> {out_dir}', flush=True)
-    if affinity:
-        print('[mm-scenario] cpu affinity: ' + '  '.join(f'{n}={c}' for n, c in affinity.items()),
-              flush=True)
-    if priority:
-        print('[mm-scenario] thread priority (SCHED_FIFO): ' +
-              '  '.join(f'{n}={p}' for n, p in priority.items()), flush=True)
-
-    specs = node_specs(run.definition)
-    param_files = {}
-    for name in run.nodes:
-        p = out_dir / 'params' / f'{name}.yaml'
-        p.write_text(params_file_text(name, run.params[name]))
-        param_files[name] = p
-    info_path = out_dir / 'run_info.json'
-    info_path.write_text(json.dumps(run_record(run, {'compose': compose,
-                                                     'argv': argv or sys.argv,
-                                                     'domain_id': domain_id,
-                                                     'cpu_affinity': affinity,
-                                                     'thread_priority': priority}), indent=1))
-    mcap_path = out_dir / 'run.mcap'
-    stale = [mcap_path, out_dir / 'metadata.yaml', out_dir / 'metrics.json',
-             out_dir / 'processes.json'] + list((out_dir / 'logs').glob('*.log'))
-    for f in stale:            # a re-used run directory holds only this run's results
-        if f.exists():
-            f.unlink()
-
-    janitor = ShmJanitor(domain_id)
-    janitor.snapshot()
-    group = ProcessGroup(out_dir / 'logs', env)
-    old_handlers = _install_signal_handlers()
-    ctx = node = executor = watcher = None
-    clock_source = next((n for n in run.nodes if specs[n].clock_source), None)
-    runner_cpus0 = None          # the runner's own affinity before it pinned itself
-    runner_raised = False        # the runner put itself under SCHED_FIFO
-
-    def child_env(name: str) -> dict | None:
-        e = {}
-        if name in affinity:
-            e[AFFINITY_ENV] = affinity[name]
-        if name in priority:
-            e[PRIORITY_ENV] = str(priority[name])
-        return e or None
-    t_wall0 = time.monotonic()
+    session = _Session(run, Path(out_dir), compose, startup_timeout_s,
+                       {n: format_cpu_list(c) for n, c in (cpu_affinity or {}).items()},
+                       {n: int(p) for n, p in (thread_priority or {}).items() if int(p)})
+    session.prepare(argv)
+    result = session.result
     try:
-        group.start('recorder', executable_path(RECORDER) + [
-            '--ros-args', '-p', f'output:={mcap_path}', '-p', f'run_info:={info_path}'],
-            env=child_env('recorder'))
-        if compose:
-            items = []
-            for n in run.nodes:
-                ref = n if not specs[n].command else specs[n].node_class
-                if not ref:
-                    raise RunFailed(f'node {n} has no class for --compose')
-                items.append(f'{ref}={param_files[n]}')
-            group.start('compose', executable_path(_compose_spec()) + items,
-                        env=child_env('compose'))
-        else:
-            for n in run.nodes:
-                group.start(n, executable_path(specs[n]) +
-                            ['--ros-args', '--params-file', str(param_files[n])],
-                            env=child_env(n))
-        with open(out_dir / 'processes.json', 'w') as f:
-            json.dump({p.name: p.pid for p in group.procs.values()}, f)
-        if 'runner' in affinity:
-            # after the children started (they would inherit the mask), before rclpy.init
-            runner_cpus0 = frozenset(os.sched_getaffinity(0))
-            apply_cpu_affinity({AFFINITY_ENV: affinity['runner']})
-        if 'runner' in priority:
-            apply_thread_priority({PRIORITY_ENV: str(priority['runner'])})
-            runner_raised = True
-
-        import rclpy
-        from rclpy.signals import SignalHandlerOptions
-        from rclpy.context import Context
-        from rclpy.experimental import EventsExecutor
-        ctx = Context()
-        rclpy.init(context=ctx, signal_handler_options=SignalHandlerOptions.NO)
-        node = rclpy.create_node('mm_scenario', context=ctx)
-        executor = EventsExecutor(context=ctx)
-        executor.add_node(node)
-        watcher = _Watcher(node, group, janitor, out_dir)
-        watcher.wait_ready(list(run.nodes), executor, startup_timeout_s)
-        result.startup_s = time.monotonic() - t_wall0
-        player = _EventPlayer(node, run.events)  # noqa: F841 - released in finally
-        if clock_source is not None:
-            # The graph shows every endpoint, but the bridge's writers may not have matched
-            # every reader yet; a lockstep input whose trigger message went to an unmatched
-            # reader costs a deadline miss at step 0 (seen under load). Give matching time.
-            t_settle = time.monotonic() + START_SETTLE_S
-            while time.monotonic() < t_settle:
-                executor.spin_once(timeout_sec=0.05)
-            watcher.start_sim(executor, startup_timeout_s)
-        t0 = time.monotonic()
-        bar = _Progress(run.duration_s) if progress else None
-        janitor.observe(group.pids() + [os.getpid()])
-        last_observe = 0.0
-        last_count, last_progress = 0, 0.0
-        while True:
-            executor.spin_once(timeout_sec=0.02)
-            wall = time.monotonic() - t0
-            sim = watcher.sim_s
-            player.update(sim)
-            if bar:
-                bar.update(sim, wall)
-            if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
-                break
-            if watcher.clock_msgs != last_count:
-                last_count, last_progress = watcher.clock_msgs, wall
-            elif watcher.clock_msgs and wall - last_progress > run.stall_timeout_s:
-                raise RunFailed(f'the simulation stalled: no /clock for {run.stall_timeout_s:g} s '
-                                f'(wall) at sim {sim:.3f} s of {run.duration_s:g}; see '
-                                f'{out_dir / "logs"}')
-            dead = group.dead()
-            if dead:
-                p = dead[0]
-                raise RunFailed(f'node process {p.name} (pid {p.pid}) exited with status '
-                                f'{p.returncode} at sim {sim:.3f} s; last log lines:\n'
-                                f'{p.log_tail()}')
-            if clock_source is not None and watcher.clock_msgs == 0 and \
-                    wall > FIRST_CLOCK_TIMEOUT_S:
-                raise RunFailed(f'no /clock within {FIRST_CLOCK_TIMEOUT_S:.0f} s of starting '
-                                f'the simulation; see {out_dir / "logs"}')
-            if wall > run.wall_timeout_s:
-                raise RunFailed(f'wall-clock timeout: {wall:.0f} s for {sim:.2f} of '
-                                f'{run.duration_s:g} sim s (wall_timeout_s={run.wall_timeout_s:g})')
-            if wall - last_observe > 0.5:
-                janitor.observe(group.pids() + [os.getpid()])
-                watcher.check_domain(list(run.nodes))
-                last_observe = wall
-        result.wall_time_s = time.monotonic() - t0
-        result.sim_time_s = watcher.sim_s
-        result.events_published = player.published
-        # the bridge stops by itself at max_sim_time_s; give the last step's sensor messages
-        # (published after its /clock) time to go out before the bridge is stopped
-        t_settle = time.monotonic() + SETTLE_S
-        while time.monotonic() < t_settle:
-            executor.spin_once(timeout_sec=0.05)
-        if bar:
-            bar.update(result.sim_time_s, result.wall_time_s, final=True)
+        session.start()
+        session.connect()
+        session.follow(progress)
     except Interrupted as exc:
         result.interrupted = True
         result.failures.append(f'interrupted by {exc}')
@@ -382,46 +237,296 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
         result.failures.append(f'{type(exc).__name__}: {exc}')
         print(f'\n[mm-scenario] error: {type(exc).__name__}: {exc}', file=sys.stderr, flush=True)
     finally:
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
-        try:
-            if watcher is not None:
-                if not result.wall_time_s:
-                    result.wall_time_s = time.monotonic() - t_wall0
-                    result.sim_time_s = watcher.sim_s
-                janitor.observe(group.pids() + [os.getpid()])
-            result.exit_codes = _teardown(group, run, clock_source, compose, executor)
-        finally:
-            if node is not None:
-                try:
-                    executor.shutdown()
-                    node.destroy_node()
-                except Exception:  # noqa: BLE001
-                    pass
-            if ctx is not None:
-                import rclpy
-                rclpy.try_shutdown(context=ctx)
-                # free the runner's own DDS participant now (its shared memory with it), not at
-                # interpreter exit, which does not run FastDDS's cleanup
-                watcher = player = node = executor = None
-                try:
-                    ctx.destroy()
-                except Exception:  # noqa: BLE001
-                    pass
-                ctx = None
-                gc.collect()
-            result.shm_removed = janitor.cleanup(ignore_pids=[os.getpid()])
-            if runner_cpus0 is not None:
-                set_all_threads(runner_cpus0)
-            if runner_raised:
-                set_all_thread_priorities(0)
-            for s, h in old_handlers.items():
-                signal.signal(s, h)
+        session.teardown()
     for name, code in result.exit_codes.items():
         if code not in (0, None) and not any(name in f for f in result.failures):
             result.failures.append(f'{name} exited with status {code} at teardown; see '
-                                   f'{out_dir / "logs" / (name + ".log")}')
+                                   f'{session.out_dir / "logs" / (name + ".log")}')
     return result
+
+
+class _Session:
+    """One run's state through its steps (each a method, called in this order by :func:`run`):
+
+    1. :meth:`prepare`: environment (ROS_DOMAIN_ID, discovery range), ``DIR/params/``,
+       ``DIR/run_info.json``, the previous results in ``DIR`` removed; then the process group,
+       the shared-memory janitor and the runner's signal handlers;
+    2. :meth:`start`: the recorder and the nodes (or ``compose``); ``processes.json``; the
+       runner's own CPU affinity and thread priority;
+    3. :meth:`connect`: the runner's rclpy context, the graph ready, ``/sim_bridge/start``;
+    4. :meth:`follow`: /clock to the duration, the events, the progress, the failure exits
+       (:class:`_LoopGuard`);
+    5. :meth:`teardown`: processes by PID, the rclpy context, shared-memory leftovers, the
+       runner's own settings and signal handlers back.
+    """
+
+    def __init__(self, run: ResolvedRun, out_dir: Path, compose: bool, startup_timeout_s: float,
+                 affinity: dict[str, str], priority: dict[str, int]):
+        self.run = run
+        self.out_dir = out_dir
+        self.compose = compose
+        self.startup_timeout_s = startup_timeout_s
+        self.affinity = affinity
+        self.priority = priority
+        self.specs = node_specs(run.definition)
+        self.clock_source = next((n for n in run.nodes if self.specs[n].clock_source), None)
+        self.result: RunResult | None = None
+        self.janitor: ShmJanitor | None = None
+        self.group: ProcessGroup | None = None
+        self.ctx = self.node = self.executor = self.watcher = self.player = None
+        self._old_handlers: dict = {}
+        self._runner_cpus0: frozenset[int] | None = None   # before the runner pinned itself
+        self._runner_raised = False                         # the runner is under SCHED_FIFO
+        self._t_wall0 = 0.0
+
+    # --- 1. prepare ----------------------------------------------------------------------------
+    def prepare(self, argv: list[str] | None) -> None:
+        """Step 1 (nothing is started yet; its errors propagate)."""
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        (self.out_dir / 'params').mkdir(exist_ok=True)
+        env = self._environment()
+        self._announce(env)
+        self._write_run_files(argv)
+        self.janitor = ShmJanitor(self.result.domain_id)
+        self.janitor.snapshot()
+        self.group = ProcessGroup(self.out_dir / 'logs', env)
+        self._old_handlers = _install_signal_handlers()
+
+    def _environment(self) -> dict:
+        """The children's environment; the runner's own ROS variables set alike."""
+        env = apply_ros_env_defaults(dict(os.environ))
+        env.pop(AFFINITY_ENV, None)     # only processes with an entry are pinned
+        env.pop(PRIORITY_ENV, None)     # or raised
+        domain_id = choose_domain_id(env)
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+        os.environ['ROS_DOMAIN_ID'] = str(domain_id)        # the runner's own participant
+        for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH'):
+            if k in env:
+                os.environ[k] = env[k]
+        self.result = RunResult(self.out_dir, domain_id, self.compose,
+                                cpu_affinity=self.affinity, thread_priority=self.priority)
+        return env
+
+    def _announce(self, env: dict) -> None:
+        run = self.run
+        print(f'[mm-scenario] {run.scenario} variant={run.variant} seed={run.seed} '
+              f'duration={run.duration_s:g} s  ROS_DOMAIN_ID={self.result.domain_id} '
+              f'discovery={env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "")}  -> {self.out_dir}',
+              flush=True)
+        if self.affinity:
+            print('[mm-scenario] cpu affinity: ' +
+                  '  '.join(f'{n}={c}' for n, c in self.affinity.items()), flush=True)
+        if self.priority:
+            print('[mm-scenario] thread priority (SCHED_FIFO): ' +
+                  '  '.join(f'{n}={p}' for n, p in self.priority.items()), flush=True)
+
+    def _write_run_files(self, argv: list[str] | None) -> None:
+        """``params/<node>.yaml``, ``run_info.json``; a re-used run directory then holds only
+        this run's results."""
+        out = self.out_dir
+        for name in self.run.nodes:
+            (out / 'params' / f'{name}.yaml').write_text(
+                params_file_text(name, self.run.params[name]))
+        (out / 'run_info.json').write_text(json.dumps(run_record(self.run, {
+            'compose': self.compose, 'argv': argv or sys.argv,
+            'domain_id': self.result.domain_id, 'cpu_affinity': self.affinity,
+            'thread_priority': self.priority}), indent=1))
+        stale = [out / 'run.mcap', out / 'metadata.yaml', out / 'metrics.json',
+                 out / 'processes.json'] + list((out / 'logs').glob('*.log'))
+        for f in stale:
+            if f.exists():
+                f.unlink()
+
+    # --- 2. start ------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Step 2: the recorder first, so that it records everything the nodes publish."""
+        self._t_wall0 = time.monotonic()
+        out = self.out_dir
+        self.group.start('recorder', executable_path(RECORDER) + [
+            '--ros-args', '-p', f'output:={out / "run.mcap"}',
+            '-p', f'run_info:={out / "run_info.json"}'], env=self._child_env('recorder'))
+        for name, argv in self._node_commands():
+            self.group.start(name, argv, env=self._child_env(name))
+        with open(out / 'processes.json', 'w') as f:
+            json.dump({p.name: p.pid for p in self.group.procs.values()}, f)
+        if 'runner' in self.affinity:
+            # after the children started (they would inherit the mask), before rclpy.init
+            self._runner_cpus0 = frozenset(os.sched_getaffinity(0))
+            apply_cpu_affinity({AFFINITY_ENV: self.affinity['runner']})
+        if 'runner' in self.priority:
+            apply_thread_priority({PRIORITY_ENV: str(self.priority['runner'])})
+            self._runner_raised = True
+
+    def _node_commands(self) -> list[tuple[str, list[str]]]:
+        """(process name, argv) of every node, or of the one compose process."""
+        run, specs = self.run, self.specs
+        params = {n: self.out_dir / 'params' / f'{n}.yaml' for n in run.nodes}
+        if not self.compose:
+            return [(n, executable_path(specs[n]) + ['--ros-args', '--params-file',
+                                                     str(params[n])]) for n in run.nodes]
+        items = []
+        for n in run.nodes:
+            ref = n if not specs[n].command else specs[n].node_class
+            if not ref:
+                raise RunFailed(f'node {n} has no class for --compose')
+            items.append(f'{ref}={params[n]}')
+        return [('compose', executable_path(_compose_spec()) + items)]
+
+    def _child_env(self, name: str) -> dict | None:
+        e = {}
+        if name in self.affinity:
+            e[AFFINITY_ENV] = self.affinity[name]
+        if name in self.priority:
+            e[PRIORITY_ENV] = str(self.priority[name])
+        return e or None
+
+    # --- 3. connect ----------------------------------------------------------------------------
+    def connect(self) -> None:
+        """Step 3: every node in the graph and the recorder subscribed to all they publish;
+        the event player; then the simulation started."""
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.experimental import EventsExecutor
+        from rclpy.signals import SignalHandlerOptions
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('mm_scenario', context=self.ctx)
+        self.executor = EventsExecutor(context=self.ctx)
+        self.executor.add_node(self.node)
+        self.watcher = _Watcher(self.node, self.group, self.janitor, self.out_dir)
+        self.watcher.wait_ready(list(self.run.nodes), self.executor, self.startup_timeout_s)
+        self.result.startup_s = time.monotonic() - self._t_wall0
+        self.player = _EventPlayer(self.node, self.run.events)
+        if self.clock_source is not None:
+            # The graph shows every endpoint, but the bridge's writers may not have matched
+            # every reader yet; a lockstep input whose trigger message went to an unmatched
+            # reader costs a deadline miss at step 0 (seen under load). Give matching time.
+            self._spin_for(START_SETTLE_S)
+            self.watcher.start_sim(self.executor, self.startup_timeout_s)
+
+    def _spin_for(self, seconds: float) -> None:
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def _observe(self) -> None:
+        """Let the janitor note the shared memory the run's processes hold."""
+        self.janitor.observe(self.group.pids() + [os.getpid()])
+
+    # --- 4. follow -----------------------------------------------------------------------------
+    def follow(self, progress: bool) -> None:
+        """Step 4: until /clock reaches the duration (a failure exit raises RunFailed)."""
+        run, watcher, result = self.run, self.watcher, self.result
+        guard = _LoopGuard(run, watcher, self.group, self.clock_source, self.out_dir)
+        bar = _Progress(run.duration_s) if progress else None
+        t0 = time.monotonic()
+        self._observe()
+        last_observe = 0.0
+        while True:
+            self.executor.spin_once(timeout_sec=0.02)
+            wall, sim = time.monotonic() - t0, watcher.sim_s
+            self.player.update(sim)
+            if bar:
+                bar.update(sim, wall)
+            if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
+                break
+            guard.check(sim, wall)
+            if wall - last_observe > 0.5:
+                self._observe()
+                watcher.check_domain(list(run.nodes))
+                last_observe = wall
+        result.wall_time_s = time.monotonic() - t0
+        result.sim_time_s = watcher.sim_s
+        result.events_published = self.player.published
+        # the bridge stops by itself at max_sim_time_s; give the last step's sensor messages
+        # (published after its /clock) time to go out before the bridge is stopped
+        self._spin_for(SETTLE_S)
+        if bar:
+            bar.update(result.sim_time_s, result.wall_time_s, final=True)
+
+    # --- 5. teardown ---------------------------------------------------------------------------
+    def teardown(self) -> None:
+        """Step 5, whatever happened before: no process and no shared-memory file of the run
+        stays behind, and the runner is as it was."""
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
+        result = self.result
+        try:
+            if self.watcher is not None:
+                if not result.wall_time_s:
+                    result.wall_time_s = time.monotonic() - self._t_wall0
+                    result.sim_time_s = self.watcher.sim_s
+                self._observe()
+            result.exit_codes = _teardown(self.group, self.run, self.clock_source,
+                                          self.compose, self.executor)
+        finally:
+            self._close_rclpy()
+            result.shm_removed = self.janitor.cleanup(ignore_pids=[os.getpid()])
+            if self._runner_cpus0 is not None:
+                set_all_threads(self._runner_cpus0)
+            if self._runner_raised:
+                set_all_thread_priorities(0)
+            for s, h in self._old_handlers.items():
+                signal.signal(s, h)
+
+    def _close_rclpy(self) -> None:
+        if self.node is not None:
+            try:
+                self.executor.shutdown()
+                self.node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        if self.ctx is None:
+            return
+        import rclpy
+        rclpy.try_shutdown(context=self.ctx)
+        # free the runner's own DDS participant now (its shared memory with it), not at
+        # interpreter exit, which does not run FastDDS's cleanup
+        self.watcher = self.player = self.node = self.executor = None
+        try:
+            self.ctx.destroy()
+        except Exception:  # noqa: BLE001
+            pass
+        self.ctx = None
+        gc.collect()
+
+
+class _LoopGuard:
+    """The run loop's failure exits, checked every pass: a clock that stopped advancing, a
+    node process that died, no first /clock, the wall-clock timeout."""
+
+    def __init__(self, run: ResolvedRun, watcher: _Watcher, group: ProcessGroup,
+                 clock_source: str | None, out_dir: Path):
+        self.run = run
+        self.watcher = watcher
+        self.group = group
+        self.clock_source = clock_source
+        self.logs = out_dir / 'logs'
+        self._count = 0            # /clock messages at the last change
+        self._progress_wall = 0.0  # wall time of that change [s]
+
+    def check(self, sim: float, wall: float) -> None:
+        """Raises:
+            RunFailed: naming what went wrong, where to look.
+        """
+        run, clock_msgs = self.run, self.watcher.clock_msgs
+        if clock_msgs != self._count:
+            self._count, self._progress_wall = clock_msgs, wall
+        elif clock_msgs and wall - self._progress_wall > run.stall_timeout_s:
+            raise RunFailed(f'the simulation stalled: no /clock for {run.stall_timeout_s:g} s '
+                            f'(wall) at sim {sim:.3f} s of {run.duration_s:g}; see {self.logs}')
+        dead = self.group.dead()
+        if dead:
+            p = dead[0]
+            raise RunFailed(f'node process {p.name} (pid {p.pid}) exited with status '
+                            f'{p.returncode} at sim {sim:.3f} s; last log lines:\n'
+                            f'{p.log_tail()}')
+        if self.clock_source is not None and clock_msgs == 0 and wall > FIRST_CLOCK_TIMEOUT_S:
+            raise RunFailed(f'no /clock within {FIRST_CLOCK_TIMEOUT_S:.0f} s of starting '
+                            f'the simulation; see {self.logs}')
+        if wall > run.wall_timeout_s:
+            raise RunFailed(f'wall-clock timeout: {wall:.0f} s for {sim:.2f} of '
+                            f'{run.duration_s:g} sim s (wall_timeout_s={run.wall_timeout_s:g})')
 
 
 def _compose_spec():

@@ -10,6 +10,7 @@ sim_bridge:
     lockstep_timeout_s: 2.0        # wall [s] before a deadline miss (last command held); long: a loaded machine must not make lockstep runs differ
     autostart: true                # false: wait for /sim_bridge/start (std_srvs/Trigger)
     seed: 0
+    clock_rate_hz: 100.0           # /clock every 10 steps: controllers tick on their stamped inputs (docs/mm_sim_bridge.md "Real time and timing")
     joint_states_rate_hz: 1000.0
     wrist_ft_rate_hz: 1000.0
     odom_rate_hz: 100.0

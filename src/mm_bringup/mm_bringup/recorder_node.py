@@ -4,8 +4,14 @@ It polls the ROS graph (wall-clock timer, ``discovery_period_s``) and opens one 
 per new topic, with a QoS that matches the publishers: reliable unless a publisher is best effort,
 transient local when every publisher is (latched topics such as /estop), keep-last
 ``depth``. Callbacks only hand the CDR bytes to the recorder's queue; a writer thread compresses
-and writes, so recording never blocks a control loop. The log time of each message is the latest
-/clock sim time (0 before the first /clock); the publish time is the wall receive time.
+and writes, so recording never blocks a control loop. The log time of a stamped message is its
+header stamp; of a message without a header, the newest sim time the recorder has seen, on /clock
+or in a header stamp (/clock runs slower than the 1 kHz streams; a stamp more than
+:data:`MAX_STAMP_LEAD_NS` ahead, e.g. a wall-clock stamp, does not move it). The publish time is
+the wall receive time.
+
+The recorder is an observer: it lowers its own CPU priority by ``niceness`` (``os.nice``) so that on
+a loaded machine the control loop goes first; its readers' deep queues (``depth``) absorb the lag.
 
 Parameters: ``output`` (the .mcap path), ``run_info`` (a JSON file whose mapping of strings is
 stored as the MCAP metadata record ``mm_run``), ``exclude_regex`` (topics not recorded),
@@ -18,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import json
+import os
 import re
 import struct
 import sys
@@ -42,10 +49,14 @@ class RecorderParams:
                                read_only=True)
     depth: int = field(1000, 'subscription history depth (keep last) [messages]', read_only=True)
     discovery_period_s: float = float_field(0.1, 'graph polling period [s, wall]', 0.01, 10.0)
+    niceness: int = field(10, 'added to the process nice value at start (0-19; an observer yields '
+                          'to the control loop)', read_only=True)
 
     def __post_init__(self):
         if self.depth < 1:
             raise InvalidParameter(f'depth must be >= 1, got {self.depth}')
+        if not 0 <= self.niceness <= 19:
+            raise InvalidParameter(f'niceness must be in [0, 19], got {self.niceness}')
         try:
             re.compile(self.exclude_regex)
         except re.error as exc:
@@ -79,6 +90,10 @@ def stamp_ns_from_cdr(data: bytes) -> int:
     return clock_ns_from_cdr(data) or 0
 
 
+#: A header stamp further ahead of the recorder's sim time than this does not advance it [ns].
+MAX_STAMP_LEAD_NS = 1_000_000_000
+
+
 def _policy_name(p) -> str:
     return p.name.lower()
 
@@ -89,6 +104,8 @@ class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
         self.params = declare_parameters(self, RecorderParams)
+        if self.params.niceness:
+            os.nice(self.params.niceness)
         self._exclude = re.compile(self.params.exclude_regex)
         self.recorder = McapRecorder(self.params.output)
         self._subs = {}
@@ -135,7 +152,7 @@ class RecorderNode(Node):
         if topic == '/clock':
             def cb(data, _rec=rec, _topic=topic):
                 t = clock_ns_from_cdr(data)
-                if t is not None:
+                if t is not None and t > self._clock_ns:
                     self._clock_ns = t
                 self.received += 1
                 _rec.write(_topic, data, self._clock_ns, time.time_ns())
@@ -143,6 +160,8 @@ class RecorderNode(Node):
             def cb(data, _rec=rec, _topic=topic):
                 self.received += 1
                 t = stamp_ns_from_cdr(data)
+                if self._clock_ns < t <= self._clock_ns + MAX_STAMP_LEAD_NS:
+                    self._clock_ns = t
                 _rec.write(_topic, data, t if t else self._clock_ns, time.time_ns())
         else:
             def cb(data, _rec=rec, _topic=topic):

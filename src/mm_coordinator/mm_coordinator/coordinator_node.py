@@ -83,7 +83,8 @@ class CoordinatorNode(Node):
         self._twist.header.frame_id = p.frame_id
         self._accel = AccelStamped()
         self._accel.header.frame_id = p.frame_id
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states, qos)
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                 topics.control_qos())
 
     def _start(self, msg: JointState) -> bool:
         p = self._params.value

@@ -65,7 +65,7 @@ class PlatformControllerNode(Node):
         self._faults = 0
         self._last_channels: dict = {}
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.control_qos())
         self.create_timer(0.1, self._watchdog)
 
     def _rebuild(self, params: PlatformControllerParams) -> None:

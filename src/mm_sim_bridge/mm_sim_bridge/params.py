@@ -125,8 +125,9 @@ class SimBridgeParams:
     seed: int = _v(0, 'seed of the sensor noise generators', read_only=True)
     timestep_s: float = _f(0.001, 'physics step [s]', 1e-4, 0.01, read_only=True)
     # --- publication rates (sim time) -------------------------------------------------------
-    clock_rate_hz: float = _f(1000.0, '/clock rate [Hz]: every step at 1000; nodes with use_sim_time '
-                              'see sim time advance in steps of its period', 1.0, 1000.0,
+    clock_rate_hz: float = _f(100.0, '/clock rate [Hz]; nodes with use_sim_time see sim time '
+                              'advance in steps of its period (controllers run on their stamped '
+                              'inputs, not on /clock); 1000 = every step', 1.0, 1000.0,
                               read_only=True)
     joint_states_rate_hz: float = _f(1000.0, '/joint_states rate [Hz]', 1.0, 1000.0, read_only=True)
     wrist_ft_rate_hz: float = _f(1000.0, '/wrist_ft rate [Hz]', 1.0, 1000.0, read_only=True)
@@ -156,7 +157,8 @@ class SimBridgeParams:
                                         'effort command arrives and after it goes stale')
     arm_hold_kp: float = _f(400.0, 'hold PD stiffness [N m/rad]', 0.0, 1e5)
     arm_hold_kd: float = _f(40.0, 'hold PD damping [N m s/rad]', 0.0, 1e4)
-    arm_command_timeout_s: float = _f(0.1, 'sim time without an arm command before holding [s]',
+    arm_command_timeout_s: float = _f(0.02, 'sim time without an arm command before the drive '
+                                      'watchdog holds the arm [s]',
                                       0.002, 1e3)
     # --- base ---------------------------------------------------------------------------------
     base_fixed: bool = _v(False, 'weld the base to the world (arm experiments)', read_only=True)

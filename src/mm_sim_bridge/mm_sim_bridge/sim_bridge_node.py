@@ -90,12 +90,13 @@ class SimBridgeNode(Node):
         self._pending_arm = None
         self._pending_cmd = None
         self.misses = {'arm_effort': 0, 'cmd_vel': 0, 'ee_target': 0}
-        self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.sensor_qos(10))
-        self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.sensor_qos(10))
+        self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.control_qos())
+        self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.control_qos())
         if 'ee_target' in self._sync:
             # Only counted (the bridge does not use the target): the coordinator's reply to the
             # /joint_states of every ee_target_period_steps-th step, so it is part of the lockstep.
-            self.create_subscription(PoseStamped, T.EE_TARGET, self._on_ee_target, T.sensor_qos(10))
+            self.create_subscription(PoseStamped, T.EE_TARGET, self._on_ee_target,
+                                     T.control_qos())
         self._pending_estop = None
         self.create_subscription(Bool, T.ESTOP, self._on_estop, T.latched_qos())
         self._started = threading.Event()

@@ -133,7 +133,7 @@ def test_lockstep_publishes_every_topic_at_its_rate_without_misses(harness):
     assert h.spin_until(lambda: h.bridge._finished, 120.0)
     assert fut.done() and fut.result().success
     m = h.msgs
-    assert len(m[T.CLOCK]) == 501                     # steps 0..500 inclusive
+    assert len(m[T.CLOCK]) == 51          # clock_rate_hz 100: steps 0, 10, ..., 500
     assert len(m[T.JOINT_STATES]) == 501
     assert len(m[T.WRIST_FT]) == 501
     assert len(m[T.ODOM]) == 51

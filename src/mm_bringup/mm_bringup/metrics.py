@@ -180,11 +180,22 @@ def evaluate(run: ResolvedRun, result: RunResult,
         ev = fn(data)
         if not isinstance(ev, Evaluation):
             raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')
+        add_loop_evaluation(data, ev)
     except Exception as exc:  # noqa: BLE001 - report the evaluation's failure, keep metrics
         tb = traceback.format_exc(limit=4)
         return Evaluation(), errors + [f'evaluation {run.evaluate} failed: '
                                        f'{type(exc).__name__}: {exc}\n{tb}']
     return ev, errors
+
+
+def add_loop_evaluation(data: RunData, ev: Evaluation) -> None:
+    """The control loop's own numbers (``metrics['loop']``) and, in realtime mode, its checks
+    (:mod:`mm_bringup.evaluation.loop`), for every scenario with a controller in the loop."""
+    from .evaluation.loop import loop_checks, loop_metrics
+    lm = loop_metrics(data)
+    if lm:
+        ev.metrics['loop'] = lm
+        ev.checks.update(loop_checks(data, lm))
 
 
 def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,

@@ -1,0 +1,106 @@
+"""Checks of the control loop itself, common to every scenario with a controller in the loop.
+
+From the recording alone:
+
+* ``ticks_answered``: commands per synchronous sensor message (arm: /arm_effort_controller/commands
+  per /joint_states; base: /cmd_vel per /odom). 1 in lockstep by construction.
+* command age (arm): the arm controller's own measurement on /diagnostics
+  (:mod:`mm_arm_ctrl.command_age`: the joint-state stamp a command answers to the step the bridge
+  applied it, from the applied-effort echo), p50 / p99 / max over the run; 0 in lockstep, one
+  step when a realtime reply makes the next step.
+* the bridge's deadline misses (lockstep: late inputs; realtime: the stepping thread more than
+  100 ms behind the wall clock) and the share of steps its drive watchdog held the arm for want
+  of a fresh command (``arm_holding`` on /sim_bridge/state, after the first command).
+* the arm controller's ``stale_states``: states it held on because they were older than its
+  ``joint_state_timeout_s`` when processed.
+
+In realtime mode (``sim_bridge.mode: realtime``) the first three are checks with the limits of
+:data:`REALTIME_LIMITS`; in lockstep they are reported as metrics.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .api import Check, RunData
+
+#: Realtime limits: ticks answered [share], command age p99 [ms], bridge deadline misses.
+REALTIME_LIMITS = {'ticks_answered': 0.95, 'command_age_p99_ms': 2.0, 'deadline_misses': 0}
+
+#: (command topic, sensor topic it answers) per controller.
+LOOPS = {'arm_controller': ('/arm_effort_controller/commands', '/joint_states'),
+         'platform_controller': ('/cmd_vel', '/odom')}
+
+
+def _last_diagnostics(run: RunData, node: str) -> dict[str, float]:
+    """The last /diagnostics key values of ``node`` (numbers only)."""
+    out: dict[str, float] = {}
+    for _t, msg in run.messages('/diagnostics'):
+        for st in msg.status:
+            if st.name.rsplit('/', 1)[-1] != node:
+                continue
+            vals = {}
+            for kv in st.values:
+                try:
+                    vals[kv.key] = float(kv.value)
+                except ValueError:
+                    continue
+            out = vals
+    return out
+
+
+def _count(run: RunData, topic: str) -> int:
+    return len(run.messages(topic)) if topic in run.topics else 0
+
+
+def loop_metrics(run: RunData) -> dict[str, float]:
+    """The loop's numbers (see the module docstring) for the controllers of this run."""
+    m: dict[str, float] = {}
+    for node, (cmd, sensor) in LOOPS.items():
+        if node not in run.params:
+            continue
+        n_cmd, n_sensor = _count(run, cmd), _count(run, sensor)
+        if n_sensor:
+            m[f'{node}.ticks_answered'] = n_cmd / n_sensor
+    diag = _last_diagnostics(run, 'arm_controller') if 'arm_controller' in run.params else {}
+    for k in ('command_age_p50_ms', 'command_age_p99_ms', 'command_age_max_ms',
+              'command_age_matched', 'command_age_unmatched', 'stale_states'):
+        if k in diag:
+            m[f'arm_controller.{k}'] = diag[k]
+    t, ch = run.named('/sim_bridge/state')
+    if t.size:
+        m['sim_bridge.deadline_misses'] = float(ch['deadline_misses'][-1])
+        if 'arm_controller' in run.params and 'arm_holding' in ch:
+            _tc, _ = run.float_arrays('/arm_effort_controller/commands')
+            started = t >= (_tc[0] if _tc.size else np.inf)
+            if started.any():
+                m['sim_bridge.arm_held_share'] = float(np.mean(ch['arm_holding'][started] > 0.5))
+        m['sim_bridge.step_time_us_p50'] = float(np.percentile(ch['step_time_us'], 50))
+        m['sim_bridge.step_time_us_p99'] = float(np.percentile(ch['step_time_us'], 99))
+    return m
+
+
+def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:
+    """Realtime mode: the loop's checks (none in lockstep, where the metrics are reported)."""
+    if run.params.get('sim_bridge', {}).get('mode') != 'realtime':
+        return {}
+    lim = REALTIME_LIMITS
+    checks = {}
+    for node in LOOPS:
+        key = f'{node}.ticks_answered'
+        if key in m:
+            checks[f'realtime_{node}_ticks_answered'] = Check(
+                m[key], lim['ticks_answered'], '>=',
+                f'{LOOPS[node][0]} messages per {LOOPS[node][1]} message')
+    if 'arm_controller.command_age_p99_ms' in m:
+        checks['realtime_command_age_p99_ms'] = Check(
+            m['arm_controller.command_age_p99_ms'], lim['command_age_p99_ms'], '<=',
+            'joint-state stamp a command answers to the step it is applied, p99 [ms]')
+    elif 'arm_controller' in run.params:
+        checks['realtime_command_age_p99_ms'] = Check(
+            float('inf'), lim['command_age_p99_ms'], '<=',
+            'no command age on /diagnostics: no command was matched to its applied echo')
+    if 'sim_bridge.deadline_misses' in m:
+        checks['realtime_no_deadline_misses'] = Check(
+            m['sim_bridge.deadline_misses'], lim['deadline_misses'], '<=',
+            'the bridge never fell 100 ms behind the wall clock')
+    return checks

@@ -91,3 +91,9 @@ def test_check_agreement_uses_declared_defaults():
     params['arm_controller']['lockstep_target_period_s'] = 0.004
     with pytest.raises(ScenarioError, match='disagrees'):
         check_agreement(params, defaults)
+
+
+def test_realtime_mode_does_not_pace_the_arm_controller():
+    """sim_bridge.mode=realtime: the arm controller acts on the newest target (period 0), the
+    coordinator keeps its target rate, and the run is not refused."""
+    assert _periods(_arm('sim_bridge.mode=realtime')) == (5, 5, 0.0)

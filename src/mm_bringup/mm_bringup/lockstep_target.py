@@ -13,6 +13,8 @@ A scenario sets the period once, as ``target_period_steps: N`` (bridge steps; ``
 target_period_steps=N``), and :func:`derive` writes the three: N, N × ``timestep_s`` /
 ``joint_state_period_s`` and N × ``timestep_s``. A ``--set`` of one of the node parameters
 still wins, and :func:`check_agreement` then refuses the run unless the three periods are equal.
+In realtime mode (``sim_bridge.mode: realtime``) nothing waits: the arm controller acts on the
+newest target as it comes, so :func:`derive` gives it ``lockstep_target_period_s`` 0.
 """
 from __future__ import annotations
 
@@ -65,7 +67,8 @@ def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
     if not {BRIDGE, COORDINATOR, ARM} & set(params):
         raise ScenarioError(f'{KEY}: the run has none of {BRIDGE}, {COORDINATOR}, {ARM}')
     dt = _timestep_s(params, defaults)
-    values = {DERIVED[0]: steps, DERIVED[2]: round(steps * dt, 12)}
+    realtime = _value(params, defaults, BRIDGE, 'mode') == 'realtime'
+    values = {DERIVED[0]: steps, DERIVED[2]: 0.0 if realtime else round(steps * dt, 12)}
     if COORDINATOR in params:
         js = float(_value(params, defaults, COORDINATOR, 'joint_state_period_s'))
         n = steps * dt / js

@@ -10,8 +10,9 @@ import pytest
 from mm_arm_ctrl import scenario_design as sd
 from mm_arm_ctrl.arm_state import ArmKinematics
 from mm_arm_ctrl.controller import (STATE_CHANNELS, ArmController, ControllerStatus, TaskTarget,
-                                    blend_offset, extrapolate_target)
+                                    extrapolate_target)
 from mm_arm_ctrl.ik import solve_ik
+from mm_arm_ctrl.laws.hybrid_law import blend_offset
 from mm_arm_ctrl.params import ArmControllerParams
 from mm_common import puma560_params as P
 from mm_coordinator.path_task import line_task

@@ -1,9 +1,17 @@
-"""Continuous laws of Ch. 4: u1 (4.2) of §4.1, u3 (4.12) of §4.3.3 and the composite (4.19) of §4.3.3."""
+"""Continuous laws of Ch. 4: u1 (4.2) of §4.1, u3 (4.12) of §4.3.3 and the composite (4.19) of §4.3.3.
+
+The variants that use them are the law classes of :mod:`mm_arm_ctrl.laws`.
+"""
 from __future__ import annotations
 
 import math
 
+import eigenpy
 import numpy as np
+
+from .arm_state import ArmTick, lever_transform_inverse
+from .damped_inverse import damped_wrist_centre_inverse, task_damped_inverse
+from .joint_replanner import weighted_least_squares_step
 
 
 def joint_computed_torque(D: np.ndarray, h: np.ndarray, q: np.ndarray, dq: np.ndarray,
@@ -35,6 +43,35 @@ def task_computed_torque(D: np.ndarray, h: np.ndarray, J_sharp: np.ndarray,
                          a_task: np.ndarray) -> np.ndarray:
     """u3 = D J^# (ẍ^d − J̇q̇ + K_Vx e_x2 + K_Px e_x1) + c + g, (4.12) of §4.3.3 [N m], (6,)."""
     return D @ (J_sharp @ a_task) + h
+
+
+def exact_task_torque(k: ArmTick, a_task: np.ndarray, v_ref: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """u3 of (4.12) of §4.3.3 in Ω0, where m_s1 = 0 makes J^# = J⁻¹ exactly ((4.11)).
+
+    One LU of J serves both right-hand sides. Returns (u3 [N m], J⁻¹ ẋ^d [rad/s]), each (6,).
+    """
+    lu = eigenpy.PartialPivLU(k.J)
+    return k.D @ lu.solve(a_task) + k.h, lu.solve(v_ref)
+
+
+def damped_task_torque(k: ArmTick, a_task: np.ndarray, lambdas: np.ndarray, m_s1: float
+                       ) -> np.ndarray:
+    """u3 of (4.12) of §4.3.3 with the damped inverse J^# of (4.11) [N m], (6,).
+
+    J_w^# damps J11 and J22 separately by (λ_b, λ_i, λ_w) of (4.9) times m_s1
+    (:func:`mm_arm_ctrl.damped_inverse.damped_wrist_centre_inverse`); the tool's lever arm
+    from the wrist centre maps it to the tool point.
+    """
+    Jws, _ = damped_wrist_centre_inverse(k.J_w, k.z1, k.p_wc, lambdas, m_s1)
+    J_sharp = task_damped_inverse(Jws, lever_transform_inverse(k.p - k.p_wc))
+    return task_computed_torque(k.D, k.h, J_sharp, a_task)
+
+
+def path_joint_velocity(J: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Joint velocity the path asks for, (JᵀJ + 10⁻⁴ I)⁻¹ Jᵀ v [rad/s] (lightly damped; for the
+    friction sign only): the weighted least-squares step with w1 = 1, w2 = 10⁻⁴."""
+    return weighted_least_squares_step(J, v, 1.0, 1e-4)
 
 
 def composite_torque(u1: np.ndarray, u3: np.ndarray, m_s2: np.ndarray) -> np.ndarray:

@@ -118,3 +118,45 @@ def curve_tracker_law(state, s: float, ds: float, dds: float, path: SinePath,
         den = math.copysign(1e-9, den)
     u2 = (D0 - alpha1 + u1 * (a1 * e1 + a2 * e2 + a3 * e3)) / den     # (3.11)
     return CurveTrackerOutput(u1, u2, (e1, e2, e3), x - s)
+
+
+class CurveTracker:
+    """The curve controller on a :class:`SinePath` as a path tracker: projection s = gamma(x) = x,
+    the path's own s range, the law's steering demand and its command (3.13).
+
+    Args:
+        path: y_d(x); gains: (a_1, a_2, a_3), k_1; wheelbase_m: l [m].
+    """
+
+    def __init__(self, path: SinePath, gains: CurveTrackerGains, wheelbase_m: float):
+        self.path = path
+        self.gains = gains
+        self.wheelbase_m = wheelbase_m
+
+    def project(self, x: float, y: float) -> float:
+        """gamma(x) = x [m] (§3.3.1)."""
+        return x
+
+    def s_range(self, gamma: float) -> tuple[float, float]:
+        """(s_start, s_end) [m]: the path's x interval, whatever the start."""
+        return self.path.s_start, self.path.s_end
+
+    def steering_demand(self, pose, s: float, ds: float) -> float:
+        """The phi [rad] at which e_3 = 0 (z_3 = cos(theta) tan(phi) / l equal to its reference),
+        by three fixed-point steps from phi = 0; 0 where the law is undefined."""
+        x, y, th = pose
+        l = self.wheelbase_m
+        phi = 0.0
+        for _ in range(3):
+            o = curve_tracker_law((x, y, th, phi), s, ds, 0.0, self.path, self.gains, l)
+            if not math.isfinite(o.e[2]):
+                return 0.0
+            ref = math.cos(th) * math.tan(phi) / l - o.e[2]
+            c = math.cos(th) if abs(math.cos(th)) > 1e-3 else 1e-3
+            phi = math.atan(l * ref / c)
+        return phi
+
+    def command(self, state, s: float, ds: float) -> tuple[float, float, dict]:
+        """(u_1 [m/s], u_2 [rad/s], channels {e_x_m, e_y_m, e2, e3}) at (x, y, theta, phi)."""
+        o = curve_tracker_law(state, s, ds, 0.0, self.path, self.gains, self.wheelbase_m)
+        return o.u1, o.u2, {'e_x_m': o.ex, 'e_y_m': o.e[0], 'e2': o.e[1], 'e3': o.e[2]}

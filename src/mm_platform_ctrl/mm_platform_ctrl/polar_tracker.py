@@ -11,16 +11,22 @@ psi_d' = s'; the non-time form replaces t by T(x) = v^-1(psi) with psi unwrapped
 
 g_1' and g_2' are the derivatives along the closed loop (3.18), here evaluated as central differences
 of g_1 and g_2 along the model's flow (exact to O(h^2); g_2' nests the difference of g_1').
+
+:class:`PolarTracker` puts the law behind the path-tracker interface the platform's laws compose
+(projection, s range, steering demand, command).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from mm_common.frames import wrap_angle
 
 from .errors import NotHurwitz
 from .paths import PolarPath
+from .reference_projection import AngleUnwrapper
 
 
 @dataclass(frozen=True)
@@ -121,3 +127,42 @@ def polar_tracker_law(state, s: float, ds: float, path: PolarPath, gains: PolarT
     e_phi = ph - g2
     u2 = dg2 - g.k4 * e_phi
     return PolarTrackerOutput(u1, u2, e_r, e_psi, e_th, e_phi, g1, g2)
+
+
+class PolarTracker:
+    """The polar controller on a :class:`PolarPath` as a path tracker: projection s = psi
+    (unwrapped, its only state), s over the path's turns from the start, the law's steering
+    demand g_2 and its command (3.28).
+
+    Args:
+        path: r_d(psi) and centre; gains: k_1..k_4; wheelbase_m: l [m].
+    """
+
+    def __init__(self, path: PolarPath, gains: PolarTrackerGains, wheelbase_m: float):
+        self.path = path
+        self.gains = gains
+        self.wheelbase_m = wheelbase_m
+        self._unwrap = AngleUnwrapper()
+
+    def project(self, x: float, y: float) -> float:
+        """psi = atan2(y, x) about the centre [rad], unwrapped along the calls (3.14)."""
+        return self._unwrap(self.path.project((x, y)))
+
+    def s_range(self, gamma: float) -> tuple[float, float]:
+        """(s_start, s_end) [rad]: from the start's psi over the path's turns."""
+        return gamma, gamma + 2.0 * math.pi * self.path.turns
+
+    def steering_demand(self, pose, s: float, ds: float) -> float:
+        """g_2 [rad] of (3.25) at phi = 0; 0 where the law is undefined."""
+        x, y, th = pose
+        o = polar_tracker_law((x, y, th, 0.0), s, ds, self.path, self.gains, self.wheelbase_m)
+        return o.g2 if math.isfinite(o.g2) else 0.0
+
+    def command(self, state, s: float, ds: float) -> tuple[float, float, dict]:
+        """(u_1 [m/s], u_2 [rad/s], channels {e_r_m, e_psi_rad, e_theta_rad, e_phi_rad, e_x_m,
+        e_y_m}) at (x, y, theta, phi); e_x, e_y against the path point at psi = s."""
+        o = polar_tracker_law(state, s, ds, self.path, self.gains, self.wheelbase_m)
+        pd = self.path.point(np.array([s]))[0]
+        return o.u1, o.u2, {'e_r_m': o.e_r, 'e_psi_rad': o.e_psi, 'e_theta_rad': o.e_theta,
+                            'e_phi_rad': o.e_phi, 'e_x_m': state[0] - pd[0],
+                            'e_y_m': state[1] - pd[1]}

@@ -14,7 +14,12 @@
   ``reported``: comparisons of the same form it reports without judging them (they never fail
   the run); ``metrics``: its extra numbers; ``failed_checks``; ``failures`` (run errors); ``ok``;
 * ``recording``: message count, topics, per-topic counts, messages dropped by the recorder and
-  lost in DDS; a recording that misses any is a failure (the checks read it).
+  lost in DDS; a recording that misses any is a failure (the checks read it);
+* ``processes``: ``{name: {cpu_s, cpu_share, cpu_total_s, max_rss_mb}}`` of every process the
+  runner started and of the runner itself, read from /proc just before teardown (``cpu_s`` and
+  ``cpu_share`` from the start call to then, ``cpu_total_s`` since the process started;
+  children included); ``graph_peak_rss_mb``: the sum of ``max_rss_mb`` over the started
+  processes (the runner not included).
 
 Every number comes from the run (the runner's measurements or the recording), none is
 hard-coded.
@@ -234,6 +239,8 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'events_published': result.events_published,
         'shm_files_removed': result.shm_removed,
         'recording': recording,
+        'processes': result.processes,
+        'graph_peak_rss_mb': result.graph_peak_rss_mb,
     }
 
 

@@ -5,6 +5,10 @@ its pid and a Ctrl-C in the terminal reaches only the runner), its own environme
 ``<log_dir>/<name>.log`` (stdout and stderr). Teardown sends SIGINT, waits, then SIGTERM, waits,
 then SIGKILL, to each process group the group started, and reaps everything.
 
+:func:`read_usage` reads a process's CPU time and peak resident memory from /proc (with its
+live process-group members and the children it reaped), for the run's resource figures;
+:func:`parse_proc_stat`, :func:`parse_vm_hwm_kb` and :func:`usage_summary` are the pure parts.
+
 FastDDS leaves shared-memory files in /dev/shm when a participant dies without cleaning up
 (``fastrtps_*``, ``fast_datasharing_*``, ``sem.fastrtps_*``). :class:`ShmJanitor` snapshots
 /dev/shm before a run, records the files the run's own processes map while they live, and after
@@ -186,10 +190,10 @@ def _kill_leftovers(p: ManagedProcess) -> None:
             pass
 
 
-def group_members(pgid: int) -> list[int]:
+def group_members(pgid: int, proc: Path = Path('/proc')) -> list[int]:
     """Live pids whose process group is ``pgid`` (from /proc; zombies excluded)."""
     out = []
-    for d in Path('/proc').iterdir():
+    for d in Path(proc).iterdir():
         if not d.name.isdigit():
             continue
         try:
@@ -201,6 +205,114 @@ def group_members(pgid: int) -> list[int]:
         if len(rest) > 2 and int(rest[2]) == pgid and rest[0] != 'Z':
             out.append(int(d.name))
     return out
+
+
+@dataclass(frozen=True)
+class ProcStat:
+    """The fields of ``/proc/<pid>/stat`` used here; times in clock ticks."""
+
+    pid: int
+    state: str
+    pgrp: int
+    utime: int
+    stime: int
+    cutime: int   # waited-for children
+    cstime: int
+
+
+def parse_proc_stat(text: str) -> ProcStat:
+    """Parse ``/proc/<pid>/stat`` (the command name may hold spaces and parentheses).
+
+    Raises:
+        ValueError: the text is not a stat line.
+    """
+    close = text.rfind(')')
+    if close < 0 or '(' not in text[:close]:
+        raise ValueError(f'not a /proc/<pid>/stat line: {text[:80]!r}')
+    pid = int(text[:text.index('(')].strip())
+    rest = text[close + 2:].split()
+    # rest[0] is field 3 (state); utime is field 14, stime 15, cutime 16, cstime 17
+    if len(rest) < 15:
+        raise ValueError(f'/proc/<pid>/stat line too short: {text[:80]!r}')
+    return ProcStat(pid, rest[0], int(rest[2]), int(rest[11]), int(rest[12]), int(rest[13]),
+                    int(rest[14]))
+
+
+def parse_vm_hwm_kb(status_text: str) -> int | None:
+    """``VmHWM`` (peak resident set size) of ``/proc/<pid>/status`` [kB]; None when absent
+    (a zombie or a kernel thread)."""
+    for line in status_text.splitlines():
+        if line.startswith('VmHWM:'):
+            parts = line.split()
+            if len(parts) >= 2 and parts[1].isdigit():
+                return int(parts[1])
+    return None
+
+
+@dataclass(frozen=True)
+class Usage:
+    """CPU time [s] and peak resident memory [kB] of one started process: the process (with
+    the children it reaped) plus the live members of its process group."""
+
+    cpu_s: float
+    max_rss_kb: int
+    pids: tuple[int, ...]
+
+
+_CLK_TCK = os.sysconf('SC_CLK_TCK') if hasattr(os, 'sysconf') else 100
+
+
+def read_usage(pid: int, group: bool = True, proc: Path = Path('/proc')) -> Usage | None:
+    """Usage of ``pid`` (and, with ``group``, of the other live processes of its process group,
+    which the runner's children lead); None when ``pid`` has exited (gone or a zombie).
+
+    VmHWM is summed over the group's processes (each one's own peak)."""
+    try:
+        st = parse_proc_stat((proc / str(pid) / 'stat').read_text())
+        hwm = parse_vm_hwm_kb((proc / str(pid) / 'status').read_text())
+    except (OSError, ValueError):
+        return None
+    if st.state in ('Z', 'X') or hwm is None:
+        return None
+    ticks = st.utime + st.stime + st.cutime + st.cstime
+    rss, pids = hwm, [pid]
+    for member in (group_members(pid, proc) if group else []):
+        if member == pid:
+            continue
+        try:
+            ms = parse_proc_stat((proc / str(member) / 'stat').read_text())
+            mh = parse_vm_hwm_kb((proc / str(member) / 'status').read_text())
+        except (OSError, ValueError):
+            continue
+        ticks += ms.utime + ms.stime + ms.cutime + ms.cstime
+        rss += mh or 0
+        pids.append(member)
+    return Usage(ticks / _CLK_TCK, rss, tuple(pids))
+
+
+def usage_summary(end: Mapping[str, Usage], start: Mapping[str, Usage] | None,
+                  window_s: float, in_graph: Sequence[str] | None = None
+                  ) -> tuple[dict[str, dict], float | None]:
+    """``({name: {cpu_s, cpu_share, cpu_total_s, max_rss_mb}}, graph_peak_rss_mb)``.
+
+    ``cpu_s`` is the CPU time over the window (``end`` - ``start``; since the process started
+    when it has no ``start`` sample), ``cpu_share`` = ``cpu_s`` / ``window_s`` (1.0 = one CPU),
+    ``cpu_total_s`` since the process started. ``graph_peak_rss_mb`` sums ``max_rss_mb`` over
+    the names in ``in_graph`` (all when None); None when none of them was sampled."""
+    out: dict[str, dict] = {}
+    total, counted = 0.0, False
+    for name, u in end.items():
+        s0 = (start or {}).get(name)
+        cpu = u.cpu_s - s0.cpu_s if s0 is not None else u.cpu_s
+        cpu = max(0.0, cpu)
+        rss_mb = u.max_rss_kb / 1024.0
+        out[name] = {'cpu_s': round(cpu, 3),
+                     'cpu_share': round(cpu / window_s, 4) if window_s > 0 else None,
+                     'cpu_total_s': round(u.cpu_s, 3), 'max_rss_mb': round(rss_mb, 1)}
+        if in_graph is None or name in in_graph:
+            total += rss_mb
+            counted = True
+    return out, (round(total, 1) if counted else None)
 
 
 def pid_alive(pid: int) -> bool:

@@ -15,8 +15,9 @@ user's view):
    topic they publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
 4. **follow**: /clock: progress (sim time, real-time factor), runner-level ``events``, stop at
    the duration, on a node's death (failure with its log tail) or on Ctrl-C/SIGTERM;
-5. **teardown**: by PID (SIGINT -> SIGTERM -> SIGKILL; the recorder last so it closes its
-   file), remove the run's leftover FastDDS shared-memory files.
+5. **teardown**: first each live process's CPU time and peak resident memory from /proc
+   (``RunResult.processes``), then by PID (SIGINT -> SIGTERM -> SIGKILL; the recorder last so
+   it closes its file), remove the run's leftover FastDDS shared-memory files.
 
 Evaluation follows (:mod:`.metrics`): ``DIR/metrics.json`` and ``DIR/plots/``.
 """
@@ -41,7 +42,7 @@ from mm_common.ros_env import apply_ros_env_defaults
 
 from .errors import RunFailed
 from .graph import RECORDER, executable_path, node_specs
-from .processes import ProcessGroup, ShmJanitor
+from .processes import ProcessGroup, ShmJanitor, Usage, read_usage, usage_summary
 from .scenario import ResolvedRun, TimedEvent, params_file_text, run_record
 
 STARTUP_TIMEOUT_S = 60.0
@@ -67,6 +68,9 @@ class RunResult:
     events_published: int = 0
     cpu_affinity: dict[str, str] = field(default_factory=dict)   # process -> CPUs it was given
     thread_priority: dict[str, int] = field(default_factory=dict)  # process -> SCHED_FIFO prio
+    #: process -> {cpu_s, cpu_share, cpu_total_s, max_rss_mb} (:func:`.processes.usage_summary`)
+    processes: dict[str, dict] = field(default_factory=dict)
+    graph_peak_rss_mb: float | None = None   # sum of max_rss_mb over the started processes
 
     @property
     def ok(self) -> bool:
@@ -256,8 +260,8 @@ class _Session:
     3. :meth:`connect`: the runner's rclpy context, the graph ready, ``/sim_bridge/start``;
     4. :meth:`follow`: /clock to the duration, the events, the progress, the failure exits
        (:class:`_LoopGuard`);
-    5. :meth:`teardown`: processes by PID, the rclpy context, shared-memory leftovers, the
-       runner's own settings and signal handlers back.
+    5. :meth:`teardown`: the processes' resource usage, processes by PID, the rclpy context,
+       shared-memory leftovers, the runner's own settings and signal handlers back.
     """
 
     def __init__(self, run: ResolvedRun, out_dir: Path, compose: bool, startup_timeout_s: float,
@@ -278,6 +282,8 @@ class _Session:
         self._runner_cpus0: frozenset[int] | None = None   # before the runner pinned itself
         self._runner_raised = False                         # the runner is under SCHED_FIFO
         self._t_wall0 = 0.0
+        self._usage0: dict[str, Usage] | None = None      # at the start of follow
+        self._t_usage0 = 0.0
 
     # --- 1. prepare ----------------------------------------------------------------------------
     def prepare(self, argv: list[str] | None) -> None:
@@ -420,6 +426,7 @@ class _Session:
         guard = _LoopGuard(run, watcher, self.group, self.clock_source, self.out_dir)
         bar = _Progress(run.duration_s) if progress else None
         t0 = time.monotonic()
+        self._usage0, self._t_usage0 = self._sample_usage(), t0
         self._observe()
         last_observe = 0.0
         while True:
@@ -457,6 +464,7 @@ class _Session:
                     result.wall_time_s = time.monotonic() - self._t_wall0
                     result.sim_time_s = self.watcher.sim_s
                 self._observe()
+            self._record_usage()
             result.exit_codes = _teardown(self.group, self.run, self.clock_source,
                                           self.compose, self.executor)
         finally:
@@ -468,6 +476,37 @@ class _Session:
                 set_all_thread_priorities(0)
             for s, h in self._old_handlers.items():
                 signal.signal(s, h)
+
+    def _sample_usage(self) -> dict[str, Usage]:
+        """CPU time and peak memory of every live started process, and of the runner."""
+        out = {}
+        for p in self.group.procs.values():
+            if p.poll() is None:
+                u = read_usage(p.pid)
+                if u is not None:
+                    out[p.name] = u
+        me = read_usage(os.getpid(), group=False)
+        if me is not None:
+            out['runner'] = me
+        return out
+
+    def _record_usage(self) -> None:
+        """``result.processes``: usage from the start of follow (else from each process's
+        start) to now; a process that already exited is left out. Never raises."""
+        try:
+            now = time.monotonic()
+            end = self._sample_usage()
+            if self._usage0 is not None:
+                window = now - self._t_usage0
+            else:
+                window = now - min((p.started_at for p in self.group.procs.values()),
+                                   default=now)
+            procs, peak = usage_summary(end, self._usage0, window,
+                                        in_graph=list(self.group.procs))
+            self.result.processes, self.result.graph_peak_rss_mb = procs, peak
+        except Exception as exc:  # noqa: BLE001 - a measurement must not stop the teardown
+            print(f'[mm-scenario] resource usage not recorded: {type(exc).__name__}: {exc}',
+                  file=sys.stderr, flush=True)
 
     def _close_rclpy(self) -> None:
         if self.node is not None:

@@ -40,6 +40,12 @@ def _js(t, q, names=topics.ARM_JOINT_NAMES):
     return m
 
 
+def _command(raw):
+    """The torques of a command as the node publishes it (serialized Float64MultiArray)."""
+    from rclpy.serialization import deserialize_message
+    return list(deserialize_message(raw, Float64MultiArray).data)
+
+
 def _pose(t, p, R, frame='arm_base'):
     m = PoseStamped()
     _stamp(m, t)
@@ -166,7 +172,7 @@ def test_lockstep_target_selection_does_not_depend_on_arrival_order(ctx):
     node = ArmControllerNode(context=ctx, parameter_overrides=[
         Parameter('lockstep_target_period_s', value=0.005)])
     sent = []
-    node._cmd_pub.publish = lambda m: sent.append(list(m.data))
+    node._cmd_pub.publish = lambda raw: sent.append(_command(raw))
     M = Puma560.create().frame_pose(Q0, 'tool')
 
     def target(t):
@@ -223,7 +229,7 @@ def test_lockstep_target_wait_expires_on_wall_time_with_sim_time_stopped(ctx):
         Parameter('use_sim_time', value=True), Parameter('lockstep_target_period_s', value=0.005),
         Parameter('lockstep_target_wait_s', value=0.05)])
     sent = []
-    node._cmd_pub.publish = lambda m: sent.append(list(m.data))
+    node._cmd_pub.publish = lambda raw: sent.append(_command(raw))
     ex = Ex(context=ctx)
     ex.add_node(node)
     try:

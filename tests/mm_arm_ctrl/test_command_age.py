@@ -33,3 +33,15 @@ def test_only_the_last_commands_are_kept():
         tr.sent([float(k)] * 6, k * STEP)
     assert tr.echoed([0.0] * 6, 5 * STEP, STEP) is None
     assert tr.echoed([2.0] * 6, 5 * STEP, STEP) == 2 * STEP
+
+
+def test_percentiles_from_the_histogram():
+    """99 commands of age 1 step and one of 5 steps: p50 = p99 = 1 step, max 5."""
+    tr = CommandAgeTracker(keep=200)
+    for k in range(100):
+        tr.sent([float(k)] * 6, k * STEP)
+        tr.echoed([float(k)] * 6, (k + (6 if k == 50 else 2)) * STEP, STEP)
+    s = tr.summary_ms()
+    assert (s['command_age_p50_ms'], s['command_age_p99_ms'], s['command_age_max_ms']) == \
+        (1.0, 1.0, 5.0)
+    assert tr.percentile_ns(100) == 5 * STEP

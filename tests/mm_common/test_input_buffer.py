@@ -46,3 +46,15 @@ def test_stamped_inputs_refuse_an_empty_configuration():
         StampedInputs(())
     with pytest.raises(InvalidParameter):
         StampedInputs(('a',), keep=0)
+
+
+def test_newest_complete_is_tracked_as_samples_arrive():
+    """newest_complete: the newest stamp that has every input, updated by add()."""
+    s = StampedInputs(('pose', 'twist'))
+    s.add('pose', 20, 1)
+    assert s.newest_complete is None
+    s.add('twist', 20, 1)
+    s.add('pose', 30, 1)
+    s.add('twist', 10, 1)
+    s.add('pose', 10, 1)                 # an older stamp completing late does not move it back
+    assert s.newest_complete == 20

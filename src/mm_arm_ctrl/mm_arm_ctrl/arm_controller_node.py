@@ -30,6 +30,7 @@ from std_msgs.msg import Float64MultiArray
 
 from mm_common import topics
 from mm_common.input_buffer import StampedInputs
+from mm_common.ros.cdr import CdrError, FixedLayout, JointStateParser, JointStateView
 from mm_common.ros.conversions import stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
@@ -87,7 +88,9 @@ class ArmControllerNode(Node):
         self._state_pub = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
-        self._cmd = Float64MultiArray()
+        self._cmd_layout = FixedLayout(Float64MultiArray(), {'data': 6}, stamp=None)
+        self._parser = JointStateParser()
+        self._last_stamp_ns = 0
         self._targets = StampedInputs(('pose', 'twist', 'accel'), keep=_TARGETS_KEPT)
         self._ages = CommandAgeTracker()
         self._index: list[int] | None = None
@@ -104,15 +107,16 @@ class ArmControllerNode(Node):
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
+        # Raw: the bytes are parsed here (mm_common.ros.cdr), without rclpy's conversion.
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 topics.control_qos())
+                                 topics.control_qos(), raw=True)
         # Wall-clock (steady) timers: on sim time they would never fire while the lockstep
         # bridge waits for this node, which is exactly when they are needed.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._watchdog, clock=steady)
         # Lockstep targets (lockstep_target_period_s > 0): the tick waiting for its target.
         self._lockstep_ns = int(round(self._params.value.lockstep_target_period_s * 1e9))
-        self._pending_js: JointState | None = None
+        self._pending_js: JointStateView | None = None
         self._pending_wall = 0.0
         self._target_waits_expired = 0
         self._last_event = None
@@ -157,8 +161,8 @@ class ArmControllerNode(Node):
 
     def _latest_target(self):
         """Realtime: the newest complete target (else the newest pose alone), as it came."""
-        s = self._targets.newest_complete_before(_NO_LIMIT_NS)
-        if s is None:
+        s = self._targets.newest_complete
+        if s is None or self._targets.get('pose', s) is None:
             s = self._targets.newest_before('pose', _NO_LIMIT_NS)
         return None if s is None else self._target_at(s)
 
@@ -186,7 +190,7 @@ class ArmControllerNode(Node):
         msg = self._pending_js
         if msg is None:
             return
-        ready, target = self._lockstep_target(stamp_to_ns(msg.header.stamp), expired)
+        ready, target = self._lockstep_target(msg.stamp_ns, expired)
         if ready:
             self._pending_js = None
             self._process(msg, target)
@@ -198,8 +202,10 @@ class ArmControllerNode(Node):
             self._try_pending(expired=True)
 
     # ------------------------------------------------------------------ joint states
-    def _on_joint_states(self, msg: JointState) -> None:
+    def _on_joint_states(self, data) -> None:
+        """A /joint_states sample: serialized bytes (the raw subscription) or a message."""
         self._last_js_wall = time.monotonic()
+        msg = self._view(data)
         if self._lockstep_ns:
             if self._pending_js is not None:      # its target never came: go on without it
                 self._try_pending(expired=True)
@@ -208,7 +214,20 @@ class ArmControllerNode(Node):
             return
         self._process(msg, self._latest_target())
 
-    def _state_arrays(self, msg: JointState):
+    def _view(self, data) -> JointStateView:
+        """The sample as a :class:`JointStateView`; unreadable bytes give a view with no joints
+        one period after the last stamp (processed as a malformed state: hold, counted)."""
+        if isinstance(data, JointState):
+            return JointStateView(stamp_to_ns(data.header.stamp), tuple(data.name),
+                                  data.position, data.velocity, data.effort)
+        try:
+            v = self._parser.parse(data)
+        except CdrError:
+            v = JointStateView(self._last_stamp_ns + _STEP_NS, (), (), (), ())
+        self._last_stamp_ns = v.stamp_ns
+        return v
+
+    def _state_arrays(self, msg: JointStateView):
         """(q, dq) of joint1..joint6 by name (NaNs when malformed)."""
         names = tuple(msg.name)
         if names != self._index_names:
@@ -220,17 +239,17 @@ class ArmControllerNode(Node):
         pos, vel = msg.position, msg.velocity
         return np.array([pos[i] for i in idx]), np.array([vel[i] for i in idx])
 
-    def _echo(self, msg: JointState, stamp_ns: int) -> None:
+    def _echo(self, msg: JointStateView, stamp_ns: int) -> None:
         """Match the applied effort this state reports to the command that produced it."""
         idx = self._index
         if idx is not None and len(msg.effort) == len(msg.name):
             eff = msg.effort
             self._ages.echoed([eff[i] for i in idx], stamp_ns, _STEP_NS)
 
-    def _process(self, msg: JointState, target) -> None:
+    def _process(self, msg: JointStateView, target) -> None:
         self._timer.start()
         p = self._params.value
-        stamp_ns = stamp_to_ns(msg.header.stamp)
+        stamp_ns = msg.stamp_ns
         t = stamp_ns / 1e9
         q, dq = self._state_arrays(msg)
         self._echo(msg, stamp_ns)
@@ -241,8 +260,7 @@ class ArmControllerNode(Node):
         fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
         tau = self._core.tick(t, q, dq, target, fresh)
         data = tau.tolist()
-        self._cmd.data = data
-        self._cmd_pub.publish(self._cmd)
+        self._cmd_pub.publish(self._cmd_layout.pack(None, data))
         self._ages.sent(data, stamp_ns)
         dt = self._timer.stop()
         self._after_tick(msg, dt, stale)
@@ -255,7 +273,7 @@ class ArmControllerNode(Node):
         age_s = (self.get_clock().now().nanoseconds - stamp_ns) / 1e9
         return timeout_s < age_s < 86400.0
 
-    def _after_tick(self, msg: JointState, dt: float, stale: bool) -> None:
+    def _after_tick(self, msg: JointStateView, dt: float, stale: bool) -> None:
         """Status, counters, the decimated state vector and diagnostics after a tick."""
         p = self._params.value
         core_status = self._core.status
@@ -274,7 +292,7 @@ class ArmControllerNode(Node):
         if self._ticks % p.state_publish_every == 0 or ev != self._last_event:
             self._last_event = ev
             st[-1] = dt * 1e6
-            self._state_pub.publish(st, stamp=msg.header.stamp)
+            self._state_pub.publish(st, stamp_ns=msg.stamp_ns)
         if self._diag.due():
             self._publish_diagnostics()
 

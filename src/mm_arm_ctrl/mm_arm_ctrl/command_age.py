@@ -13,19 +13,16 @@ holding the arm, commands lost) are counted as unmatched. ROS-free; integer nano
 """
 from __future__ import annotations
 
-from collections import OrderedDict
-
-import numpy as np
+from collections import Counter, OrderedDict
 
 
 class CommandAgeTracker:
     """Matches applied-effort echoes to sent commands and keeps the ages [ns]."""
 
-    def __init__(self, keep: int = 64, max_samples: int = 200_000) -> None:
+    def __init__(self, keep: int = 64) -> None:
         self._sent: OrderedDict[tuple, int] = OrderedDict()
         self._keep = keep
-        self._max = max_samples
-        self.ages_ns: list[int] = []
+        self.ages_ns: Counter[int] = Counter()    # age [ns] -> how many commands had it
         self.unmatched = 0
 
     def sent(self, tau, answered_stamp_ns: int) -> None:
@@ -44,16 +41,28 @@ class CommandAgeTracker:
             self.unmatched += 1
             return None
         age = int(stamp_ns) - int(period_ns) - answered
-        if len(self.ages_ns) < self._max:
-            self.ages_ns.append(age)
+        self.ages_ns[age] += 1
         return age
+
+    def percentile_ns(self, q: float) -> int | None:
+        """The smallest age with at least ``q`` percent of the matched commands at or below it
+        (None before the first match). Ages are whole steps, so a histogram holds them all."""
+        total = sum(self.ages_ns.values())
+        if not total:
+            return None
+        need, seen = q / 100.0 * total, 0
+        for age in sorted(self.ages_ns):
+            seen += self.ages_ns[age]
+            if seen >= need:
+                return age
+        return max(self.ages_ns)
 
     def summary_ms(self) -> dict[str, float]:
         """p50, p99, max of the ages [ms] and the counts (matched, unmatched)."""
-        a = np.asarray(self.ages_ns, dtype=float) / 1e6
-        out = {'command_age_matched': float(a.size), 'command_age_unmatched': float(self.unmatched)}
-        if a.size:
-            out.update(command_age_p50_ms=float(np.percentile(a, 50)),
-                       command_age_p99_ms=float(np.percentile(a, 99)),
-                       command_age_max_ms=float(a.max()))
+        n = sum(self.ages_ns.values())
+        out = {'command_age_matched': float(n), 'command_age_unmatched': float(self.unmatched)}
+        if n:
+            out.update(command_age_p50_ms=self.percentile_ns(50) / 1e6,
+                       command_age_p99_ms=self.percentile_ns(99) / 1e6,
+                       command_age_max_ms=max(self.ages_ns) / 1e6)
         return out

@@ -75,14 +75,20 @@ class StampedInputs:
         self.names = tuple(names)
         self.keep = int(keep)
         self._by_name: dict[str, dict[int, Any]] = {n: {} for n in self.names}
+        self._dicts = tuple(self._by_name.values())
+        self.newest_complete: int | None = None
 
     def add(self, name: str, stamp_ns: int, value: Any) -> None:
         """File ``value`` of input ``name`` under its stamp; the oldest-inserted beyond ``keep``
-        are dropped."""
+        are dropped. Updates :attr:`newest_complete`, the newest stamp every input has."""
         d = self._by_name[name]
-        d[int(stamp_ns)] = value
+        s = int(stamp_ns)
+        d[s] = value
         while len(d) > self.keep:
             del d[next(iter(d))]
+        if (self.newest_complete is None or s > self.newest_complete) and \
+                all(s in other for other in self._dicts):
+            self.newest_complete = s
 
     def get(self, name: str, stamp_ns: int, default: Any = None) -> Any:
         """Input ``name``'s sample at exactly ``stamp_ns`` (``default`` when missing)."""
@@ -90,12 +96,16 @@ class StampedInputs:
 
     def newest_complete_before(self, t_ns: int, not_before_ns: int | None = None) -> int | None:
         """The newest stamp in [not_before_ns, t_ns) that every input has, or None."""
-        first, *rest = (self._by_name[n] for n in self.names)
+        first, *rest = self._dicts
+        lo = -1 if not_before_ns is None else not_before_ns - 1
         best = None
         for s in first:
-            if s < t_ns and (not_before_ns is None or s >= not_before_ns) and \
-                    (best is None or s > best) and all(s in d for d in rest):
-                best = s
+            if lo < s < t_ns and (best is None or s > best):
+                for d in rest:
+                    if s not in d:
+                        break
+                else:
+                    best = s
         return best
 
     def newest_before(self, name: str, t_ns: int) -> int | None:

@@ -30,6 +30,7 @@ from std_srvs.srv import Trigger
 
 from mm_common import topics as T
 from mm_common.frames import quat_xyzw_from_matrix
+from mm_common.ros.cdr import CdrError, FixedLayout, parse_float64_array
 from mm_common.ros.conversions import s_to_stamp
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
@@ -39,6 +40,7 @@ from .params import LOCKSTEP_INPUTS, SimBridgeParams
 from .simulation import Simulation
 
 WRITER_DEPTH = 1000
+_UNREADABLE = np.full(1, np.nan)      # an effort command that could not be parsed: refused
 STATE_CHANNELS = ('step', 'sim_time_s', 'rtf', 'step_time_us', 'deadline_misses',
                   'deadline_misses_arm', 'deadline_misses_cmd_vel', 'base_saturated',
                   'base_force_x_n', 'base_force_y_n', 'base_torque_z_nm', 'arm_holding',
@@ -90,7 +92,8 @@ class SimBridgeNode(Node):
         self._pending_arm = None
         self._pending_cmd = None
         self.misses = {'arm_effort': 0, 'cmd_vel': 0, 'ee_target': 0}
-        self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.control_qos())
+        self.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, self._on_arm, T.control_qos(),
+                                 raw=True)
         self.create_subscription(Twist, T.CMD_VEL, self._on_cmd_vel, T.control_qos())
         if 'ee_target' in self._sync:
             # Only counted (the bridge does not use the target): the coordinator's reply to the
@@ -141,9 +144,10 @@ class SimBridgeNode(Node):
         self._pub_gt_ee = self.create_publisher(PoseStamped, T.GT_EE_POSE, qos)
         self._pub_gt_cart = self.create_publisher(PoseStamped, T.GT_CART_POSE, qos)
         self._state = NamedStatePublisher(self, '/sim_bridge/state', STATE_CHANNELS)
-        self._m_clock = Clock()
-        self._m_js = JointState()
-        self._m_js.name = list(T.ARM_JOINT_NAMES)
+        # The 1 kHz streams are packed into their serialized form (mm_common.ros.cdr).
+        self._clock_layout = FixedLayout(Clock(), {}, stamp='clock')
+        self._js_layout = FixedLayout(JointState(name=list(T.ARM_JOINT_NAMES)),
+                                      {'position': 6, 'velocity': 6, 'effort': 6})
         self._m_ft = WrenchStamped()
         self._m_ft.header.frame_id = T.FT_FRAME
         self._m_odom = Odometry()
@@ -174,9 +178,15 @@ class SimBridgeNode(Node):
             self.sim.params = value
 
     # ------------------------------------------------------------------ callbacks (executor)
-    def _on_arm(self, msg: Float64MultiArray) -> None:
+    def _on_arm(self, raw: bytes) -> None:
+        """The effort command, parsed from its serialized bytes (unreadable bytes become a
+        command the simulation refuses and counts)."""
+        try:
+            tau = parse_float64_array(raw)
+        except CdrError:
+            tau = _UNREADABLE
         with self._cv:
-            self._pending_arm = msg.data  # array.array; validated by the simulation
+            self._pending_arm = tau  # validated by the simulation
             self._arm_count += 1
             self._cv.notify_all()
 
@@ -348,17 +358,10 @@ class SimBridgeNode(Node):
         sim = self.sim
         dt_ns = self._dt_ns
         if k % per['clock_rate_hz'] == 0:
-            c = self._m_clock
-            _set_stamp(c.clock, k, dt_ns)
-            self._pub_clock.publish(c)
+            self._pub_clock.publish(self._clock_layout.pack(k * dt_ns))
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
-            m = self._m_js
-            _set_stamp(m.header.stamp, k, dt_ns)
-            m.position = array.array('d', q.tobytes())
-            m.velocity = array.array('d', dq.tobytes())
-            m.effort = array.array('d', tau.tobytes())
-            self._pub_js.publish(m)
+            self._pub_js.publish(self._js_layout.pack(k * dt_ns, q, dq, tau))
         if k % per['wrist_ft_rate_hz'] == 0:
             w = sim.wrist_ft()
             m = self._m_ft

@@ -12,10 +12,13 @@ import enum
 import time
 from collections.abc import Mapping, Sequence
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from sensor_msgs.msg import JointState
+
+from .cdr import FixedLayout
 
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
           'ERROR': DiagnosticStatus.ERROR, 'STALE': DiagnosticStatus.STALE}
@@ -80,15 +83,24 @@ class NamedStatePublisher:
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
         self._pub = node.create_publisher(JointState, topic, qos)
-        self._msg = JointState()
-        self._msg.name = list(names)
+        # Serialized once; each publish packs the stamp and the values (mm_common.ros.cdr).
+        self._layout = FixedLayout(JointState(name=list(names)), {'position': len(names)})
         self.names = tuple(names)
 
-    def publish(self, values: Sequence[float], stamp=None) -> None:
-        msg = self._msg
-        msg.header.stamp = stamp if stamp is not None else self._node.get_clock().now().to_msg()
-        msg.position = [float(v) for v in values]
-        self._pub.publish(msg)
+    def publish(self, values: Sequence[float], stamp=None, stamp_ns: int | None = None) -> None:
+        """Publish ``values`` (one per channel) stamped ``stamp`` (builtin_interfaces/Time) or
+        ``stamp_ns`` [ns]; the node's clock when neither is given."""
+        if stamp_ns is not None:
+            ns = int(stamp_ns)
+        elif stamp is not None:
+            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        else:
+            ns = self._node.get_clock().now().nanoseconds
+        if isinstance(values, np.ndarray):
+            values = values.astype(float, copy=False)
+        else:
+            values = [float(v) for v in values]
+        self._pub.publish(self._layout.pack(ns, values))
 
 
 class LoopTimer:

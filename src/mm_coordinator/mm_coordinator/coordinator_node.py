@@ -21,6 +21,8 @@ from sensor_msgs.msg import JointState
 from mm_common import topics
 from mm_common.frames import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 from mm_common.puma560 import Puma560
+from mm_common.ros.cdr import CdrError, JointStateParser, header_stamp_ns
+from mm_common.ros.conversions import ns_to_stamp
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
@@ -29,6 +31,13 @@ from .params import CoordinatorParams
 from .path_task import PathTask, line_task, rpy_to_matrix
 
 STATE_CHANNELS = ('elapsed_s', 'done', 'pd_x', 'pd_y', 'pd_z', 'vd_norm')
+
+
+def _stamp_s(stamp_ns: int) -> float:
+    """Seconds of a stamp, computed as sec + 1e-9 nanosec (as :func:`stamp_to_s` of its
+    message): the same floating-point value the task is sampled at in every run."""
+    sec, nsec = divmod(stamp_ns, 1_000_000_000)
+    return sec + 1e-9 * nsec
 
 
 class CoordStatus(Status):
@@ -83,41 +92,49 @@ class CoordinatorNode(Node):
         self._twist.header.frame_id = p.frame_id
         self._accel = AccelStamped()
         self._accel.header.frame_id = p.frame_id
+        # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed in full.
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 topics.control_qos())
+                                 topics.control_qos(), raw=True)
+        self._parser = JointStateParser()
 
-    def _start(self, msg: JointState) -> bool:
+    def _start(self, data) -> bool:
         p = self._params.value
-        names = list(msg.name)
         try:
+            msg = self._parser.parse(data)
+            names = list(msg.name)
             q = np.array([msg.position[names.index(n)] for n in topics.ARM_JOINT_NAMES])
-        except (ValueError, IndexError):
+        except (CdrError, ValueError, IndexError):
             return False
         if not np.all(np.isfinite(q)):
             return False
         M = self._arm.frame_pose(q, 'tool')
         self._task = build_task(p, (M.translation.copy(), M.rotation.copy()))
-        self._t0 = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._t0 = _stamp_s(msg.stamp_ns)
         self.get_logger().info(f'EE task {p.task}: {len(self._task.segments)} segment(s), '
                                f'{self._task.duration:.2f} s')
         return True
 
-    def _on_joint_states(self, msg: JointState) -> None:
+    def _on_joint_states(self, data) -> None:
+        """A serialized /joint_states sample (the raw subscription)."""
         if self._params.value.task == 'none':
             return
-        if self._task is None and not self._start(msg):
+        if self._task is None and not self._start(data):
             self._status = CoordStatus.BAD_JOINT_STATE
             self._diag.publish(self._status, {})
             return
         p = self._params.value
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        try:
+            stamp_ns = header_stamp_ns(data)
+        except CdrError:
+            return
+        t = _stamp_s(stamp_ns)
         # By stamp, not by count: the same steps in every run (and the steps the lockstep bridge
         # waits for with its ee_target input), whichever joint states this node happened to see.
         if round(t / p.joint_state_period_s) % p.publish_every_n:
             return
         self._count += 1
         s = self._task.sample(t - self._t0)
-        stamp = msg.header.stamp
+        stamp = ns_to_stamp(stamp_ns)
         pm = self._pose
         pm.header.stamp = stamp
         pm.pose.position.x, pm.pose.position.y, pm.pose.position.z = (float(v) for v in s.p)

@@ -98,6 +98,18 @@ class FixedLayout:
         return bytes(buf)
 
 
+def header_stamp_ns(data) -> int:
+    """The header stamp [ns] of a serialized message whose first field is a std_msgs/Header.
+
+    Raises:
+        CdrError: too short or not little-endian CDR.
+    """
+    if len(data) < 12 or data[0] != 0 or data[1] != 1:
+        raise CdrError('not a little-endian CDR message')
+    sec, nsec = struct.unpack_from('<iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
 def _align(off: int, n: int) -> int:
     return off + (-off) % n
 

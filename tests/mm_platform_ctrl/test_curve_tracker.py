@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from mm_platform_ctrl.car_model import car_model_rhs
-from mm_platform_ctrl.curve_tracker import CurveTrackerGains, curve_tracker_law
+from mm_platform_ctrl.curve_tracker import (CurveTracker, CurveTrackerGains,
+                                            curve_tracker_law)
 from mm_platform_ctrl.errors import NotHurwitz
 from mm_platform_ctrl.paths import SinePath
 
@@ -53,3 +54,19 @@ def test_bad_poles_refused():
         CurveTrackerGains((78.0, -56.0, -13.0))
     with pytest.raises(NotHurwitz, match='2.38'):
         CurveTrackerGains.from_poles([-3, -5 + 1j, -5 - 1j], x_gain=0.5)
+
+
+def test_curve_tracker_interface():
+    """CurveTracker: s = x, the path's own s range, a steering demand that cuts e_3 to a
+    third of its value at phi = 0, and the law's command with its channels."""
+    path = SinePath(1.0, 1.0)
+    tr = CurveTracker(path, GAINS, L)
+    assert tr.project(0.7, 5.0) == 0.7
+    assert tr.s_range(3.0) == (path.s_start, path.s_end)
+    pose = (0.4, 0.5, 0.6)
+    phi = tr.steering_demand(pose, 0.4, 0.2)
+    v, u2, ch = tr.command((*pose, phi), 0.4, 0.2)
+    o = curve_tracker_law((*pose, phi), 0.4, 0.2, 0.0, path, GAINS, L)
+    assert (v, u2) == (o.u1, o.u2) and ch == {'e_x_m': o.ex, 'e_y_m': o.e[0], 'e2': o.e[1],
+                                              'e3': o.e[2]}
+    assert abs(ch['e3']) < abs(tr.command((*pose, 0.0), 0.4, 0.2)[2]['e3']) / 3.0

@@ -6,7 +6,8 @@ import pytest
 from mm_platform_ctrl.car_model import car_model_rhs
 from mm_platform_ctrl.errors import NotHurwitz
 from mm_platform_ctrl.paths import PolarPath
-from mm_platform_ctrl.polar_tracker import PolarTrackerGains, polar_tracker_law
+from mm_platform_ctrl.polar_tracker import (PolarTracker, PolarTrackerGains,
+                                            polar_tracker_law)
 from mm_platform_ctrl.reference_projection import AngleUnwrapper
 
 L = 0.3053
@@ -50,3 +51,22 @@ def test_gains_must_be_positive():
     """k_i <= 0 is refused."""
     with pytest.raises(NotHurwitz):
         PolarTrackerGains(k2=-0.4)
+
+
+def test_polar_tracker_interface():
+    """PolarTracker: psi unwrapped along the calls, s over the turns from the start, g_2 as the
+    steering demand and the law's command with e_x, e_y against the path point at psi = s."""
+    path = PolarPath('circle', 0.5, 0.5)
+    tr = PolarTracker(path, G, L)
+    assert tr.project(0.5, 0.0) == 0.0
+    assert tr.project(0.0, 0.5) == pytest.approx(math.pi / 2)
+    assert tr.project(-0.5, -1e-3) == pytest.approx(math.pi + 2e-3, abs=1e-6)   # unwrapped
+    assert tr.s_range(0.3) == (0.3, 0.3 + 2.0 * math.pi)
+    pose = (0.55, 0.05, 1.4)
+    o = polar_tracker_law((*pose, 0.0), 0.1, 0.4, path, G, L)
+    assert tr.steering_demand(pose, 0.1, 0.4) == o.g2
+    v, u2, ch = tr.command((*pose, 0.2), 0.1, 0.4)
+    o = polar_tracker_law((*pose, 0.2), 0.1, 0.4, path, G, L)
+    pd = path.point(np.array([0.1]))[0]
+    assert (v, u2, ch['e_r_m'], ch['e_phi_rad']) == (o.u1, o.u2, o.e_r, o.e_phi)
+    assert (ch['e_x_m'], ch['e_y_m']) == (pose[0] - pd[0], pose[1] - pd[1])

@@ -1,15 +1,16 @@
-"""Baselines selectable by the ``variant`` parameter (the hybrid is the default).
+"""The baselines' pure functions: the plain inverse, cond(J) and MoveIt Servo's scaling.
 
-* ``dls``: u3 of (4.12) of §4.3.3 with the variable damping of (4.9)–(4.11) everywhere and
-  m_s2 ≡ 0 (never joint level): the seed's "DLS only" of Fig. 4.6 and 4.8. Lives in
-  :mod:`mm_arm_ctrl.controller` (same code path as the hybrid with switching disabled).
-* ``task_inverse``: u2 of (4.5) of §4.1 with the plain inverse J⁻¹ (no damping).
-* ``servo_scaling``: MoveIt-Servo-style velocity scaling by the condition number of J: the
-  commanded task velocity (feed-forward plus position feedback on the integrated reference) is
-  mapped to joint velocities with the pseudo-inverse and scaled down linearly from
-  cond(J) = 17 to 0 at 30 when the motion approaches the singularity (hard stop beyond 30);
-  moving away is not scaled. The integrated joint reference is tracked by u1 (4.2) of §4.1, the
-  way Servo feeds a joint controller.
+The baselines themselves, selectable by the ``variant`` parameter next to the default hybrid,
+are law classes of :mod:`mm_arm_ctrl.laws`:
+
+* ``dls`` (:class:`~mm_arm_ctrl.laws.DlsLaw`): u3 of (4.12) of §4.3.3 with the variable damping
+  of (4.9)–(4.11) everywhere and m_s2 ≡ 0 (never joint level): the seed's "DLS only" of
+  Fig. 4.6 and 4.8.
+* ``task_inverse`` (:class:`~mm_arm_ctrl.laws.TaskInverseLaw`): u2 of (4.5) of §4.1 with
+  :func:`plain_inverse`.
+* ``servo_scaling`` (:class:`~mm_arm_ctrl.laws.ServoScalingLaw`): the commanded joint velocity
+  scaled by :func:`servo_velocity_scale` of :func:`condition_number`, integrated and tracked by
+  u1 (4.2) of §4.1.
 """
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ class LawInput:
 
     t: sim time of the joint state [s]; dt: the measured control period [s]; q, dq (6,)
     [rad, rad/s]; k: the kinematics pass at q; gammas: (γ_b, γ_i, γ_w); p_d (3,) [m], R_d (3, 3),
-    v_d, a_d (6,): the path at t; m_s1 ∈ {0, 1} of (4.3) of §4.3.1; lambdas (3,): (λ_b, λ_i, λ_w)
+    v_d, a_d (6,): the path at t; m_s1 ∈ {0, 1} of (4.3) of §4.3.2; lambdas (3,): (λ_b, λ_i, λ_w)
     of (4.9) of §4.3.3.
     """
 

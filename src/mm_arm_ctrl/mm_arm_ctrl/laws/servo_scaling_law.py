@@ -33,6 +33,11 @@ class ServoScalingLaw(ArmLaw):
         self._dq = np.zeros(6)
         super().__init__(params, kin)
 
+    @property
+    def reference(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(q_s [rad], q̇_s [rad/s]) for the next tick, None before the first update."""
+        return None if self._q is None else (self._q, self._dq)
+
     def hold(self) -> None:
         self._q = None
 

@@ -113,3 +113,38 @@ def test_extrapolation_and_blend():
     np.testing.assert_allclose(do, de0)
     o, do, _ = blend_offset(e0, de0, 8.0, 2.0)
     assert np.abs(o).max() < 1e-4 and np.abs(do).max() < 1e-3
+
+
+class _PeriodSpy:
+    """Wraps a law and records the period each update is given."""
+
+    def __init__(self, law):
+        self.law, self.periods = law, []
+        self.variant, self.m7, self.m8 = law.variant, 0.0, 0.0
+
+    def update(self, x):
+        self.periods.append(x.dt)
+        return self.law.update(x)
+
+    def hold(self):
+        self.law.hold()
+
+
+def test_laws_get_the_measured_period():
+    """The law is given t − t_prev of the joint-state stamps: exactly 1 ms on lockstep multiples
+    of the step, the jittered gap otherwise; the first tick and a repeated stamp fall back to the
+    nominal 1 ms, a long gap is bounded to 10 ms."""
+    ctl = ArmController(ArmControllerParams(variant='dls'))
+    ctl.law = spy = _PeriodSpy(ctl.law)
+    q = np.array([0.0, 0.6, -2.9, 0.0, 0.6, 0.0])
+    p, R = ctl.kin.tool_pose(q)
+    target = TaskTarget(0.0, p, R, np.zeros(6), np.zeros(6))
+    stamps = [0.0, 0.001, 0.002, 0.0033, 0.0041, 0.0041, 0.0049, 0.5, 0.501]
+    for t in stamps:
+        ctl.tick(t, q, np.zeros(6), target)
+    assert spy.periods == [0.001, 0.001, 0.001, 0.0013, 0.0008, 0.001, 0.0008, 0.01, 0.001]
+    lockstep = ArmController(ArmControllerParams(variant='dls'))
+    lockstep.law = spy = _PeriodSpy(lockstep.law)
+    for i in range(2000):
+        lockstep.tick(i * 1e-3, q, np.zeros(6), target)
+    assert set(spy.periods) == {0.001}

@@ -72,3 +72,30 @@ def test_completes_circle(variant):
         r = c.tick(i * 0.01, pose)
         pose = unicycle_step(pose, r.v_mps, r.omega_radps, 0.01)
     assert r.status is TickStatus.COMPLETE and r.v_mps == 0.0
+
+
+def test_laws_integrate_over_the_measured_period():
+    """Time-based s advances by v0 dt with dt = t - t_prev of the pose stamps (jittered), not
+    the nominal 10 ms; the first tick integrates nothing (s = s_0), a repeated stamp counts as
+    the nominal period and a long gap is bounded to 10 x nominal."""
+    c = PlatformController(PlatformControllerParams(variant='time_based',
+                                                    use_laser_speed_law=False,
+                                                    path_x_end_m=20.0))
+    pose = np.array([0.0, 0.0, math.atan(1.0)])
+    stamps = [0.0, 0.01, 0.023, 0.031, 0.031, 0.041, 5.0]
+    expected_dt = [0.0, 0.01, 0.013, 0.008, 0.01, 0.01, 0.1]
+    s = [c.tick(t, pose).channels['s'] for t in stamps]
+    assert s[0] == 0.0
+    np.testing.assert_allclose(np.diff(s), 0.2 * np.array(expected_dt[1:]), rtol=1e-12)
+
+
+def test_lockstep_period_is_exact():
+    """Stamps at multiples of 10 ms give the law exactly 0.01 s each tick."""
+    c = PlatformController(PlatformControllerParams(variant='time_based',
+                                                    use_laser_speed_law=False))
+    periods = []
+    law_reference = c.law.reference
+    c.law.reference = lambda t, dt, *a: (periods.append(dt), law_reference(t, dt, *a))[1]
+    for i in range(500):
+        c.tick(i * 0.01, (0.0, 0.0, 0.0))
+    assert periods[0] == 0.0 and set(periods[1:]) == {0.01}

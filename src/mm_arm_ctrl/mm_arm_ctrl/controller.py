@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from mm_common import puma560_params as P
+from mm_common.measured_period import MeasuredPeriod
 
 from . import switching
 from .arm_state import ArmKinematics, ArmTick
@@ -102,6 +103,11 @@ def _prime_decompositions() -> None:
 class ArmController:
     """Hybrid singularity-free PUMA 560 controller (Ch. 4) and its baselines.
 
+    The laws integrate and differentiate over the measured period, the difference of successive
+    joint-state stamps t − t_prev (:class:`~mm_common.measured_period.MeasuredPeriod`: stamps
+    rounded to integer ns, so lockstep's 1 ms steps give exactly ``dt``); the first tick and a
+    non-positive gap fall back to ``dt``, other gaps are bounded to [0.1, 10] × ``dt``.
+
     Args:
         params: validated :class:`ArmControllerParams`.
         dt: nominal control period [s].
@@ -110,6 +116,7 @@ class ArmController:
     def __init__(self, params: ArmControllerParams, dt: float = 1e-3):
         self.params = params
         self.dt = dt
+        self.period = MeasuredPeriod(dt)
         self.kin = ArmKinematics(params.tool_offset_m, with_armature=True,
                                  payload_mass_kg=params.payload_mass_kg,
                                  payload_com_m=params.payload_com_m)
@@ -151,9 +158,10 @@ class ArmController:
         """Compute the torque command [N m] (6,) for the joint state at sim time t [s].
 
         ``target`` None means no target yet; ``target_fresh`` False means it is stale.
-        Torques are always finite and within the limits.
+        Torques are always finite and within the limits. Every call counts for the measured
+        period (the state's stamp t is the end of the period the laws advance over).
         """
-        dt = self.dt
+        dt = self.period.update(t)
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
         if q.shape != (6,) or dq.shape != (6,) or not math.isfinite(q.sum() + dq.sum()):

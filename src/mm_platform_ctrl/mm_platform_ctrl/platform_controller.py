@@ -18,6 +18,8 @@ import enum
 import math
 from dataclasses import dataclass
 
+from mm_common.measured_period import MeasuredPeriod
+
 from .curve_tracker import CurveTracker
 from .laws import PathTracker, PlatformLaw, make_platform_law, projection_virtual_time
 from .params import PlatformControllerParams
@@ -53,16 +55,28 @@ def make_path_tracker(p: PlatformControllerParams) -> PathTracker:
 
 class PlatformController:
     """The base controller core: construct with validated parameters, call :meth:`tick` per
-    /odom."""
+    /odom.
 
-    def __init__(self, params: PlatformControllerParams):
+    The speed-law filter, the time-based s(t) and the virtual steering angle integrate over the
+    measured period, the difference of successive pose stamps t − t_prev
+    (:class:`~mm_common.measured_period.MeasuredPeriod`: stamps rounded to integer ns, so
+    lockstep's 10 ms steps give exactly ``period_s``); a non-positive gap falls back to
+    ``period_s``, other gaps are bounded to [0.1, 10] × ``period_s``. The first tick starts
+    these integrals (s(t0) = s_0, phi(t0) = phi_0) and so integrates over nothing.
+
+    Args:
+        params: validated :class:`PlatformControllerParams`.
+        period_s: nominal /odom period [s].
+    """
+
+    def __init__(self, params: PlatformControllerParams, period_s: float = 0.01):
         self.p = params
+        self.period = MeasuredPeriod(period_s)
         self.tracker = make_path_tracker(params)
         self.path = self.tracker.path
         self.law: PlatformLaw = make_platform_law(params, self.tracker)
         self.rate0 = params.nominal_rate()
         self.scale = SpeedScaleFilter(params.speed_scale_time_constant_s)
-        self.t_prev: float | None = None
         self.t0: float | None = None
         self.s_start: float | None = None
         self.s_end: float | None = None
@@ -113,15 +127,15 @@ class PlatformController:
         return TickResult(v, om, status, ch)
 
     def _elapsed(self, t: float, gamma: float) -> float:
-        """Time since the previous tick [s]; the first tick starts the path and the law."""
-        if self.t0 is None:
-            self.t0 = t
-            self.s_start, self.s_end = self.tracker.s_range(gamma)
-            self.law.start(t, self.s_start, self.s_end)
-            self.t_prev = t
-        dt = max(t - self.t_prev, 0.0)
-        self.t_prev = t
-        return dt
+        """The measured period ending at t [s]; 0 on the first tick, which starts the path and
+        the law."""
+        dt = self.period.update(t)
+        if self.t0 is not None:
+            return dt
+        self.t0 = t
+        self.s_start, self.s_end = self.tracker.s_range(gamma)
+        self.law.start(t, self.s_start, self.s_end)
+        return 0.0
 
     def _speed(self, obstacle_distance_m: float, dt: float) -> tuple[float, float, float]:
         """(sigma, ds/dt, d2s/dt2): the speed law's filtered scale and the nominal rate times it."""

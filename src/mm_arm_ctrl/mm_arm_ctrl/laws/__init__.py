@@ -20,9 +20,6 @@ __all__ = ['ARM_LAWS', 'ArmLaw', 'DlsLaw', 'HybridLaw', 'LawGains', 'LawInput', 
 
 def make_arm_law(params: ArmControllerParams, kin: ArmKinematics) -> ArmLaw:
     """The law of ``params.variant``, starting from rest."""
-    try:
-        cls = ARM_LAWS[params.variant]
-    except KeyError:
-        raise InvalidArmParameter(f'variant must be one of {tuple(ARM_LAWS)}, got '
-                                  f'{params.variant!r}') from None
-    return cls(params, kin)
+    if params.variant not in ARM_LAWS:
+        raise InvalidArmParameter(f'no law for variant {params.variant!r} ({sorted(ARM_LAWS)})')
+    return ARM_LAWS[params.variant](params, kin)

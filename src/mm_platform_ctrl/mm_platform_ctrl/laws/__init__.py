@@ -20,9 +20,6 @@ __all__ = ['PLATFORM_LAWS', 'CarLaw', 'MotionReference', 'NonTimeLaw', 'PathTrac
 
 def make_platform_law(params, tracker: PathTracker) -> PlatformLaw:
     """The law of ``params.variant`` (a :class:`PlatformControllerParams`) on ``tracker``."""
-    try:
-        cls = PLATFORM_LAWS[params.variant]
-    except KeyError:
-        raise InvalidLawSetting(f'variant must be one of {tuple(PLATFORM_LAWS)}, got '
-                                f'{params.variant!r}') from None
-    return cls(tracker, params)
+    if params.variant not in PLATFORM_LAWS:
+        raise InvalidLawSetting(f'no law for variant {params.variant!r} ({sorted(PLATFORM_LAWS)})')
+    return PLATFORM_LAWS[params.variant](tracker, params)

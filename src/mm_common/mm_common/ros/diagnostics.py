@@ -19,6 +19,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from sensor_msgs.msg import JointState
 
 from .cdr import FixedLayout
+from .conversions import stamp_to_ns
 
 LEVELS = {'OK': DiagnosticStatus.OK, 'WARN': DiagnosticStatus.WARN,
           'ERROR': DiagnosticStatus.ERROR, 'STALE': DiagnosticStatus.STALE}
@@ -93,7 +94,7 @@ class NamedStatePublisher:
         if stamp_ns is not None:
             ns = int(stamp_ns)
         elif stamp is not None:
-            ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+            ns = stamp_to_ns(stamp)
         else:
             ns = self._node.get_clock().now().nanoseconds
         if isinstance(values, np.ndarray):

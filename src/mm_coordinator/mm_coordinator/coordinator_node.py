@@ -1,9 +1,10 @@
 """The ``coordinator`` node; for now the EE path task of the arm scenarios (Fig. 5.2's "task").
 
-Ticks on /joint_states (a target on the joint states whose step index
-round(stamp / ``joint_state_period_s``) is a multiple of ``publish_every_n``, so at up to the
-arm's 1 kHz of sim time, never on a wall timer; in lockstep the bridge's ``ee_target`` input
-waits for each of them): samples the path task at the joint state's
+Ticks on /joint_states (a target on the first joint state of each period of
+``publish_every_n`` steps, step index round(stamp / ``joint_state_period_s``): in lockstep, where
+every joint state arrives, the steps that are multiples of n, the ones the bridge's ``ee_target``
+input waits for; in realtime, where the keep-last-1 reader may skip some, the first one seen in
+each period; never on a wall timer): samples the path task at the joint state's
 stamp and publishes /ee_target (geometry_msgs/PoseStamped, frame ``arm_base``), /ee_target/twist
 (TwistStamped) and /ee_target/accel (AccelStamped) with that stamp, plus /coordinator/state
 (named vector: progress, done, desired x, y, z). The task starts at the first joint state: with
@@ -85,6 +86,7 @@ class CoordinatorNode(Node):
         self._task: PathTask | None = None
         self._t0: float | None = None
         self._count = 0
+        self._last_period = -1
         self._status = CoordStatus.IDLE if p.task == 'none' else CoordStatus.WAITING
         self._pose = PoseStamped()
         self._pose.header.frame_id = p.frame_id
@@ -130,8 +132,10 @@ class CoordinatorNode(Node):
         t = _stamp_s(stamp_ns)
         # By stamp, not by count: the same steps in every run (and the steps the lockstep bridge
         # waits for with its ee_target input), whichever joint states this node happened to see.
-        if round(t / p.joint_state_period_s) % p.publish_every_n:
+        period = round(t / p.joint_state_period_s) // p.publish_every_n
+        if period <= self._last_period:
             return
+        self._last_period = period
         self._count += 1
         s = self._task.sample(t - self._t0)
         stamp = ns_to_stamp(stamp_ns)

@@ -12,7 +12,9 @@ From the recording alone:
   100 ms behind the wall clock) and the share of steps its drive watchdog held the arm for want
   of a fresh command (``arm_holding`` on /sim_bridge/state, after the first command).
 * the arm controller's ``stale_states``: states it held on because they were older than its
-  ``joint_state_timeout_s`` when processed.
+  ``joint_state_timeout_s`` when processed;
+* ``sim_bridge.torque_at_limit_share``: the share of /joint_states whose applied effort has a
+  joint at its torque limit (a loop that lost its commands or diverged shows here).
 
 In realtime mode (``sim_bridge.mode: realtime``) the first three are checks with the limits of
 :data:`REALTIME_LIMITS`; in lockstep they are reported as metrics.
@@ -25,6 +27,9 @@ from .api import Check, RunData
 
 #: Realtime limits: ticks answered [share], command age p99 [ms], bridge deadline misses.
 REALTIME_LIMITS = {'ticks_answered': 0.95, 'command_age_p99_ms': 2.0, 'deadline_misses': 0}
+
+#: A joint's applied torque at or beyond this share of its limit counts as "at the limit".
+AT_LIMIT = 0.999
 
 #: (command topic, sensor topic it answers) per controller.
 LOOPS = {'arm_controller': ('/arm_effort_controller/commands', '/joint_states'),
@@ -66,6 +71,8 @@ def loop_metrics(run: RunData) -> dict[str, float]:
               'command_age_matched', 'command_age_unmatched', 'stale_states'):
         if k in diag:
             m[f'arm_controller.{k}'] = diag[k]
+    if 'arm_controller' in run.params and '/joint_states' in run.topics:
+        m['sim_bridge.torque_at_limit_share'] = _at_limit_share(run)
     t, ch = run.named('/sim_bridge/state')
     if t.size:
         m['sim_bridge.deadline_misses'] = float(ch['deadline_misses'][-1])
@@ -77,6 +84,15 @@ def loop_metrics(run: RunData) -> dict[str, float]:
         m['sim_bridge.step_time_us_p50'] = float(np.percentile(ch['step_time_us'], 50))
         m['sim_bridge.step_time_us_p99'] = float(np.percentile(ch['step_time_us'], 99))
     return m
+
+
+def _at_limit_share(run: RunData) -> float:
+    from mm_common import puma560_params as P
+    _t, _q, _dq, effort = run.joint_states()
+    if effort.size == 0:
+        return 0.0
+    at = np.abs(effort) >= AT_LIMIT * np.asarray(P.TORQUE_LIMITS_NM)
+    return float(np.mean(at.any(axis=1)))
 
 
 def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:

@@ -40,6 +40,8 @@ from mm_common.thread_priority import apply_thread_priority
 from mm_common.thread_priority import set_all_threads as set_all_thread_priorities
 from mm_common.ros_env import apply_ros_env_defaults
 
+from mm_common.ros.conversions import s_to_stamp
+
 from .errors import RunFailed
 from .graph import RECORDER, executable_path, node_specs
 from .processes import ProcessGroup, ShmJanitor, Usage, read_usage, usage_summary
@@ -152,9 +154,7 @@ class _EventPlayer:
             if next_t is None or sim_s + 1e-9 < next_t:
                 continue
             if hasattr(msg, 'header'):
-                sec = int(sim_s)
-                msg.header.stamp.sec = sec
-                msg.header.stamp.nanosec = int(round((sim_s - sec) * 1e9)) % 1_000_000_000
+                msg.header.stamp = s_to_stamp(sim_s)     # carries a rounded-up second
             pub.publish(msg)
             self.published += 1
             if e.rate_hz > 0:

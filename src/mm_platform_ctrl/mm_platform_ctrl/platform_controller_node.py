@@ -21,6 +21,7 @@ from sensor_msgs.msg import LaserScan
 from mm_common import topics
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
+from mm_common.ros.conversions import quat_to_yaw, stamp_to_s
 from mm_common.ros.params import ParameterSnapshot
 
 from .params import PlatformControllerParams
@@ -37,10 +38,6 @@ class NodeStatus(Status):
     ODOM_STALE = ('ERROR', '/odom older than odom_timeout_s: commanded zero twist')
     SCAN_STALE = ('WARN', '/scan older than scan_timeout_s: s frozen')
     LAW_FAULT = ('ERROR', 'control law raised: commanding zero twist')
-
-
-def _yaw(q) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class PlatformControllerNode(Node):
@@ -74,7 +71,7 @@ class PlatformControllerNode(Node):
 
     def _on_scan(self, msg: LaserScan) -> None:
         self._scan = msg
-        self._scan_t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self._scan_t = stamp_to_s(msg.header.stamp)
 
     def _obstacle_distance(self, t: float, p: PlatformControllerParams) -> tuple[float, bool]:
         if not p.use_laser_speed_law:
@@ -97,9 +94,9 @@ class PlatformControllerNode(Node):
         self._last_odom_wall = time.monotonic()
         self._stale_stopped = False
         p = self._params.value
-        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        t = stamp_to_s(msg.header.stamp)
         pos, q = msg.pose.pose.position, msg.pose.pose.orientation
-        pose = (pos.x, pos.y, _yaw(q))
+        pose = (pos.x, pos.y, quat_to_yaw(q))
         if not all(math.isfinite(v) for v in (*pose, q.x, q.y, q.z, q.w)):
             self._publish_twist(0.0, 0.0)
             self._faults += 1

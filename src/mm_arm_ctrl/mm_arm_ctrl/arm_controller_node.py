@@ -38,6 +38,7 @@ from mm_common.ros.params import ParameterSnapshot
 
 from .command_age import CommandAgeTracker
 from .controller import STATE_CHANNELS, ArmController, ControllerStatus
+from .safe_hold import gravity_damping_torque
 from .conversions import joint_index_map, target_from_messages
 from .params import ArmControllerParams
 
@@ -53,8 +54,9 @@ class NodeStatus(Status):
     BAD_TARGET = ('ERROR', '/ee_target not finite or not in frame arm_base: holding position')
     BAD_JOINT_STATE = ('ERROR', '/joint_states malformed or not finite: holding last gravity torque')
     JOINT_STATES_STALE = ('ERROR', '/joint_states older than joint_state_timeout_s (wall)')
-    JOINT_STATES_LATE = ('WARN', '/joint_states older than joint_state_timeout_s (sim time) when '
-                         'processed: holding position')
+    JOINT_STATES_LATE = ('WARN', 'loop late (a state older than joint_state_timeout_s when '
+                         'processed, or a command applied later than max_command_age_s): safe '
+                         'hold, gravity compensation with joint damping')
     SATURATED = ('WARN', 'torque command clamped to the joint limits')
 
 
@@ -104,6 +106,7 @@ class ArmControllerNode(Node):
         self._bad_targets = 0
         self._saturated = 0
         self._stale_states = 0
+        self._loop_late = False
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
@@ -240,11 +243,14 @@ class ArmControllerNode(Node):
         return np.array([pos[i] for i in idx]), np.array([vel[i] for i in idx])
 
     def _echo(self, msg: JointStateView, stamp_ns: int) -> None:
-        """Match the applied effort this state reports to the command that produced it."""
+        """Match the applied effort this state reports to the command that produced it; a
+        command applied later than max_command_age_s after its state marks the loop late."""
         idx = self._index
         if idx is not None and len(msg.effort) == len(msg.name):
             eff = msg.effort
-            self._ages.echoed([eff[i] for i in idx], stamp_ns, _STEP_NS)
+            age = self._ages.echoed([eff[i] for i in idx], stamp_ns, _STEP_NS)
+            if age is not None:
+                self._loop_late = age > self._params.value.max_command_age_s * 1e9
 
     def _process(self, msg: JointStateView, target) -> None:
         self._timer.start()
@@ -253,17 +259,28 @@ class ArmControllerNode(Node):
         t = stamp_ns / 1e9
         q, dq = self._state_arrays(msg)
         self._echo(msg, stamp_ns)
-        stale = self._late(stamp_ns, p.joint_state_timeout_s)
+        stale = self._loop_late or self._late(stamp_ns, p.joint_state_timeout_s)
         if stale:
             self._stale_states += 1
-            target = None
-        fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
-        tau = self._core.tick(t, q, dq, target, fresh)
+            tau = self._safe_hold(q, dq)
+        else:
+            fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
+            tau = self._core.tick(t, q, dq, target, fresh)
         data = tau.tolist()
         self._cmd_pub.publish(self._cmd_layout.pack(None, data))
         self._ages.sent(data, stamp_ns)
         dt = self._timer.stop()
         self._after_tick(msg, dt, stale)
+
+    def _safe_hold(self, q, dq):
+        """Gravity compensation with joint damping (:mod:`mm_arm_ctrl.safe_hold`): no stiffness
+        that delayed states could destabilise. Non-finite states give the last gravity torque."""
+        p = self._params.value
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            return self._core.tick(0.0, q, dq, None)
+        tau, _ = gravity_damping_torque(self._core.kin.gravity(q), dq,
+                                        p.hold_damping_nms_per_rad, self._core.limits)
+        return tau
 
     def _late(self, stamp_ns: int, timeout_s: float) -> bool:
         """True when the state of ``stamp_ns`` is older than ``timeout_s`` on this node's clock

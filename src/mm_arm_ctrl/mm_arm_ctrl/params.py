@@ -102,6 +102,12 @@ class ArmControllerParams:
     # Inputs.
     joint_state_timeout_s: float = float_field(0.05, 'stale /joint_states after this [s]',
                                                1e-4, 10.0)
+    max_command_age_s: float = float_field(
+        0.01, 'realtime: when the last command was applied more than this after the state it '
+        'answered (measured from the applied-effort echo), the loop is late: safe hold '
+        '(gravity + damping) until it keeps up again [s]', 1e-4, 10.0)
+    hold_damping_nms_per_rad: float = float_field(
+        5.0, 'joint damping of the safe hold [N m s/rad]', 0.0, 1e3)
     target_timeout_s: float = float_field(0.1, 'stale /ee_target after this [s] (sim time)',
                                           1e-4, 100.0)
     lockstep_target_period_s: float = float_field(

@@ -2,7 +2,8 @@
 """``make bench``: the project's timing and quality figures, measured side by side in one run.
 
 Usage: ``python bench/run.py [-k SUBSTRING] [--out runs/bench] [--ticks N] [--timeout S]
-[--no-profile] [--variations [--repeats N]]`` with the project environment sourced.
+[--no-profile] [--variations [--repeats N]]`` with the project environment sourced;
+``python bench/run.py --table runs/bench/bench.json`` prints the table of an earlier run.
 
 Parts (``-k`` runs those whose name contains SUBSTRING):
 
@@ -460,8 +461,9 @@ def build_table(res: dict) -> list[list[str]]:
     if lp or lc or br or bf:
         sec('lockstep real-time factor (sim s / wall s), arm_wrist vs the bridge alone')
         if br:
+            ok, note = _checks_text(variant_metrics(br))
             row('bridge alone, realtime (smoke)', _f(rtf_br, '{:.2f}'), '×',
-                'paced at realtime_factor 1: 1.0 = it keeps real time')
+                f'paced at realtime_factor 1: 1.0 = it keeps real time; checks {ok} {note}')
         if bf:
             row('bridge alone, free-running (smoke, mode lockstep, no inputs)',
                 _f(rtf_bf, '{:.2f}'), '×', 'its ceiling with the recorder reading')
@@ -581,8 +583,15 @@ def build_table(res: dict) -> list[list[str]]:
             row(label, f'{_f(hm.get(key))} / {_f(dm.get(key))}', unit, note)
         cp = [(variant_metrics(lp, v).get('checks') or {}).get('completes_path') or {}
               for v in ('hybrid', 'dls')]
-        row('completes the path', ' / '.join(_f(x.get('ok')) for x in cp), '',
+        # dls has no such check; the hybrid's comparison says whether it completed
+        dls_done = cp[1].get('ok', (hm.get('comparison_with_dls') or {}).get('dls_completes_path')
+                             if isinstance(hm.get('comparison_with_dls'), dict) else None)
+        row('completes the path', f"{_f(cp[0].get('ok'))} / {_f(dls_done)}", '',
             'final error <= ' + _f(cp[0].get('limit')) + ' m')
+        reported = h.get('reported') or {}
+        if reported:
+            row('hybrid better than dls (reported)', ' / '.join(
+                _f(c.get('ok')) for c in reported.values()), '', ', '.join(reported))
         for v, m in (('hybrid', h), ('dls', dl)):
             ok, note = _checks_text(m)
             row(f'checks, {v}', ok, '', note)
@@ -654,7 +663,12 @@ def main(argv=None) -> int:
     ap.add_argument('--variations', action='store_true',
                     help='also the pinned / SCHED_FIFO lockstep runs (several minutes more)')
     ap.add_argument('--repeats', type=int, default=2, help='runs of each variation')
+    ap.add_argument('--table', type=Path, metavar='BENCH_JSON',
+                    help='print the table of a bench.json written before, run nothing')
     a = ap.parse_args(argv)
+    if a.table:
+        print(format_table(build_table(json.loads(a.table.read_text()))))
+        return 0
     a.out = a.out.resolve()
     a.out.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

@@ -16,18 +16,19 @@ from __future__ import annotations
 import importlib
 import sys
 
+from .errors import ScenarioError
 from .graph import NODES
 
 
 def load_class(ref: str):
-    """``module:Class`` -> the class (raises ValueError with the reason)."""
+    """``module:Class`` -> the class (raises :class:`ScenarioError` with the reason)."""
     mod, sep, cls = ref.partition(':')
     if not sep:
-        raise ValueError(f'{ref!r} is not "module:Class"')
+        raise ScenarioError(f'{ref!r} is not "module:Class"')
     try:
         return getattr(importlib.import_module(mod), cls)
     except (ImportError, AttributeError) as exc:
-        raise ValueError(f'cannot load {ref}: {exc}') from exc
+        raise ScenarioError(f'cannot load {ref}: {exc}') from exc
 
 
 def parse_args(argv: list[str]) -> list[tuple[str, str, str]]:
@@ -36,13 +37,13 @@ def parse_args(argv: list[str]) -> list[tuple[str, str, str]]:
     for item in argv:
         name, sep, path = item.partition('=')
         if not sep or not name:
-            raise ValueError(f'expected NAME=PARAMS_FILE, got {item!r}')
+            raise ScenarioError(f'expected NAME=PARAMS_FILE, got {item!r}')
         if name in NODES:
             ref = NODES[name].node_class
         elif ':' in name:
             ref, name = name, name.rpartition(':')[2]
         else:
-            raise ValueError(f'unknown node {name!r}; known: {", ".join(sorted(NODES))} '
+            raise ScenarioError(f'unknown node {name!r}; known: {", ".join(sorted(NODES))} '
                              'or module:Class')
         out.append((name, ref, path))
     return out
@@ -62,7 +63,7 @@ def main(args=None) -> None:
     try:
         specs = parse_args(argv)
         classes = [(name, load_class(ref), path) for name, ref, path in specs]
-    except ValueError as exc:
+    except ScenarioError as exc:
         print(f'compose: {exc}', file=sys.stderr)
         sys.exit(1)
 

@@ -27,6 +27,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .errors import InvalidProcStat, RunFailed
+
 SHM_DIR = Path('/dev/shm')
 SHM_PREFIXES = ('fastrtps_', 'fast_datasharing_', 'sem.fastrtps_', 'sem.fast_datasharing_')
 _PORT = re.compile(r'fastrtps_port(\d+)')
@@ -91,7 +93,7 @@ class ProcessGroup:
         ``env`` entries are added to the group's environment; a value ``None`` removes the
         variable for this process."""
         if name in self.procs and self.procs[name].poll() is None:
-            raise ValueError(f'process {name!r} is already running (pid {self.procs[name].pid})')
+            raise RunFailed(f'process {name!r} is already running (pid {self.procs[name].pid})')
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'ab', buffering=0)
         full_env = dict(self.env)
@@ -224,16 +226,16 @@ def parse_proc_stat(text: str) -> ProcStat:
     """Parse ``/proc/<pid>/stat`` (the command name may hold spaces and parentheses).
 
     Raises:
-        ValueError: the text is not a stat line.
+        InvalidProcStat: the text is not a stat line.
     """
     close = text.rfind(')')
     if close < 0 or '(' not in text[:close]:
-        raise ValueError(f'not a /proc/<pid>/stat line: {text[:80]!r}')
+        raise InvalidProcStat(f'not a /proc/<pid>/stat line: {text[:80]!r}')
     pid = int(text[:text.index('(')].strip())
     rest = text[close + 2:].split()
     # rest[0] is field 3 (state); utime is field 14, stime 15, cutime 16, cstime 17
     if len(rest) < 15:
-        raise ValueError(f'/proc/<pid>/stat line too short: {text[:80]!r}')
+        raise InvalidProcStat(f'/proc/<pid>/stat line too short: {text[:80]!r}')
     return ProcStat(pid, rest[0], int(rest[2]), int(rest[11]), int(rest[12]), int(rest[13]),
                     int(rest[14]))
 

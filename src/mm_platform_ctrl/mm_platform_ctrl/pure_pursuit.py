@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InvalidLawSetting
+
 
 @dataclass(frozen=True)
 class PurePursuitParams:
@@ -22,7 +24,7 @@ class PurePursuitParams:
 
     def __post_init__(self):
         if not self.lookahead_m > 0.0:
-            raise ValueError(f'lookahead_m must be > 0, got {self.lookahead_m}')
+            raise InvalidLawSetting(f'lookahead_m must be > 0, got {self.lookahead_m}')
 
 
 class PolylinePath:

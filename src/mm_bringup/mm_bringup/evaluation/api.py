@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from mm_common.ros.conversions import stamp_to_s
+
 
 @dataclass
 class Check:
@@ -84,7 +86,7 @@ def _stamp(msg) -> float | None:
     h = getattr(msg, 'header', None)
     if h is None:
         return None
-    return h.stamp.sec + 1e-9 * h.stamp.nanosec
+    return stamp_to_s(h.stamp)
 
 
 class RunData:

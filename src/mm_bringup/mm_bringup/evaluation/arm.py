@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import EvaluationError
 from .api import Check, Evaluation, RunData
 
 GT_EE = '/sim/ground_truth/ee_pose'
@@ -75,10 +76,6 @@ def _quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
     return 2.0 * np.arccos(np.clip(d, -1.0, 1.0))
 
 
-def _yaw(q: np.ndarray) -> np.ndarray:
-    return np.arctan2(2 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2))
-
-
 def _nearest(t_src: np.ndarray, t_query: np.ndarray) -> np.ndarray:
     i = np.clip(np.searchsorted(t_src, t_query), 1, max(len(t_src) - 1, 1))
     left = t_src[i - 1]
@@ -88,15 +85,16 @@ def _nearest(t_src: np.ndarray, t_query: np.ndarray) -> np.ndarray:
 
 def ee_in_arm_base(run: RunData):
     """(t, p (N, 3), quat xyzw (N, 4)) of the ground-truth tool point in arm_base."""
-    from mm_common.frames import matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_z
+    from mm_common.frames import (matrix_from_quat_xyzw, quat_xyzw_from_matrix, rot_z,
+                                  yaw_from_quat_xyzw)
     from mm_common.puma560 import MOUNT_XYZ_IN_BASE, MOUNT_YAW_IN_BASE
     t, p, q = run.poses(GT_EE)
     if t.size < 3:
-        raise ValueError(f'{GT_EE} has {t.size} messages: nothing to evaluate')
+        raise EvaluationError(f'{GT_EE} has {t.size} messages: nothing to evaluate')
     tb, pb, qb = run.poses(GT_BASE)
     if tb.size:
         j = _nearest(tb, t)
-        bx, by, byaw = pb[j, 0], pb[j, 1], _yaw(qb[j])
+        bx, by, byaw = pb[j, 0], pb[j, 1], yaw_from_quat_xyzw(qb[j])
     else:
         bx = by = byaw = np.zeros(t.size)
     mount = np.array(MOUNT_XYZ_IN_BASE)
@@ -152,7 +150,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
     # --- configuration from the recorded joint states
     tj, qj, _, ej = run.joint_states()
     if tj.size < 10:
-        raise ValueError('/joint_states has too few messages to evaluate')
+        raise EvaluationError('/joint_states has too few messages to evaluate')
     gam = np.array([singular_conditions(q) for q in qj])               # (N, 3)
     for c in conds:
         mn = float(np.min(np.abs(gam[:, c])))
@@ -172,7 +170,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
     te, pe, qe = ee_in_arm_base(run)
     tt, pt, qt = run.poses(TARGET)
     if tt.size < 2:
-        raise ValueError(f'{TARGET} has {tt.size} messages: no commanded path')
+        raise EvaluationError(f'{TARGET} has {tt.size} messages: no commanded path')
     j = np.clip(np.searchsorted(tt, te, side='right') - 1, 0, tt.size - 1)
     pd = pt[j].copy()
     tw_t, tw = run.twists(TARGET + '/twist')
@@ -217,7 +215,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
     tc, tau = run.float_arrays(CMD)
     lim = P.TORQUE_LIMITS_NM * prm.torque_limit_scale
     if tau.size == 0:
-        raise ValueError(f'{CMD} has no messages')
+        raise EvaluationError(f'{CMD} has no messages')
     finite = bool(np.all(np.isfinite(tau)))
     ratio = float(np.max(np.abs(np.nan_to_num(tau, nan=np.inf)) / lim))
     ev.checks['torques_finite'] = Check(1.0 if finite else 0.0, 1.0, '==', 'every command finite')
@@ -280,8 +278,7 @@ def evaluate_arm(run: RunData) -> Evaluation:
         ev.checks['completes_path'] = Check(float(err[-1]), limit, '<=',
                                             'position error at the end of the run [m]')
         _compare_with_dls(run, ev, limit)
-    _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
-           variant)
+    _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, variant)
     return ev
 
 
@@ -352,7 +349,7 @@ def _compare_with_dls(run: RunData, ev: Evaluation, limit_m: float) -> None:
         ev.checks.update(lower)
 
 
-def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta, conds,
+def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta,
            variant) -> None:
     import matplotlib
     matplotlib.use('Agg')

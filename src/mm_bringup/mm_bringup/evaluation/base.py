@@ -13,6 +13,9 @@ import math
 
 import numpy as np
 
+from mm_common.frames import yaw_from_quat_xyzw
+
+from ..errors import EvaluationError
 from .api import Check, Evaluation, RunData
 
 GT = '/sim/ground_truth/base_pose'
@@ -44,8 +47,8 @@ def ground_truth(run: RunData):
     """(t, x, y, yaw, forward speed [m/s]) from the ground-truth base pose."""
     t, p, q = run.poses(GT)
     if t.size < 5:
-        raise ValueError(f'{GT} has {t.size} messages: nothing to evaluate')
-    yaw = np.arctan2(2 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2))
+        raise EvaluationError(f'{GT} has {t.size} messages: nothing to evaluate')
+    yaw = yaw_from_quat_xyzw(q)
     x, y = p[:, 0], p[:, 1]
     dx, dy, dt = np.gradient(x), np.gradient(y), np.gradient(t)
     dt = np.where(dt > 0, dt, np.nan)
@@ -227,7 +230,7 @@ def evaluate_base_sine_block(run: RunData) -> Evaluation:
 
 
 # ----------------------------------------------------------------------------- circle / ellipse
-def _polar_progress(p, path, x, y):
+def _polar_progress(path, x, y):
     ang = _unwrap_angle(x, y, path.centre)
     return ang - ang[0]
 
@@ -241,7 +244,7 @@ def evaluate_base_polar(run: RunData) -> Evaluation:
     gt = ground_truth(run)
     t, x, y, yaw, v = gt
     ct = path.distance(np.stack([x, y], 1))
-    prog = _polar_progress(p, path, x, y)
+    prog = _polar_progress(path, x, y)
     settle = 2 * math.pi * float(st.get('settle_turns', 0.25))
     total = 2 * math.pi * p.path_turns
     m = (prog >= settle) & (prog <= total)
@@ -289,7 +292,7 @@ def evaluate_base_ellipse_obstacle(run: RunData) -> Evaluation:
         v_s[band]) > 0 else float('nan')
     v_close = float(np.median(np.abs(v_s[close]))) if np.any(close) else float('nan')
     v_after = _max(v[t >= t_rem + 0.5])
-    prog = _polar_progress(p, path, x, y)
+    prog = _polar_progress(path, x, y)
     ev = Evaluation()
     ev.checks['obstacle_seen'] = Check(float(np.sum(band)), 10.0, '>=',
                                        note='samples with d inside the slow band')

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from mm_common.ros.conversions import stamp_to_s
+
 from .api import Check, Evaluation, RunData
 
 
@@ -32,14 +34,14 @@ def evaluate_smoke(run: RunData) -> Evaluation:
     frac = float(run.settings.get('min_sim_fraction', 0.95))
     tol = float(run.settings.get('rate_tolerance', 0.05))
     clock = run.messages('/clock')
-    last = max((m.clock.sec + 1e-9 * m.clock.nanosec for _, m in clock), default=0.0)
+    last = max((stamp_to_s(m.clock) for _, m in clock), default=0.0)
     ev.checks['sim_time_reached_s'] = Check(last, frac * duration, '>=',
                                             note='last /clock in the recording')
     rates = {}
     for topic, rate in (run.settings.get('expected_rates_hz') or {}).items():
         times = np.array([t for t, _ in run.messages(topic)])
         if topic == '/clock':
-            times = np.array([m.clock.sec + 1e-9 * m.clock.nanosec for _, m in clock])
+            times = np.array([stamp_to_s(m.clock) for _, m in clock])
         r = measured_rate_hz(times)
         rates[topic] = r
         ev.checks[f'rate_hz{topic.replace("/", "_")}'] = Check(

@@ -27,7 +27,7 @@ from .hybrid_control import (clamp_torque, friction_torque, joint_computed_torqu
                              path_joint_velocity)
 from .laws import ArmLaw, LawInput, LawOutput, make_arm_law
 from .params import ArmControllerParams
-from .singularity import Region, manipulability_ratio, region, singular_conditions
+from .singularity import manipulability_ratio, region, singular_conditions
 
 
 class ControllerStatus(enum.Enum):
@@ -232,6 +232,3 @@ class ArmController:
             math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]),
             cond, scale, lb, li, lw, replanning, 1.0 if sat else 0.0,
             _CODE_BY_NAME[self.status.name], px, py, pz, pdx, pdy, pdz)
-
-    def region_of(self, q) -> Region:
-        return region(singular_conditions(np.asarray(q)), self.params.alphas, self.params.betas)

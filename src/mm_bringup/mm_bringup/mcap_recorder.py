@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import queue
 import threading
-import time
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -249,10 +248,6 @@ def read_metadata_record(mcap_path: Path, name: str = 'mm_run') -> dict[str, str
             if rec.name == name:
                 return dict(rec.metadata)
     return None
-
-
-def wall_ns() -> int:
-    return time.time_ns()
 
 
 def rosbags_deserialize(typestore, raw: bytes, typename: str):

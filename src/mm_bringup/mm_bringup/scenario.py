@@ -270,11 +270,6 @@ PROCESS_SETTINGS: dict[str, ProcessSetting] = {
     'cpu_affinity': _cpu_setting(), 'thread_priority': _priority_setting()}
 
 
-def check_affinity_map(mapping: dict, nodes: list[str], where: str) -> dict[str, frozenset]:
-    """:meth:`ProcessSetting.check_map` of ``cpu_affinity`` -> ``{name: frozenset of CPUs}``."""
-    return PROCESS_SETTINGS['cpu_affinity'].check_map(mapping, nodes, where)
-
-
 def parse_cpu_affinity_args(items: list[str] | None) -> dict[str, str]:
     """``--cpu-affinity`` items -> ``{name: CPUS}`` (:meth:`ProcessSetting.parse_args`)."""
     return PROCESS_SETTINGS['cpu_affinity'].parse_args(items)

@@ -8,7 +8,7 @@ settings:
   rate_tolerance: 0.05        # accepted relative shortfall of a measured rate
   min_sim_fraction: 0.95      # the last /clock must reach this fraction of the duration
   expected_rates_hz:          # sim-time rates (the README's topic table)
-    /clock: 1000
+    /clock: 100                 # clock_rate_hz (docs/mm_sim_bridge.md "Real time and timing")
     /joint_states: 1000
     /wrist_ft: 1000
     /odom: 100

@@ -19,9 +19,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 
 from mm_common import topics
+from mm_common.input_buffer import LatestInput
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
-from mm_common.ros.conversions import quat_to_yaw, stamp_to_s
+from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns, stamp_to_s
 from mm_common.ros.params import ParameterSnapshot
 
 from .params import PlatformControllerParams
@@ -53,9 +54,8 @@ class PlatformControllerNode(Node):
         self._state_pub = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
-        self._scan: LaserScan | None = None
-        self._scan_t = -math.inf
-        self._last_odom_wall = None
+        self._scan: LatestInput[LaserScan] = LatestInput()
+        self._odom: LatestInput[Odometry] = LatestInput()
         self._stale_stopped = False
         self._status = NodeStatus.WAITING_FOR_ODOM
         self._ticks = 0
@@ -70,15 +70,14 @@ class PlatformControllerNode(Node):
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
     def _on_scan(self, msg: LaserScan) -> None:
-        self._scan = msg
-        self._scan_t = stamp_to_s(msg.header.stamp)
+        self._scan.set(stamp_to_ns(msg.header.stamp), msg, time.monotonic())
 
-    def _obstacle_distance(self, t: float, p: PlatformControllerParams) -> tuple[float, bool]:
+    def _obstacle_distance(self, t_ns: int, p: PlatformControllerParams) -> tuple[float, bool]:
         if not p.use_laser_speed_law:
             return math.inf, False
-        if self._scan is None or t - self._scan_t > p.scan_timeout_s:
+        if self._scan.is_stale(t_ns, p.scan_timeout_s):
             return float('nan'), True
-        m = self._scan
+        m = self._scan.get().value
         d = nearest_obstacle_ahead(m.ranges, m.angle_min, m.angle_increment, m.range_min,
                                    m.range_max, p.speed_law_corridor_half_width_m)
         return d, False
@@ -91,7 +90,8 @@ class PlatformControllerNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         self._timer.start()
-        self._last_odom_wall = time.monotonic()
+        t_ns = stamp_to_ns(msg.header.stamp)
+        self._odom.set(t_ns, msg, time.monotonic())
         self._stale_stopped = False
         p = self._params.value
         t = stamp_to_s(msg.header.stamp)
@@ -103,7 +103,7 @@ class PlatformControllerNode(Node):
             self._set_status(NodeStatus.ODOM_INVALID)
             self._timer.stop()
             return
-        d, scan_stale = self._obstacle_distance(t, p)
+        d, scan_stale = self._obstacle_distance(t_ns, p)
         try:
             res = self._core.tick(t, pose, d, msg.twist.twist.linear.x)
         except (ArithmeticError, ValueError) as exc:
@@ -144,7 +144,7 @@ class PlatformControllerNode(Node):
 
     def _publish_diagnostics(self, force: bool = False) -> None:
         p = self._params.value
-        age = (time.monotonic() - self._last_odom_wall) if self._last_odom_wall else -1.0
+        age = self._odom.wall_age_s(time.monotonic()) if self._odom.get() is not None else -1.0
         ch = self._last_channels
         self._diag.publish(self._status, {
             'variant': p.variant, 'path_type': p.path_type, 'ticks': self._ticks,
@@ -156,9 +156,9 @@ class PlatformControllerNode(Node):
 
     def _watchdog(self) -> None:
         p = self._params.value
-        if self._last_odom_wall is None or self._stale_stopped:
+        if self._odom.get() is None or self._stale_stopped:
             return
-        if time.monotonic() - self._last_odom_wall > p.odom_timeout_s:
+        if self._odom.wall_age_s(time.monotonic()) > p.odom_timeout_s:
             self._publish_twist(0.0, 0.0)     # once per stale episode (lockstep: one extra at most)
             self._stale_stopped = True
             self._set_status(NodeStatus.ODOM_STALE)

@@ -9,15 +9,19 @@ Fu–Gonzalez–Lee convention the text prints (docs/errata.md#puma-convention):
 
 with |det J11| = a2 |γ_b γ_i| and |det J_w| = a2 |γ_b γ_i γ_w| (tested against Pinocchio).
 γ_i is the signed horizontal reach of the wrist centre in the arm plane [m]; γ_b [m]; γ_w [-].
+Γ, |det J_w| and its maximum are defined in :mod:`mm_common.puma560` (the coordinator of Ch. 5
+uses them too) and re-exported here.
 """
 from __future__ import annotations
 
 import enum
-import math
 
 import numpy as np
 
 from mm_common import puma560_params as P
+# Γ and |det J_w| are shared with the coordinator (Ch. 5), so they live with the PUMA model.
+from mm_common.puma560 import (DET_JW_MAX, manipulability, manipulability_ratio,  # noqa: F401
+                               singular_conditions)
 
 A2, A3, D4 = P.A2, P.A3, P.D4
 
@@ -31,50 +35,6 @@ class Region(enum.IntEnum):
     OMEGA0 = 0   # dexterous: every |γ| > β
     OMEGA1 = 1   # near a singularity: some |γ| <= β, none below α
     OMEGA2 = 2   # at a singularity: some |γ| < α
-
-
-def singular_conditions(q: np.ndarray) -> np.ndarray:
-    """Γ = (γ_b, γ_i, γ_w), (4.3)–(4.5) of §4.2.1 re-derived for standard DH.
-
-    Args:
-        q: joint angles [rad], shape (6,).
-
-    Returns:
-        (γ_b [m], γ_i [m], γ_w [-]), shape (3,).
-    """
-    c2, c3, s3 = math.cos(q[1]), math.cos(q[2]), math.sin(q[2])
-    c23, s23 = math.cos(q[1] + q[2]), math.sin(q[1] + q[2])
-    return np.array([D4 * c3 + A3 * s3, A2 * c2 + A3 * c23 - D4 * s23, -math.sin(q[4])])
-
-
-def _det_jw_max() -> float:
-    """max over q of a2 |γ_b γ_i| (|γ_w| <= 1): a grid search refined twice [m^2] (about 0.124)."""
-    c2, c3, span = 0.0, 0.0, math.pi
-    best = 0.0
-    for _ in range(4):
-        g2 = np.linspace(c2 - span, c2 + span, 241)
-        g3 = np.linspace(c3 - span, c3 + span, 241)
-        Q2, Q3 = np.meshgrid(g2, g3, indexing='ij')
-        v = np.abs((D4 * np.cos(Q3) + A3 * np.sin(Q3))
-                   * (A2 * np.cos(Q2) + A3 * np.cos(Q2 + Q3) - D4 * np.sin(Q2 + Q3)))
-        i, j = np.unravel_index(int(np.argmax(v)), v.shape)
-        best, c2, c3 = float(v[i, j]), float(g2[i]), float(g3[j])
-        span *= 0.05
-    return A2 * best
-
-
-#: max |det J_w| = max a2 |γ_b γ_i γ_w| [m^2] (Yoshikawa's measure for J_w, docs/errata.md#manipulability).
-DET_JW_MAX = _det_jw_max()
-
-
-def manipulability(gammas: np.ndarray) -> float:
-    """Yoshikawa's measure of J_w, |det J_w| = a2 |γ_b γ_i γ_w| [m^2] (§4.2.1, docs/errata.md#manipulability)."""
-    return A2 * abs(gammas[0] * gammas[1] * gammas[2])
-
-
-def manipulability_ratio(gammas: np.ndarray) -> float:
-    """|det J_w| / max |det J_w| in [0, 1]."""
-    return manipulability(gammas) / DET_JW_MAX
 
 
 def region(gammas: np.ndarray, alphas, betas) -> Region:

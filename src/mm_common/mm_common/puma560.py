@@ -15,6 +15,7 @@ rotates joint i about z of DH frame i-1, exactly as the DH product ``prod_i Rz(q
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -134,3 +135,72 @@ class Puma560:
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coriolis, centrifugal and gravity torques c(q, dq) + g(q) [N m], shape (6,)."""
         return pin.nonLinearEffects(self.model, self.data, q, dq).copy()
+
+
+# Singular conditions Γ of §4.2.1, shared by the arm controller (Ch. 4) and the coordinator
+# (Ch. 5). Standard-DH convention of :mod:`mm_common.puma560_params`, not the Fu–Gonzalez–Lee
+# convention the text prints (docs/errata.md#puma-convention):
+#   γ_b = d4 c3 + a3 s3             boundary, (4.3) of §4.2.1
+#   γ_i = a2 c2 + a3 c23 − d4 s23   interior, (4.4) of §4.2.1
+#   γ_w = −s5                       wrist, (4.5) of §4.2.1
+# with |det J11| = a2 |γ_b γ_i| and |det J_w| = a2 |γ_b γ_i γ_w|.
+
+
+def singular_conditions(q: np.ndarray) -> np.ndarray:
+    """Γ = (γ_b, γ_i, γ_w), (4.3)–(4.5) of §4.2.1 re-derived for standard DH.
+
+    Args:
+        q: joint angles [rad], shape (6,).
+
+    Returns:
+        (γ_b [m], γ_i [m], γ_w [-]), shape (3,).
+    """
+    c2, c3, s3 = math.cos(q[1]), math.cos(q[2]), math.sin(q[2])
+    c23, s23 = math.cos(q[1] + q[2]), math.sin(q[1] + q[2])
+    return np.array([P.D4 * c3 + P.A3 * s3, P.A2 * c2 + P.A3 * c23 - P.D4 * s23, -math.sin(q[4])])
+
+
+def singular_condition_gradients(q: np.ndarray) -> np.ndarray:
+    """∂Γ/∂q of Γ = (γ_b, γ_i, γ_w) of :func:`singular_conditions` [m/rad; 1/rad], shape (3, 6).
+
+    Γ̇ = (∂Γ/∂q) q̇ is the measured rate of the conditions, which the coordination rule of (5.6) of
+    §5.3.2 uses as its trend (docs/mm_coordinator.md).
+    """
+    s2, c3, s3 = math.sin(q[1]), math.cos(q[2]), math.sin(q[2])
+    c23, s23 = math.cos(q[1] + q[2]), math.sin(q[1] + q[2])
+    G = np.zeros((3, 6))
+    G[0, 2] = -P.D4 * s3 + P.A3 * c3
+    G[1, 2] = -P.A3 * s23 - P.D4 * c23
+    G[1, 1] = -P.A2 * s2 + G[1, 2]
+    G[2, 4] = -math.cos(q[4])
+    return G
+
+
+def _det_jw_max() -> float:
+    """max over q of a2 |γ_b γ_i| (|γ_w| <= 1): a grid search refined twice [m^2] (about 0.124)."""
+    c2, c3, span = 0.0, 0.0, math.pi
+    best = 0.0
+    for _ in range(4):
+        g2 = np.linspace(c2 - span, c2 + span, 241)
+        g3 = np.linspace(c3 - span, c3 + span, 241)
+        Q2, Q3 = np.meshgrid(g2, g3, indexing='ij')
+        v = np.abs((P.D4 * np.cos(Q3) + P.A3 * np.sin(Q3))
+                   * (P.A2 * np.cos(Q2) + P.A3 * np.cos(Q2 + Q3) - P.D4 * np.sin(Q2 + Q3)))
+        i, j = np.unravel_index(int(np.argmax(v)), v.shape)
+        best, c2, c3 = float(v[i, j]), float(g2[i]), float(g3[j])
+        span *= 0.05
+    return P.A2 * best
+
+
+#: max |det J_w| = max a2 |γ_b γ_i γ_w| [m^2] (Yoshikawa's measure for J_w, docs/errata.md#manipulability).
+DET_JW_MAX = _det_jw_max()
+
+
+def manipulability(gammas: np.ndarray) -> float:
+    """Yoshikawa's measure of J_w, |det J_w| = a2 |γ_b γ_i γ_w| [m^2] (§4.2.1, docs/errata.md#manipulability)."""
+    return P.A2 * abs(gammas[0] * gammas[1] * gammas[2])
+
+
+def manipulability_ratio(gammas: np.ndarray) -> float:
+    """|det J_w| / max |det J_w| in [0, 1]."""
+    return manipulability(gammas) / DET_JW_MAX

@@ -35,7 +35,7 @@ from typing import Any
 
 import yaml
 
-from .evaluation.api import Baseline, Evaluation, RunData, _jsonable
+from .evaluation.api import Baseline, Evaluation, Recording, RunData, _jsonable
 from .runner import RunResult
 from .scenario import ResolvedRun
 
@@ -49,53 +49,48 @@ def load_function(ref: str):
     return getattr(importlib.import_module(mod), fn)
 
 
-def bridge_deadline_misses(mcap_path: Path) -> int | None:
+def bridge_deadline_misses(recording: Recording) -> int | None:
     """The bridge's deadline-miss counter at the end of the recording (None when absent)."""
-    from mcap_ros2.reader import read_ros2_messages
     last = None
     try:
-        for m in read_ros2_messages(str(mcap_path), topics=['/diagnostics', BRIDGE_STATE]):
-            msg = m.ros_msg
-            if m.channel.topic == BRIDGE_STATE:
-                for k in DEADLINE_KEYS:
-                    if k in msg.name:
-                        last = msg.position[list(msg.name).index(k)]
-                continue
-            for st in msg.status:
-                if 'sim_bridge' not in st.name and 'bridge' not in st.hardware_id:
-                    continue
-                for kv in st.values:
-                    if kv.key in DEADLINE_KEYS:
-                        try:
-                            last = float(kv.value)
-                        except ValueError:
-                            pass
+        for _t, msg in recording.decoded(BRIDGE_STATE):
+            for k in DEADLINE_KEYS:
+                if k in msg.name:
+                    last = msg.position[list(msg.name).index(k)]
+        if last is None:
+            for _t, msg in recording.decoded('/diagnostics'):
+                for st in msg.status:
+                    if 'sim_bridge' not in st.name and 'bridge' not in st.hardware_id:
+                        continue
+                    for kv in st.values:
+                        if kv.key in DEADLINE_KEYS:
+                            try:
+                                last = float(kv.value)
+                            except ValueError:
+                                pass
     except Exception:  # noqa: BLE001 - a damaged file is reported by the checks
         return None
     return None if last is None else int(last)
 
 
-def clock_trace(mcap_path: Path) -> tuple[list[float], list[float]]:
+def clock_trace(recording: Recording) -> tuple[list[float], list[float]]:
     """(wall receive time [s] from the first message, sim time [s]) of every recorded /clock."""
-    from mcap.reader import make_reader
-
     from .recorder_node import clock_ns_from_cdr
     wall, sim = [], []
-    with open(mcap_path, 'rb') as f:
-        for _schema, _channel, message in make_reader(f).iter_messages(topics=['/clock']):
-            t = clock_ns_from_cdr(message.data)
-            if t is not None:
-                wall.append(message.publish_time * 1e-9)
-                sim.append(t * 1e-9)
+    for _log, publish_ns, data in recording.raw('/clock'):
+        t = clock_ns_from_cdr(data)
+        if t is not None:
+            wall.append(publish_ns * 1e-9)
+            sim.append(t * 1e-9)
     if wall:
         w0 = wall[0]
         wall = [w - w0 for w in wall]
     return wall, sim
 
 
-def plot_clock(mcap_path: Path, plots_dir: Path) -> Path | None:
+def plot_clock(recording: Recording, plots_dir: Path) -> Path | None:
     """``plots/clock.png``: sim time over wall time (the slope is the real-time factor)."""
-    wall, sim = clock_trace(mcap_path)
+    wall, sim = clock_trace(recording)
     if len(wall) < 2:
         return None
     import matplotlib
@@ -157,18 +152,23 @@ def incomplete_recording(recording: dict) -> str | None:
             'SCHED_FIFO starving it: docs/mm_bringup.md "Thread priority")')
 
 
-def evaluate(run: ResolvedRun, result: RunResult,
-             baseline: Baseline | None = None) -> tuple[Evaluation, list[str]]:
+def evaluate(run: ResolvedRun, result: RunResult, baseline: Baseline | None = None,
+             recording: Recording | None = None) -> tuple[Evaluation, list[str]]:
     """Run the scenario's evaluation on the recording (``baseline``: the run it compares
     against, from the same invocation); (evaluation, errors)."""
     errors: list[str] = []
     mcap_path = result.out_dir / 'run.mcap'
     plots = result.out_dir / 'plots'
     plots.mkdir(parents=True, exist_ok=True)
-    if not mcap_path.is_file():
-        return Evaluation(), [f'no recording at {mcap_path}']
+    if recording is None:
+        try:
+            recording = Recording(mcap_path)
+        except FileNotFoundError:
+            return Evaluation(), [f'no recording at {mcap_path}']
+        except Exception as exc:  # noqa: BLE001 - a damaged file is the run's failure
+            return Evaluation(), [f'cannot read {mcap_path}: {type(exc).__name__}: {exc}']
     try:
-        plot_clock(mcap_path, plots)
+        plot_clock(recording, plots)
     except Exception as exc:  # noqa: BLE001 - a plot must not hide the checks
         errors.append(f'clock plot: {type(exc).__name__}: {exc}')
     if not run.evaluate:
@@ -181,7 +181,7 @@ def evaluate(run: ResolvedRun, result: RunResult,
         return Evaluation(), errors + [f'cannot load evaluate {run.evaluate}: {exc}']
     try:
         data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots,
-                       scenario=run.to_json(), lazy=True, baseline=baseline)
+                       scenario=run.to_json(), baseline=baseline, recording=recording)
         ev = fn(data)
         if not isinstance(ev, Evaluation):
             raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')
@@ -204,9 +204,8 @@ def add_loop_evaluation(data: RunData, ev: Evaluation) -> None:
 
 
 def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
-                  eval_errors: list[str]) -> dict[str, Any]:
+                  eval_errors: list[str], bag: Recording | None = None) -> dict[str, Any]:
     """The ``metrics.json`` mapping (see the module docstring)."""
-    mcap_path = result.out_dir / 'run.mcap'
     rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float('nan')
     failures = list(result.failures) + list(eval_errors)
     recording = recording_summary(result.out_dir)
@@ -228,7 +227,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
         'wall_time_s': round(result.wall_time_s, 3),
         'startup_s': round(result.startup_s, 3),
         'real_time_factor': _jsonable(round(rtf, 4) if math.isfinite(rtf) else rtf),
-        'deadline_misses': bridge_deadline_misses(mcap_path) if mcap_path.is_file() else None,
+        'deadline_misses': bridge_deadline_misses(bag) if bag is not None else None,
         'checks': checks,
         'reported': {n: c.to_json() for n, c in ev.reported.items()},
         'metrics': {k: _jsonable(v) for k, v in ev.metrics.items()},
@@ -247,12 +246,17 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
 def write_metrics(run: ResolvedRun, result: RunResult,
                   baseline: Baseline | None = None) -> dict[str, Any]:
     """Evaluate (against ``baseline`` when given) and write ``DIR/metrics.json``; return the
-    metrics."""
+    metrics. The recording is read once for all of it (:class:`Recording`)."""
+    recording = None
+    try:
+        recording = Recording(result.out_dir / 'run.mcap')
+    except Exception:  # noqa: BLE001 - evaluate() reports a missing or damaged file
+        pass
     if result.failures and result.sim_time_s <= 0.0:
         ev, errors = Evaluation(), ['not evaluated: the simulation never started']
         (result.out_dir / 'plots').mkdir(parents=True, exist_ok=True)
     else:
-        ev, errors = evaluate(run, result, baseline)
-    metrics = build_metrics(run, result, ev, errors)
+        ev, errors = evaluate(run, result, baseline, recording)
+    metrics = build_metrics(run, result, ev, errors, recording)
     (result.out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2, default=str))
     return metrics

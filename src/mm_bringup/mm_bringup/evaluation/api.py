@@ -1,7 +1,7 @@
 """What an evaluation function receives and returns.
 
 An evaluation function ``evaluate(run: RunData) -> Evaluation`` reads the recorded run (the MCAP
-the recorder wrote, decoded with ``mcap_ros2``), computes its checks and metrics and draws plots
+the recorder wrote, read once by :class:`Recording`), computes its checks and metrics and draws plots
 into ``run.plots_dir``. It never reads a hard-coded result: every number comes from the recording.
 """
 from __future__ import annotations
@@ -89,6 +89,69 @@ def _stamp(msg) -> float | None:
     return stamp_to_s(h.stamp)
 
 
+class Recording:
+    """One MCAP read in a single pass: the raw CDR of every message by topic, decoded per topic
+    on first use with rclpy's deserializer (``mcap_ros2``'s decoder for a type that is not
+    installed).
+
+    Every consumer of a run (the evaluation, the clock plot, the deadline-miss counter) shares
+    one :class:`Recording`, so the file is parsed once however many topics they read.
+
+    Attributes:
+        path: the file.
+        types: ``{topic: 'pkg/msg/Type'}`` of the topics with at least one message.
+    """
+
+    def __init__(self, path: Path):
+        from mcap.reader import make_reader
+        self.path = Path(path)
+        self.types: dict[str, str] = {}
+        self._raw: dict[str, list[tuple[int, int, bytes]]] = {}
+        self._schemas: dict[str, Any] = {}
+        self._decoded: dict[str, list[tuple[float, Any]]] = {}
+        with open(self.path, 'rb') as f:
+            for schema, channel, message in make_reader(f).iter_messages():
+                topic = channel.topic
+                if topic not in self._raw:
+                    self._raw[topic] = []
+                    self.types[topic] = schema.name if schema is not None else ''
+                    self._schemas[topic] = schema
+                self._raw[topic].append((message.log_time, message.publish_time, message.data))
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._raw)
+
+    def count(self, topic: str) -> int:
+        """Messages recorded on ``topic`` (0 when none), without decoding them."""
+        return len(self._raw.get(topic, ()))
+
+    def raw(self, topic: str) -> list[tuple[int, int, bytes]]:
+        """(log time [ns], publish time [ns], CDR bytes) of every message on ``topic``."""
+        return self._raw.get(topic, [])
+
+    def decoded(self, topic: str) -> list[tuple[float, Any]]:
+        """(log time [s], message) of every message on ``topic``, in recording order."""
+        if topic not in self._raw:
+            return []
+        if topic not in self._decoded:
+            decode = self._decoder(topic)
+            self._decoded[topic] = [(log_ns * 1e-9, decode(data))
+                                    for log_ns, _pub, data in self._raw.get(topic, ())]
+        return self._decoded[topic]
+
+    def _decoder(self, topic: str):
+        from rclpy.serialization import deserialize_message
+
+        from ..recorder_node import message_class
+        try:
+            cls = message_class(self.types.get(topic, ''))
+        except (ValueError, ImportError, AttributeError):
+            from mcap_ros2.decoder import DecoderFactory
+            return DecoderFactory().decoder_for('cdr', self._schemas[topic])
+        return lambda data: deserialize_message(data, cls)
+
+
 class RunData:
     """A recorded run: decoded messages by topic, plus the run's settings and parameters.
 
@@ -98,16 +161,18 @@ class RunData:
         params: resolved parameters per node name.
         variant: the variant that ran.
         plots_dir: where plots go (created).
-        topics: read only these topics (all when None).
-        lazy: decode a topic only when it is first asked for (same results; a run's 1 kHz
-            streams are then decoded only if the evaluation uses them).
+        topics: only these topics are listed and read (all when None).
+        lazy: kept for callers; the file is always read once and a topic decoded when first
+            asked for.
         baseline: the run of the scenario's baseline variant in the same invocation, when
             there is one (:class:`Baseline`).
+        recording: the :class:`Recording` of ``mcap_path`` when the caller already has it.
     """
 
     def __init__(self, mcap_path: Path, settings: dict, params: dict, variant: str,
                  plots_dir: Path, scenario: dict | None = None, topics=None, lazy: bool = False,
-                 baseline: Baseline | None = None):
+                 baseline: Baseline | None = None, recording: Recording | None = None):
+        del lazy
         self.mcap_path = Path(mcap_path)
         self.baseline = baseline
         self.settings = settings
@@ -116,46 +181,30 @@ class RunData:
         self.scenario = scenario or {}
         self.plots_dir = Path(plots_dir)
         self.plots_dir.mkdir(parents=True, exist_ok=True)
-        self._msgs: dict[str, list[tuple[float, Any]]] = {}
-        self._lazy = bool(lazy) and topics is None
-        self._all_topics: list[str] | None = None
-        if self._lazy:
-            from mcap.reader import make_reader
-            with open(self.mcap_path, 'rb') as f:
-                summary = make_reader(f).get_summary()
-            counts = summary.statistics.channel_message_counts if summary is not None and \
-                summary.statistics is not None else {}
-            self._all_topics = sorted({c.topic for cid, c in summary.channels.items()
-                                       if counts.get(cid, 0) > 0}) if summary is not None else []
-        else:
-            self._load(topics)
-
-    def _ensure(self, topic: str) -> None:
-        if self._lazy and topic not in self._msgs and topic in (self._all_topics or []):
-            self._msgs[topic] = []
-            self._load([topic])
-
-    def _load(self, topics) -> None:
-        from mcap_ros2.reader import read_ros2_messages
-        for m in read_ros2_messages(str(self.mcap_path), topics=topics):
-            self._msgs.setdefault(m.channel.topic, []).append((m.log_time_ns * 1e-9,
-                                                              m.ros_msg))
+        self.recording = recording if recording is not None else Recording(self.mcap_path)
+        self._only = None if topics is None else set(topics)
+        self._messages: dict[str, list[tuple[float, Any]]] = {}
 
     @property
     def topics(self) -> list[str]:
-        if self._lazy:
-            return list(self._all_topics or [])
-        return sorted(self._msgs)
+        return [t for t in self.recording.topics if self._only is None or t in self._only]
+
+    def count(self, topic: str) -> int:
+        """Messages recorded on ``topic`` (0 when none or not read), without decoding them."""
+        return self.recording.count(topic) if self._only is None or topic in self._only else 0
 
     def messages(self, topic: str) -> list[tuple[float, Any]]:
         """(time [s], message) pairs in recording order; time is the header stamp when the
         message has one, else the recorder's log time (sim time)."""
-        self._ensure(topic)
-        out = []
-        for t_log, msg in self._msgs.get(topic, []):
-            t = _stamp(msg)
-            out.append((t_log if t is None else t, msg))
-        return out
+        if self._only is not None and topic not in self._only:
+            return []
+        if topic not in self._messages:
+            out = []
+            for t_log, msg in self.recording.decoded(topic):
+                t = _stamp(msg)
+                out.append((t_log if t is None else t, msg))
+            self._messages[topic] = out
+        return list(self._messages[topic])
 
     def named(self, topic: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """A named-vector topic (sensor_msgs/JointState used as channels) as (t, {name: values})."""

@@ -53,17 +53,13 @@ def _last_diagnostics(run: RunData, node: str) -> dict[str, float]:
     return out
 
 
-def _count(run: RunData, topic: str) -> int:
-    return len(run.messages(topic)) if topic in run.topics else 0
-
-
 def loop_metrics(run: RunData) -> dict[str, float]:
     """The loop's numbers (see the module docstring) for the controllers of this run."""
     m: dict[str, float] = {}
     for node, (cmd, sensor) in LOOPS.items():
         if node not in run.params:
             continue
-        n_cmd, n_sensor = _count(run, cmd), _count(run, sensor)
+        n_cmd, n_sensor = run.count(cmd), run.count(sensor)
         if n_sensor:
             m[f'{node}.ticks_answered'] = n_cmd / n_sensor
     diag = _last_diagnostics(run, 'arm_controller') if 'arm_controller' in run.params else {}

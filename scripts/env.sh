@@ -14,6 +14,9 @@ fi
 # mm-scenario (the scenario runner) on PATH
 case ":$PATH:" in *":$_mm_root/ros2_ws/install/mm_bringup/lib/mm_bringup:"*) ;;
   *) export PATH="$_mm_root/ros2_ws/install/mm_bringup/lib/mm_bringup:$PATH" ;; esac
+# mm-bag (bag info, export and playback) on PATH
+case ":$PATH:" in *":$_mm_root/ros2_ws/install/mm_bag/lib/mm_bag:"*) ;;
+  *) export PATH="$_mm_root/ros2_ws/install/mm_bag/lib/mm_bag:$PATH" ;; esac
 export MM_CONFIG_DIR="${MM_CONFIG_DIR:-$_mm_root/config}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 unset _mm_root

@@ -1,0 +1,438 @@
+"""The player's core, ROS-free: which messages play, on which topic, when, with which QoS.
+
+:class:`PlayerCore` maps a clock (wall time, or a fake clock in tests) to *bag time*: bag time starts
+at the bag's first message plus ``start_offset`` and advances at ``rate`` times the clock once
+``delay`` has passed; a message is due when bag time reaches its log time. Pausing freezes bag
+time, resuming continues from where it stopped (no message is skipped), a rate change keeps the
+current bag time, ``play_next`` (while paused) hands out the next message and moves bag time to it.
+``playback_duration`` ends playback at ``begin + duration`` (bag time); ``loop`` starts over from
+``begin`` after the last message. The ROS node (:mod:`.player_node`) only publishes what the core
+hands out and publishes :meth:`PlayerCore.bag_now_ns` on /clock.
+"""
+from __future__ import annotations
+
+import math
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import yaml
+
+from .bag import BagMessage
+
+
+class OptionError(ValueError):
+    """An invalid playback option (the command line exits 2)."""
+
+
+@dataclass
+class PlayOptions:
+    """Playback options, named after ``ros2 bag play``'s (see docs/mm_bag.md)."""
+
+    rate: float = 1.0
+    loop: bool = False
+    topics: list[str] | None = None          # exact names; None: every topic
+    regex: str | None = None                 # topics matching it (with ``topics``: either)
+    exclude: str | None = None               # topics matching it are not played
+    remap: dict[str, str] = field(default_factory=dict)
+    start_offset: float = 0.0                # [s] from the bag's first message
+    playback_duration: float | None = None   # [s] of bag time; None: to the end
+    delay: float = 0.0                       # [s, wall] before the first message
+    clock_hz: float | None = None            # publish /clock at this rate [Hz, wall]
+    start_paused: bool = False
+    qos_overrides: dict[str, dict] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not (isinstance(self.rate, (int, float)) and math.isfinite(self.rate)
+                and self.rate > 0):
+            raise OptionError(f'rate must be a positive number, got {self.rate}')
+        if self.start_offset < 0:
+            raise OptionError(f'start offset must be >= 0, got {self.start_offset}')
+        if self.delay < 0:
+            raise OptionError(f'delay must be >= 0, got {self.delay}')
+        if self.playback_duration is not None and self.playback_duration < 0:
+            self.playback_duration = None        # rosbag2: a negative duration plays to the end
+        if self.clock_hz is not None and not self.clock_hz > 0:
+            raise OptionError(f'clock rate must be > 0 Hz, got {self.clock_hz}')
+        for name in ('regex', 'exclude'):
+            pattern = getattr(self, name)
+            if pattern is not None:
+                try:
+                    re.compile(pattern)
+                except re.error as exc:
+                    raise OptionError(f'{name} {pattern!r}: {exc}') from exc
+        self.remap = {normalize_topic(k): normalize_topic(v) for k, v in self.remap.items()}
+        if self.topics is not None:
+            self.topics = [normalize_topic(t) for t in self.topics]
+
+
+def normalize_topic(name: str) -> str:
+    name = str(name).strip()
+    if not name or name == '/':
+        raise OptionError(f'invalid topic name {name!r}')
+    return name if name.startswith('/') else '/' + name
+
+
+def parse_remap(rules: Sequence[str]) -> dict[str, str]:
+    """``['/a:=/b', 'c:=/d']`` -> ``{'/a': '/b', '/c': '/d'}``."""
+    out = {}
+    for rule in rules or ():
+        if ':=' not in rule:
+            raise OptionError(f'remap {rule!r}: expected FROM:=TO')
+        src, dst = rule.split(':=', 1)
+        out[normalize_topic(src)] = normalize_topic(dst)
+    return out
+
+
+def selected(topic: str, opts: PlayOptions) -> bool:
+    """Whether ``topic`` (its recorded name) plays: ``--topics``/``--regex`` choose (all when
+    neither is given), ``--exclude`` removes."""
+    if opts.topics is not None or opts.regex is not None:
+        chosen = (opts.topics is not None and topic in opts.topics) or (
+            opts.regex is not None and re.search(opts.regex, topic) is not None)
+        if not chosen:
+            return False
+    if opts.exclude is not None and re.search(opts.exclude, topic):
+        return False
+    return True
+
+
+# --- QoS -------------------------------------------------------------------------------------
+#: rosbag2's playback default (its Rosbag2QoS: rmw's default profile, keep last 10).
+DEFAULT_QOS = {'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
+               'durability': 'volatile'}
+#: Topics played transient local when the bag stores no QoS for them.
+LATCHED_TOPICS = frozenset({'/tf_static'})
+_POLICY_VALUES = {
+    'history': {'keep_last', 'keep_all', 'system_default'},
+    'reliability': {'reliable', 'best_effort', 'system_default'},
+    'durability': {'volatile', 'transient_local', 'system_default'},
+    'liveliness': {'automatic', 'manual_by_topic', 'system_default'},
+}
+_DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
+_QOS_KEYS = set(_POLICY_VALUES) | set(_DURATIONS) | {'depth', 'avoid_ros_namespace_conventions'}
+
+
+def _policy(value) -> str:
+    """Policy values as rosbag2 writes them: names (any case) or rmw enum integers."""
+    if isinstance(value, int):
+        return {1: 'reliable', 2: 'best_effort'}.get(value, str(value))
+    return str(value).strip().lower()
+
+
+def playback_qos(topic: str, recorded: list[dict] | None,
+                 override: dict | None = None) -> tuple[dict, str]:
+    """The QoS (plain dict, :data:`DEFAULT_QOS` keys plus any override keys) a topic plays with,
+    and where it comes from (for the log).
+
+    As rosbag2 does: an override (``--qos-profile-overrides-path``) is used as given, policies it
+    leaves out take the default; otherwise the recorded offers' reliability and durability when
+    every offer agrees (history is a local setting: keep last 10); offers that disagree, or none
+    stored, give the default, transient local for :data:`LATCHED_TOPICS`.
+    """
+    if override is not None:
+        q = dict(DEFAULT_QOS)
+        q.update(override)
+        return q, 'override'
+    q = dict(DEFAULT_QOS)
+    offers = [p for p in recorded or () if isinstance(p, dict)]
+    rel = {_policy(p.get('reliability')) for p in offers}
+    dur = {_policy(p.get('durability')) for p in offers}
+    if offers and len(rel) == 1 and len(dur) == 1 and rel <= {'reliable', 'best_effort'} \
+            and dur <= {'volatile', 'transient_local'}:
+        q['reliability'], q['durability'] = rel.pop(), dur.pop()
+        return q, 'recorded'
+    if topic in LATCHED_TOPICS:
+        q['durability'] = 'transient_local'
+    if offers:
+        return q, 'default (recorded offers disagree)'
+    return q, 'default (none recorded)'
+
+
+def load_qos_overrides(path) -> dict[str, dict]:
+    """rosbag2's ``--qos-profile-overrides-path`` YAML: ``{topic: {policy: value, ...}}``;
+    durations as ``{sec: int, nsec: int}``.
+
+    Raises:
+        OSError: the file cannot be read.
+        OptionError: not in that form (names the topic and the key).
+    """
+    text = Path(path).read_text()
+    try:
+        doc = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise OptionError(f'{path}: not YAML ({exc})') from exc
+    if not isinstance(doc, dict):
+        raise OptionError(f'{path}: expected a mapping of topic names to QoS policies')
+    out = {}
+    for topic, policies in doc.items():
+        if not isinstance(policies, dict):
+            raise OptionError(f'{path}: {topic}: expected a mapping of QoS policies')
+        q = {}
+        for k, v in policies.items():
+            if k not in _QOS_KEYS:
+                raise OptionError(f'{path}: {topic}: unknown QoS policy {k!r} '
+                                  f'(known: {", ".join(sorted(_QOS_KEYS))})')
+            if k in _POLICY_VALUES:
+                v = _policy(v)
+                if v not in _POLICY_VALUES[k]:
+                    raise OptionError(f'{path}: {topic}: {k} {v!r} is not one of '
+                                      f'{", ".join(sorted(_POLICY_VALUES[k]))}')
+            elif k in _DURATIONS:
+                if not (isinstance(v, dict) and set(v) <= {'sec', 'nsec'}
+                        and all(isinstance(x, int) and x >= 0 for x in v.values())):
+                    raise OptionError(f'{path}: {topic}: {k} must be {{sec: int, nsec: int}}')
+                v = {'sec': int(v.get('sec', 0)), 'nsec': int(v.get('nsec', 0))}
+            elif k == 'depth':
+                if not isinstance(v, int) or v < 0:
+                    raise OptionError(f'{path}: {topic}: depth must be an integer >= 0')
+            elif k == 'avoid_ros_namespace_conventions':
+                v = bool(v)
+            q[k] = v
+        out[normalize_topic(str(topic))] = q
+    return out
+
+
+# --- clocks ----------------------------------------------------------------------------------
+class MonotonicClock:
+    """Wall time for playback (``time.monotonic``)."""
+
+    def now(self) -> float:
+        return time.monotonic()
+
+    def wait(self, cond: threading.Condition, timeout: float | None) -> None:
+        cond.wait(timeout)
+
+
+class FakeClock:
+    """A clock tests move by hand; :meth:`wait` advances it by the timeout at once."""
+
+    def __init__(self, t: float = 0.0):
+        self.t = float(t)
+        self.waits: list[float | None] = []
+
+    def now(self) -> float:
+        return self.t
+
+    def advance(self, dt: float) -> None:
+        self.t += dt
+
+    def wait(self, cond, timeout: float | None) -> None:
+        self.waits.append(timeout)
+        if timeout is None:
+            raise RuntimeError('FakeClock: waiting with no timeout would never return')
+        self.t += max(0.0, timeout)
+
+
+@dataclass(frozen=True, slots=True)
+class PlayItem:
+    """A message to publish: on ``topic`` (after remapping), from ``source`` (as recorded)."""
+
+    topic: str
+    source: str
+    log_time: int
+    data: bytes
+
+
+class PlayerCore:
+    """Scheduling, filtering, remapping, time scaling, pause and step (see the module docstring).
+
+    Args:
+        messages: the bag's messages in log-time order (e.g. :attr:`mm_bag.bag.Bag.messages`).
+        options: what to play and how.
+        clock: :class:`MonotonicClock` (default) or :class:`FakeClock`.
+        bag_start_ns: the bag's first log time over every topic (default: the first of
+            ``messages``); ``start_offset`` counts from it.
+        skip_topics: recorded topics not played whatever the options (e.g. unknown types).
+    """
+
+    def __init__(self, messages: Sequence[BagMessage], options: PlayOptions | None = None,
+                 clock=None, bag_start_ns: int | None = None, skip_topics=()):
+        self.opts = options or PlayOptions()
+        self.clock = clock or MonotonicClock()
+        if bag_start_ns is None:
+            bag_start_ns = messages[0].log_time if messages else 0
+        self.start_ns = int(bag_start_ns)
+        self.begin_ns = self.start_ns + int(round(self.opts.start_offset * 1e9))
+        self.until_ns = (None if self.opts.playback_duration is None
+                         else self.begin_ns + int(round(self.opts.playback_duration * 1e9)))
+        skip = set(skip_topics)
+        remap = self.opts.remap
+        self.items = [PlayItem(remap.get(m.topic, m.topic), m.topic, m.log_time, m.data)
+                      for m in messages
+                      if m.topic not in skip and selected(m.topic, self.opts)
+                      and m.log_time >= self.begin_ns
+                      and (self.until_ns is None or m.log_time <= self.until_ns)]
+        self.end_ns = self.until_ns if self.until_ns is not None else (
+            self.items[-1].log_time if self.items else self.begin_ns)
+        self.cond = threading.Condition()
+        self.paused = bool(self.opts.start_paused)
+        self.rate = float(self.opts.rate)
+        self.cursor = 0
+        self.loops = 0
+        self.published = 0
+        self.finished = not self.items
+        self.stopped = False
+        self._anchor_wall: float | None = None
+        self._anchor_bag = self.begin_ns
+
+    # --- time ------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Start the clock: bag time runs from ``begin`` once ``delay`` has passed."""
+        with self.cond:
+            if self._anchor_wall is None:
+                self._anchor_wall = self.clock.now() + self.opts.delay
+                self._anchor_bag = self.begin_ns
+
+    def _bag_now(self) -> int:
+        if self._anchor_wall is None or self.paused:
+            return self._anchor_bag
+        dt = max(0.0, self.clock.now() - self._anchor_wall)
+        return self._anchor_bag + int(dt * self.rate * 1e9)
+
+    def bag_now_ns(self) -> int:
+        """The current bag time [ns] (what /clock publishes)."""
+        with self.cond:
+            return self._bag_now()
+
+    def _reanchor(self) -> None:
+        self._anchor_bag = self._bag_now()
+        if self._anchor_wall is not None:
+            self._anchor_wall = max(self.clock.now(), self._anchor_wall)
+
+    # --- controls (any thread) -------------------------------------------------------------
+    def pause(self) -> bool:
+        with self.cond:
+            if not self.paused:
+                self._reanchor()
+                self.paused = True
+                self.cond.notify_all()
+            return True
+
+    def resume(self) -> bool:
+        with self.cond:
+            if self.paused:
+                self.paused = False
+                self._reanchor()
+                self.cond.notify_all()
+            return True
+
+    def toggle_paused(self) -> bool:
+        """Pause or resume; returns the new paused state."""
+        with self.cond:
+            if self.paused:
+                self.resume()
+            else:
+                self.pause()
+            return self.paused
+
+    def set_rate(self, rate: float) -> bool:
+        """A new rate from the current bag time on; False (unchanged) unless rate > 0."""
+        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+            return False
+        with self.cond:
+            self._reanchor()
+            self.rate = float(rate)
+            self.cond.notify_all()
+            return True
+
+    def play_next(self) -> PlayItem | None:
+        """While paused: the next message (bag time moves to it); None when playing or done.
+        The caller publishes it."""
+        with self.cond:
+            if not self.paused or self.finished or self.stopped:
+                return None
+            item = self.items[self.cursor]
+            self.cursor += 1
+            self.published += 1
+            self._anchor_bag = item.log_time
+            self._at_end()
+            self.cond.notify_all()
+            return item
+
+    def stop(self) -> None:
+        with self.cond:
+            self.stopped = True
+            self.cond.notify_all()
+
+    # --- scheduling ------------------------------------------------------------------------
+    def _at_end(self) -> None:
+        if self.cursor < len(self.items):
+            return
+        if self.opts.loop and self.items:
+            self.cursor = 0
+            self.loops += 1
+            self._anchor_bag = self.begin_ns
+            if self._anchor_wall is not None:
+                self._anchor_wall = max(self.clock.now(), self._anchor_wall)
+        else:
+            self.finished = True
+
+    def poll(self) -> list[PlayItem]:
+        """The messages due now (in order); moves past them."""
+        with self.cond:
+            if self.paused or self.finished or self.stopped or self._anchor_wall is None:
+                return []
+            now = self._bag_now()
+            out = []
+            while self.cursor < len(self.items) and self.items[self.cursor].log_time <= now:
+                out.append(self.items[self.cursor])
+                self.cursor += 1
+                if self.cursor == len(self.items):
+                    self._at_end()
+                    break              # done, or looped: the start is due on the next poll
+            self.published += len(out)
+            return out
+
+    def time_to_next(self) -> float | None:
+        """Clock seconds until the next message is due (0 when due); None while paused, done
+        or not started."""
+        with self.cond:
+            return self._time_to_next()
+
+    def _time_to_next(self) -> float | None:
+        if self.paused or self.finished or self.stopped or self._anchor_wall is None:
+            return None
+        nxt = self.items[self.cursor].log_time
+        now = self.clock.now()
+        pending = max(0.0, self._anchor_wall - now)
+        return pending + max(0.0, (nxt - self._bag_now()) / (self.rate * 1e9))
+
+    def run(self, publish: Callable[[PlayItem], None], max_wait: float = 0.1) -> None:
+        """Play until done or :meth:`stop`: hands each due message to ``publish`` (this
+        thread), sleeps on the clock in between (at most ``max_wait`` per wait, so controls from
+        other threads and a stop are seen promptly even if a notification is missed)."""
+        self.start()
+        while True:
+            for item in self.poll():
+                publish(item)
+            with self.cond:
+                if self.stopped or self.finished:
+                    return
+                wait = self._time_to_next()
+                if wait is None:
+                    wait = max_wait
+                if wait > 0:
+                    self.clock.wait(self.cond, min(wait, max_wait))
+
+    def status(self) -> dict:
+        """State for a status line."""
+        with self.cond:
+            now = self._bag_now()
+            return {'paused': self.paused, 'finished': self.finished, 'rate': self.rate,
+                    'bag_time_ns': now, 'elapsed_s': (now - self.begin_ns) / 1e9,
+                    'duration_s': (self.end_ns - self.begin_ns) / 1e9,
+                    'published': self.published, 'total': len(self.items), 'loops': self.loops}
+
+
+def status_line(st: dict) -> str:
+    """``[RUNNING]  Bag Time 12.345000000  Duration 2.345/10.000  Rate 1.00  12/340``."""
+    state = 'FINISHED' if st['finished'] else 'PAUSED' if st['paused'] else 'RUNNING'
+    ns = st['bag_time_ns']
+    return (f"[{state}]  Bag Time {ns // 1_000_000_000}.{ns % 1_000_000_000:09d}  "
+            f"Duration {st['elapsed_s']:.3f}/{st['duration_s']:.3f}  Rate {st['rate']:.2f}  "
+            f"Messages {st['published']}/{st['total']}"
+            + (f"  Loop {st['loops']}" if st['loops'] else ''))

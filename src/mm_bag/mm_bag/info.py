@@ -23,11 +23,13 @@ def qos_summary(profiles: list[dict] | None) -> str:
     """``reliable, transient_local, keep_last 1`` per distinct offered profile."""
     if not profiles:
         return 'not stored'
+    from .player import policy_name
     out = []
     for p in profiles:
-        hist = str(p.get('history', '?'))
+        hist = policy_name(p.get('history', '?'), 'history')
         depth = p.get('depth')
-        text = (f"{p.get('reliability', '?')}, {p.get('durability', '?')}, "
+        text = (f"{policy_name(p.get('reliability', '?'), 'reliability')}, "
+                f"{policy_name(p.get('durability', '?'), 'durability')}, "
                 f"{hist}{f' {depth}' if hist == 'keep_last' else ''}")
         if text not in out:
             out.append(text)

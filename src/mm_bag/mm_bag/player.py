@@ -116,10 +116,23 @@ _DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
 _QOS_KEYS = set(_POLICY_VALUES) | set(_DURATIONS) | {'depth', 'avoid_ros_namespace_conventions'}
 
 
-def _policy(value) -> str:
-    """Policy values as rosbag2 writes them: names (any case) or rmw enum integers."""
+_RMW_ENUMS = {   # rmw's integer values of each policy
+    'history': {0: 'system_default', 1: 'keep_last', 2: 'keep_all', 3: 'unknown'},
+    'reliability': {0: 'system_default', 1: 'reliable', 2: 'best_effort', 3: 'unknown',
+                    4: 'best_available'},
+    'durability': {0: 'system_default', 1: 'transient_local', 2: 'volatile', 3: 'unknown',
+                   4: 'best_available'},
+    'liveliness': {0: 'system_default', 1: 'automatic', 3: 'manual_by_topic', 4: 'unknown',
+                   5: 'best_available'},
+}
+
+
+def policy_name(value, kind: str) -> str:
+    """A policy value as rosbag2 metadata holds it: a name (any case) or rmw's integer."""
+    if isinstance(value, bool):
+        return str(value)
     if isinstance(value, int):
-        return {1: 'reliable', 2: 'best_effort'}.get(value, str(value))
+        return _RMW_ENUMS[kind].get(value, str(value))
     return str(value).strip().lower()
 
 
@@ -139,8 +152,8 @@ def playback_qos(topic: str, recorded: list[dict] | None,
         return q, 'override'
     q = dict(DEFAULT_QOS)
     offers = [p for p in recorded or () if isinstance(p, dict)]
-    rel = {_policy(p.get('reliability')) for p in offers}
-    dur = {_policy(p.get('durability')) for p in offers}
+    rel = {policy_name(p.get('reliability'), 'reliability') for p in offers}
+    dur = {policy_name(p.get('durability'), 'durability') for p in offers}
     if offers and len(rel) == 1 and len(dur) == 1 and rel <= {'reliable', 'best_effort'} \
             and dur <= {'volatile', 'transient_local'}:
         q['reliability'], q['durability'] = rel.pop(), dur.pop()
@@ -177,7 +190,7 @@ def load_qos_overrides(path) -> dict[str, dict]:
                 raise OptionError(f'{path}: {topic}: unknown QoS policy {k!r} '
                                   f'(known: {", ".join(sorted(_QOS_KEYS))})')
             if k in _POLICY_VALUES:
-                v = _policy(v)
+                v = policy_name(v, k)
                 if v not in _POLICY_VALUES[k]:
                     raise OptionError(f'{path}: {topic}: {k} {v!r} is not one of '
                                       f'{", ".join(sorted(_POLICY_VALUES[k]))}')
@@ -291,7 +304,7 @@ class PlayerCore:
         if self._anchor_wall is None or self.paused:
             return self._anchor_bag
         dt = max(0.0, self.clock.now() - self._anchor_wall)
-        return self._anchor_bag + int(dt * self.rate * 1e9)
+        return self._anchor_bag + int(round(dt * self.rate * 1e9))
 
     def bag_now_ns(self) -> int:
         """The current bag time [ns] (what /clock publishes)."""
@@ -315,8 +328,8 @@ class PlayerCore:
     def resume(self) -> bool:
         with self.cond:
             if self.paused:
-                self.paused = False
                 self._reanchor()
+                self.paused = False
                 self.cond.notify_all()
             return True
 
@@ -374,7 +387,8 @@ class PlayerCore:
     def poll(self) -> list[PlayItem]:
         """The messages due now (in order); moves past them."""
         with self.cond:
-            if self.paused or self.finished or self.stopped or self._anchor_wall is None:
+            if self.paused or self.finished or self.stopped or self._anchor_wall is None \
+                    or self.clock.now() < self._anchor_wall:
                 return []
             now = self._bag_now()
             out = []

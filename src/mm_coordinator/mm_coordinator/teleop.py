@@ -1,0 +1,190 @@
+"""Joystick teleoperation of the end-effector velocity (§5.4.2–§5.4.3), ROS-free and stamp-driven.
+
+Input: a sensor_msgs/Joy-like :class:`JoyInput` (stamp, axes, buttons). Mapping as
+teleop_twist_joy's ``teleop_node`` does it, with its parameter names:
+
+* ``enable_turbo_button`` >= 0 and pressed: v = scale_linear_turbo ⊙ axes (turbo);
+* else, ``require_enable_button`` false or ``enable_button`` pressed: v = scale_linear ⊙ axes;
+* else: v = 0 (the dead-man is released).
+
+``axis_linear.{x,y,z}`` pick the axis for each component (−1, or an index the message does not
+have: that component is 0); a button index the message does not have counts as released. v is in
+the ``frame`` parameter's frame: ``world`` (odom) or ``base`` (base_link, rotated to the world by
+the measured base yaw).
+
+The commanded EE target velocity follows v through a rate limit: it changes by at most
+``max_accel_mps2`` · Δt per tick towards a non-zero v and ``max_decel_mps2`` · Δt towards rest, Δt
+the difference of the caller's stamps. A joy message older than ``joy_timeout_s`` counts as v = 0.
+So releasing the dead-man or losing the joystick brings the target to rest with a bounded
+deceleration, not a step. :class:`TeleopTarget` integrates the target position, giving the EE
+reference (x_d, ẋ_d, ẍ_d) for the tracking law (5.4) of §5.3.1.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from mm_common.errors import InvalidParameter
+from mm_common.frames import rot_z
+from mm_common.param_fields import field, float_field
+
+FRAMES = ('world', 'base')
+
+
+@dataclasses.dataclass(frozen=True)
+class JoyInput:
+    """The fields of sensor_msgs/Joy that teleop uses.
+
+    Attributes:
+        stamp_s: header stamp [s]; axes: axis values, usually in [−1, 1]; buttons: 0/1 per button.
+    """
+
+    stamp_s: float
+    axes: Sequence[float]
+    buttons: Sequence[int]
+
+
+@dataclasses.dataclass(frozen=True)
+class TeleopParams:
+    """Teleop parameters; the ROS names of the tuple fields are ``<field>.x``, ``.y``, ``.z``
+    (:meth:`from_ros_names`)."""
+
+    require_enable_button: bool = field(True, 'require the dead-man (enable) button to move')
+    enable_button: int = field(0, 'joystick button enabling regular-speed motion (dead-man)')
+    enable_turbo_button: int = field(-1, 'joystick button enabling turbo motion (-1: none)')
+    axis_linear: tuple = field((1, 0, 4), 'joystick axis for EE velocity x, y, z (-1: none)')
+    scale_linear: tuple = field((0.05, 0.05, 0.05), 'EE velocity per unit axis, regular [m/s]')
+    scale_linear_turbo: tuple = field((0.15, 0.15, 0.15), 'EE velocity per unit axis, turbo [m/s]')
+    frame: str = field('world', "frame of the joystick velocity: 'world' (odom) or 'base'")
+    joy_timeout_s: float = float_field(0.5, 'a joy message older than this means stop [s]',
+                                       1e-3, 60.0)
+    max_accel_mps2: float = float_field(0.5, 'bound on the target acceleration [m/s^2]', 1e-4, 50.0)
+    max_decel_mps2: float = float_field(0.5, 'bound on the deceleration to rest [m/s^2]', 1e-4, 50.0)
+
+    def __post_init__(self):
+        for name in ('axis_linear', 'scale_linear', 'scale_linear_turbo'):
+            v = tuple(getattr(self, name))
+            if len(v) != 3:
+                raise InvalidParameter(f'{name} needs 3 values (x, y, z), got {v!r}')
+            v = tuple(int(a) for a in v) if name == 'axis_linear' else tuple(float(a) for a in v)
+            if name != 'axis_linear' and not all(math.isfinite(a) for a in v):
+                raise InvalidParameter(f'{name} must be finite, got {v!r}')
+            object.__setattr__(self, name, v)
+        if any(a < -1 for a in self.axis_linear):
+            raise InvalidParameter(f'axis_linear indices must be >= -1, got {self.axis_linear}')
+        if self.enable_button < 0 and self.require_enable_button:
+            raise InvalidParameter('enable_button must be >= 0 when require_enable_button is true')
+        if self.enable_turbo_button < -1:
+            raise InvalidParameter(f'enable_turbo_button must be >= -1, got {self.enable_turbo_button}')
+        if self.frame not in FRAMES:
+            raise InvalidParameter(f'frame must be one of {FRAMES}, got {self.frame!r}')
+        for name in ('joy_timeout_s', 'max_accel_mps2', 'max_decel_mps2'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise InvalidParameter(f'{name} must be a positive finite number, got {v}')
+
+    @classmethod
+    def from_ros_names(cls, values: Mapping) -> 'TeleopParams':
+        """Build from teleop_twist_joy-style names (``axis_linear.x``, ``scale_linear.z``, ...)."""
+        kw: dict = {}
+        vecs: dict = {}
+        defaults = cls()
+        for key, v in values.items():
+            base, _, comp = key.partition('.')
+            if comp:
+                if base not in ('axis_linear', 'scale_linear', 'scale_linear_turbo') or \
+                        comp not in ('x', 'y', 'z'):
+                    raise InvalidParameter(f'unknown teleop parameter {key!r}')
+                vecs.setdefault(base, list(getattr(defaults, base)))['xyz'.index(comp)] = v
+            elif base in {f.name for f in dataclasses.fields(cls)}:
+                kw[base] = v
+            else:
+                raise InvalidParameter(f'unknown teleop parameter {key!r}')
+        kw.update({k: tuple(v) for k, v in vecs.items()})
+        return cls(**kw)
+
+
+def _button(buttons: Sequence[int], index: int) -> bool:
+    return 0 <= index < len(buttons) and bool(buttons[index])
+
+
+def _axis(axes: Sequence[float], index: int) -> float:
+    return float(axes[index]) if 0 <= index < len(axes) else 0.0
+
+
+def joy_to_velocity(joy: JoyInput, params: TeleopParams) -> tuple[np.ndarray, bool, bool]:
+    """teleop_twist_joy's mapping of one Joy message to a linear velocity.
+
+    Returns:
+        (v (3,) [m/s] in ``params.frame``, enabled, turbo).
+    """
+    axes = np.array([_axis(joy.axes, i) for i in params.axis_linear])
+    if params.enable_turbo_button >= 0 and _button(joy.buttons, params.enable_turbo_button):
+        return np.array(params.scale_linear_turbo) * axes, True, True
+    if not params.require_enable_button or _button(joy.buttons, params.enable_button):
+        return np.array(params.scale_linear) * axes, True, False
+    return np.zeros(3), False, False
+
+
+def rate_limit(v: np.ndarray, target: np.ndarray, dt: float, max_accel: float, max_decel: float
+               ) -> np.ndarray:
+    """Step v towards target by at most a · dt (vector norm, direction kept); a = max_decel
+    when the target is rest, max_accel otherwise. Returns the new v (3,)."""
+    step = np.asarray(target, float) - v
+    a = max_decel if not np.any(target) else max_accel
+    n = float(np.linalg.norm(step))
+    lim = a * max(dt, 0.0)
+    if n <= lim:
+        return np.array(target, dtype=float)
+    return v + step * (lim / n)
+
+
+class TeleopTarget:
+    """The EE target driven by the joystick: velocity rate-limited, position integrated.
+
+    Args:
+        params: teleop parameters.
+        position: initial target (the measured tool point) in the world frame [m], (3,).
+        stamp_s: time of ``position`` [s].
+    """
+
+    def __init__(self, params: TeleopParams, position: np.ndarray, stamp_s: float):
+        self.params = params
+        self.position = np.array(position, dtype=float)
+        self.velocity = np.zeros(3)
+        self.acceleration = np.zeros(3)
+        self.stamp_s = float(stamp_s)
+        self.enabled = False
+        self.turbo = False
+        self.stale = True
+
+    def update(self, now_s: float, joy: JoyInput | None, base_yaw_rad: float = 0.0
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance to ``now_s`` with the newest joy message (or None).
+
+        Args:
+            now_s: this tick's stamp [s] (ticks with a smaller stamp do not move the target).
+            joy: the newest joystick message, or None if none has arrived.
+            base_yaw_rad: measured base yaw θ_b, for ``frame = 'base'``.
+
+        Returns:
+            (x_d (3,) [m], ẋ_d (3,) [m/s], ẍ_d (3,) [m/s^2]) in the world frame.
+        """
+        prm = self.params
+        dt = max(float(now_s) - self.stamp_s, 0.0)
+        self.stale = joy is None or float(now_s) - joy.stamp_s > prm.joy_timeout_s
+        if self.stale:
+            v, self.enabled, self.turbo = np.zeros(3), False, False
+        else:
+            v, self.enabled, self.turbo = joy_to_velocity(joy, prm)
+            if prm.frame == 'base':
+                v = rot_z(base_yaw_rad) @ v
+        v_new = rate_limit(self.velocity, v, dt, prm.max_accel_mps2, prm.max_decel_mps2)
+        self.acceleration = (v_new - self.velocity) / dt if dt > 0.0 else np.zeros(3)
+        self.position = self.position + 0.5 * (self.velocity + v_new) * dt
+        self.velocity = v_new
+        self.stamp_s = max(self.stamp_s, float(now_s))
+        return self.position.copy(), self.velocity.copy(), self.acceleration.copy()

@@ -9,6 +9,7 @@ import json
 T0 = 1_000_000_000          # [ns] first message
 N = 50                      # /clock and /joint_states messages, 10 ms apart
 CHUNK = 2048                # small chunks: several per file
+END = T0 + (N - 1) * 10_000_000   # [ns] last message
 
 
 def messages():
@@ -43,8 +44,9 @@ RUN_RECORD = {'scenario': 'unit_bag', 'variant': 'null', 'seed': '7',
                                     'arm_controller': {'kp': [1.0, 2.0]}})}
 
 
-def write_ours(directory, msgs=None, chunk_size=CHUNK):
-    """A run directory (run.mcap + metadata.yaml) written by McapRecorder; returns run.mcap."""
+def write_ours(directory, msgs=None, chunk_size=CHUNK, raw=()):
+    """A run directory (run.mcap + metadata.yaml) written by McapRecorder; returns run.mcap.
+    ``raw``: more ``(topic, type, cdr_bytes, log_time_ns)`` (e.g. a type nobody has)."""
     from rclpy.serialization import serialize_message
 
     from mm_bringup.mcap_recorder import McapRecorder, qos_profile_dict
@@ -53,8 +55,12 @@ def write_ours(directory, msgs=None, chunk_size=CHUNK):
     latched = [qos_profile_dict(durability='transient_local', depth=1)]
     for topic, typ, _, _ in msgs:
         rec.add_topic(topic, typ, latched if topic == '/estop' else None)
+    for topic, typ, _, _ in raw:
+        rec.add_topic(topic, typ)
     for topic, _, m, t in msgs:
         assert rec.write(topic, serialize_message(m), t)
+    for topic, _, data, t in raw:
+        assert rec.write(topic, data, t)
     rec.close({'mm_run': RUN_RECORD})
     return directory / 'run.mcap'
 

@@ -33,6 +33,8 @@ def test_messages_are_published_at_their_recorded_offsets():
     assert [t - 100.0 for t, _, _ in out] == pytest.approx(
         [(m.log_time - 10 * S) / S for m in _bag()], abs=1e-6)
     assert core.finished and core.published == 13
+    clock.advance(10.0)
+    assert core.bag_now_ns() == 10 * S + 900_000_000       # bag time stops at the last message
 
 
 @pytest.mark.parametrize('rate', [0.5, 2.0, 10.0])

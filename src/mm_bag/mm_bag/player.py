@@ -301,7 +301,7 @@ class PlayerCore:
                 self._anchor_bag = self.begin_ns
 
     def _bag_now(self) -> int:
-        if self._anchor_wall is None or self.paused:
+        if self._anchor_wall is None or self.paused or self.finished:
             return self._anchor_bag
         dt = max(0.0, self.clock.now() - self._anchor_wall)
         return self._anchor_bag + int(round(dt * self.rate * 1e9))
@@ -382,6 +382,7 @@ class PlayerCore:
             if self._anchor_wall is not None:
                 self._anchor_wall = max(self.clock.now(), self._anchor_wall)
         else:
+            self._anchor_bag = min(self._bag_now(), self.end_ns)   # bag time stops at the end
             self.finished = True
 
     def poll(self) -> list[PlayItem]:

@@ -186,3 +186,15 @@ def test_services_pause_resume_play_next_and_rate(bag_dir, ctx, probe):
         probe.spin_until(lambda: len(probe.got['/joint_states']) == N, what='the rest')
     js = probe.got['/joint_states']
     assert [_stamp_ns(m) for m in js] == [T0 + k * 10_000_000 for k in range(N)]
+
+
+def test_command_line_play(shm_janitor, bag_dir, capsys):
+    """``mm-bag play`` in-process (its own context): the QoS lines, every selected message
+    published, exit 0; the unknown type is reported."""
+    from mm_bag.cli import main
+    assert main(['play', str(bag_dir), '-r', '20', '--topics', '/joint_states', '/gizmo',
+                 '--disable-keyboard-controls']) == 0
+    err = capsys.readouterr().err
+    assert '/joint_states: reliable, volatile, keep_last 10 (recorded)' in err
+    assert '/gizmo: type acme_msgs/msg/Gizmo is not installed' in err
+    assert f'published {N} messages' in err

@@ -246,6 +246,7 @@ def cmd_play(args, ros_args: list[str]) -> int:
         _err(f'error: --ros-args: {exc}')
         return 2
     player = None
+    previous = {}
     try:
         player = BagPlayer(bag, opts, context=ctx, node_name=args.node_name or NODE_NAME,
                            log=_err)
@@ -257,7 +258,7 @@ def cmd_play(args, ros_args: list[str]) -> int:
              f'{args.bag} (rate {core.rate:g}{", loop" if opts.loop else ""}'
              f'{f", /clock at {opts.clock_hz:g} Hz" if opts.clock_hz else ""})')
         for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: player.core.stop())
+            previous[sig] = signal.signal(sig, lambda *_: player.core.stop())
         player.start()
         tty = sys.stdin.isatty() and sys.stdout.isatty() and not args.disable_keyboard_controls
         if tty:
@@ -270,6 +271,8 @@ def cmd_play(args, ros_args: list[str]) -> int:
         player.wait(0)
         _err(f'published {core.published} messages')
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if player is not None:
             player.close()
         rclpy.try_shutdown(context=ctx)

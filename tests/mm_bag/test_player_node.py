@@ -198,3 +198,12 @@ def test_command_line_play(shm_janitor, bag_dir, capsys):
     assert '/joint_states: reliable, volatile, keep_last 10 (recorded)' in err
     assert '/gizmo: type acme_msgs/msg/Gizmo is not installed' in err
     assert f'published {N} messages' in err
+
+
+def test_command_line_play_of_a_rosbags_bag(shm_janitor, rosbags_bag, capsys):
+    """A rosbag2 directory written by rosbags plays the same (its QoS from the channels)."""
+    from mm_bag.cli import main
+    assert main(['play', str(rosbags_bag), '-r', '20', '--disable-keyboard-controls']) == 0
+    err = capsys.readouterr().err
+    assert '/estop: reliable, transient_local, keep_last 10 (recorded)' in err
+    assert f'published {2 * N + N // 5 + 1} messages' in err

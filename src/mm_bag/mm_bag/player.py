@@ -1,7 +1,7 @@
 """The player's core, ROS-free: which messages play, on which topic, when, with which QoS.
 
-:class:`PlayerCore` maps a clock (wall time, or a fake clock in tests) to *bag time*: bag time starts
-at the bag's first message plus ``start_offset`` and advances at ``rate`` times the clock once
+:class:`PlayerCore` maps a clock (wall time, or a fake clock in tests) to *bag time*: bag time
+starts at the bag's first message plus ``start_offset`` and advances at ``rate`` times the clock once
 ``delay`` has passed; a message is due when bag time reaches its log time. Pausing freezes bag
 time, resuming continues from where it stopped (no message is skipped), a rate change keeps the
 current bag time, ``play_next`` (while paused) hands out the next message and moves bag time to it.

@@ -1,0 +1,473 @@
+"""Cart state estimation (§6.3.3): an EKF on the laser, the wrist F/T sensor and the arm's kinematics.
+
+State X = (x_c, y_c, theta_c, v1, omega): the axle-midpoint pose and the forward and yaw rates.
+The text's (6.10) uses (x_c, x_c', y_c, y_c', theta_c, theta_c'), six numbers for a cart whose
+velocity has two degrees of freedom: (6.6) ties (x_c', y_c') to theta_c. A filter on the six would
+have to learn the constraint from the data (or be given it as a pseudo-measurement); with
+(v1, omega) the constraint holds exactly for every estimate, and the covariance has no directions
+the cart cannot move in (docs/mm_cart_pushing.md#ekf-state).
+
+Process model (6.10): :func:`mm_cart_pushing.cart_model.state_derivative` driven by the measured
+handle force (world frame, :func:`handle_wrench_from_wrist_ft`): v1' from the push force along the
+heading, omega' = (L f2 + tau_z + ...) / I_c with f2 = -F . e2 (the lateral component, sign of the
+force map), friction as the simulator models it. Euler sub-steps; the transition Jacobian is the
+product of the sub-steps' analytic Jacobians. Process noise: white accelerations on v1 and omega and
+a lateral random walk of the axle (slip).
+
+Measurements (6.11) (the text's G, here ``h``): (a) laser ranges of the beams that fall on the
+cart's box outline inside a sliding window (:func:`select_cart_beams`), (b) the handle position
+from the arm's kinematics (the grasped handle is the tool point).
+
+filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` carries x, P and the update; its
+``predict_x`` is replaced by the nonlinear model.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from .cart_model import CartModelParams, cart_pose_from_handle, state_derivative, state_jacobian
+from .errors import InvalidCartParameter
+from .motion_planning import wrap_angle
+
+STATE_DIM = 5
+
+
+@dataclasses.dataclass(frozen=True)
+class CartEkfParams:
+    """Noise, window and gating of the cart EKF.
+
+    Attributes:
+        laser_xy_in_base_m: laser origin in ``base_link`` (the simulator's (0.28, 0) m); beams
+            are horizontal, angles in the base frame.
+        beam_range_std_m: sigma_r per beam [m]. The laser's 0.01 m noise and 0.05 m quantisation
+            give 0.018 m per beam, but quantisation errors of neighbouring beams on one face are
+            correlated; the default 0.03 m with at most ``max_beams`` beams keeps the filter
+            consistent (NEES test).
+        handle_position_std_m: sigma of the handle position from the arm's kinematics [m]
+            (the grasp's compliance and the arm's calibration).
+        accel_noise_density: q of the white forward acceleration noise [m^2/s^3].
+        yaw_accel_noise_density: q of the white yaw acceleration noise [rad^2/s^3].
+        lateral_slip_density: q of the axle's lateral random walk (the cart slipping) [m^2/s].
+        window_sigma: the sliding window extends the predicted outline's angular extent by this
+            many standard deviations of the outline's position.
+        innovation_gate_sigma: beams whose range differs from the prediction by more than this
+            many innovation sigmas are dropped (the environment behind or beside the cart).
+        max_beams: at most this many beams per scan, spread evenly over the selected ones.
+        min_beams: fewer selected beams than this skip the scan update.
+        edge_margin_m: beams that hit the predicted outline this close to a corner are dropped
+            (the face they hit is ambiguous) [m].
+        min_incidence_cos: beams hitting a face at a grazing angle (|cos| below this) are dropped.
+        max_substep_s: Euler sub-step of the prediction [s].
+    """
+
+    laser_xy_in_base_m: tuple = (0.28, 0.0)
+    beam_range_std_m: float = 0.03
+    handle_position_std_m: float = 0.005
+    accel_noise_density: float = 0.05 ** 2
+    yaw_accel_noise_density: float = 0.1 ** 2
+    lateral_slip_density: float = 0.002 ** 2
+    window_sigma: float = 3.0
+    innovation_gate_sigma: float = 4.0
+    max_beams: int = 20
+    min_beams: int = 3
+    edge_margin_m: float = 0.02
+    min_incidence_cos: float = 0.2
+    max_substep_s: float = 0.002
+
+    def __post_init__(self):
+        if len(self.laser_xy_in_base_m) != 2:
+            raise InvalidCartParameter(
+                f'laser_xy_in_base_m needs 2 entries, got {len(self.laser_xy_in_base_m)}')
+        for name in ('beam_range_std_m', 'handle_position_std_m', 'accel_noise_density',
+                     'yaw_accel_noise_density', 'window_sigma', 'innovation_gate_sigma',
+                     'max_substep_s'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
+        for name in ('lateral_slip_density', 'edge_margin_m'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise InvalidCartParameter(f'{name} must be a finite number >= 0, got {v}')
+        if not 0.0 <= self.min_incidence_cos < 1.0:
+            raise InvalidCartParameter(
+                f'min_incidence_cos must be in [0, 1), got {self.min_incidence_cos}')
+        if not 1 <= self.min_beams <= self.max_beams:
+            raise InvalidCartParameter(
+                f'need 1 <= min_beams ({self.min_beams}) <= max_beams ({self.max_beams})')
+
+
+# ---------------------------------------------------------------------------- the F/T input
+def handle_wrench_from_wrist_ft(force_sensor, torque_sensor, rotation_world_sensor,
+                                sensor_xy_world, handle_xy_world) -> tuple[np.ndarray, float]:
+    """The end effector's planar wrench on the cart, at the handle, from the wrist F/T reading.
+
+    The sensor reports the wrench the tool side exerts on the arm (docs/mm_sim_bridge.md); with
+    the gripper's inertia neglected and its weight vertical, the gripper's force on the cart is
+    -(R f)_xy and its yaw torque about the sensor -(R tau)_z; moved to the handle:
+    tau_h = tau_s - ((p_h - p_s) x F)_z.
+
+    Args:
+        force_sensor, torque_sensor: (3,) in the sensor frame [N], [N m].
+        rotation_world_sensor: (3, 3) the sensor frame in the world (arm kinematics).
+        sensor_xy_world, handle_xy_world: (2,) positions [m].
+
+    Returns:
+        (F (2,) world [N], tau_z [N m] about the handle).
+    """
+    R = np.asarray(rotation_world_sensor, float)
+    F = -(R @ np.asarray(force_sensor, float))[:2]
+    tau_s = -float((R @ np.asarray(torque_sensor, float))[2])
+    d = np.asarray(handle_xy_world, float) - np.asarray(sensor_xy_world, float)
+    return F, tau_s - float(d[0] * F[1] - d[1] * F[0])
+
+
+# ---------------------------------------------------------------------------- the laser model
+def laser_origin_world(base_pose, laser_xy_in_base) -> np.ndarray:
+    """Laser origin in the world from the base pose (x, y, yaw) [m], (2,)."""
+    c, s = math.cos(base_pose[2]), math.sin(base_pose[2])
+    lx, ly = laser_xy_in_base
+    return np.array([base_pose[0] + c * lx - s * ly, base_pose[1] + s * lx + c * ly])
+
+
+def _box_faces(cart: CartModelParams):
+    """Outward normals n_c (4, 2) and offsets c (4,) of the outline n_c . q = c, cart frame.
+
+    Faces: 0 rear (behind the handle), 1 front (ahead of the axle), 2 left, 3 right.
+    """
+    xr, xf = cart.box_x_range_m
+    hw = 0.5 * cart.width_m
+    n = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    c = np.array([-xr, xf, hw, hw])
+    return n, c
+
+
+def ray_box_ranges(origin, directions, cart_pose, cart: CartModelParams):
+    """Ranges of rays against the cart's box outline (2D: the laser plane cuts the box's sides).
+
+    Args:
+        origin: (2,) ray origin in the world.
+        directions: (n, 2) unit directions in the world.
+        cart_pose: (x_c, y_c, theta_c).
+
+    Returns:
+        (ranges (n,) with inf for a miss, face index (n,) with -1 for a miss, hit point in the
+        cart frame (n, 2)).
+    """
+    th = float(cart_pose[2])
+    c, s = math.cos(th), math.sin(th)
+    Rt = np.array([[c, s], [-s, c]])
+    o = Rt @ (np.asarray(origin, float) - np.asarray(cart_pose[:2], float))
+    u = np.asarray(directions, float) @ Rt.T
+    xr, xf = cart.box_x_range_m
+    hw = 0.5 * cart.width_m
+    with np.errstate(divide='ignore', invalid='ignore'):
+        tx1 = (xr - o[0]) / u[:, 0]
+        tx2 = (xf - o[0]) / u[:, 0]
+        ty1 = (-hw - o[1]) / u[:, 1]
+        ty2 = (hw - o[1]) / u[:, 1]
+    txn, txf = np.minimum(tx1, tx2), np.maximum(tx1, tx2)
+    tyn, tyf = np.minimum(ty1, ty2), np.maximum(ty1, ty2)
+    # Rays parallel to a slab: inside it for all t (or never).
+    par_x = u[:, 0] == 0.0
+    inside_x = (o[0] > xr) & (o[0] < xf)
+    txn = np.where(par_x, np.where(inside_x, -np.inf, np.inf), txn)
+    txf = np.where(par_x, np.where(inside_x, np.inf, -np.inf), txf)
+    par_y = u[:, 1] == 0.0
+    inside_y = abs(o[1]) < hw
+    tyn = np.where(par_y, np.where(inside_y, -np.inf, np.inf), tyn)
+    tyf = np.where(par_y, np.where(inside_y, np.inf, -np.inf), tyf)
+    t_in = np.maximum(txn, tyn)
+    t_out = np.minimum(txf, tyf)
+    hit = (t_in <= t_out) & (t_in > 0.0)
+    face = np.where(txn >= tyn, np.where(u[:, 0] > 0, 0, 1), np.where(u[:, 1] > 0, 3, 2))
+    face = np.where(hit, face, -1)
+    r = np.where(hit, t_in, np.inf)
+    q = o + np.where(hit, t_in, 0.0)[:, None] * u
+    return r, face, q
+
+
+def face_ranges_and_jacobian(origin, directions, faces, cart_pose, cart: CartModelParams):
+    """Ranges of rays to given faces (planes) of the outline and d r / d(x_c, y_c, theta_c).
+
+    r = (c + n . (t - o)) / (n . u) with n = R(theta) n_c (:func:`_box_faces`);
+    dr/dt = n / (n . u), dr/dtheta = n' . (t - o - r u) / (n . u), n' = dn/dtheta.
+
+    Returns:
+        (ranges (k,), Jacobian (k, 3)).
+    """
+    n_c, c_f = _box_faces(cart)
+    th = float(cart_pose[2])
+    cs, sn = math.cos(th), math.sin(th)
+    R = np.array([[cs, -sn], [sn, cs]])
+    n = n_c[faces] @ R.T                       # (k, 2) world normals
+    dn = np.stack([-n[:, 1], n[:, 0]], axis=1)  # d n / d theta
+    u = np.asarray(directions, float)
+    t_o = np.asarray(cart_pose[:2], float) - np.asarray(origin, float)
+    nu = np.sum(n * u, axis=1)
+    r = (c_f[faces] + n @ t_o) / nu
+    J = np.empty((len(r), 3))
+    J[:, :2] = n / nu[:, None]
+    J[:, 2] = np.sum(dn * (t_o[None, :] - r[:, None] * u), axis=1) / nu
+    return r, J
+
+
+@dataclasses.dataclass(frozen=True)
+class BeamSelection:
+    """The laser beams an update uses.
+
+    Attributes:
+        indices: (k,) indices into the scan.
+        measured, predicted: (k,) ranges [m] (predicted against the outline at the prior).
+        faces: (k,) outline face each beam hits (0 rear, 1 front, 2 left, 3 right).
+        jacobian: (k, 5) d r / d X at the prior.
+        window_rad: (alpha_1, alpha_2): the sliding window in the laser frame [rad].
+        candidates: beams inside the window with a return, before gating and thinning.
+    """
+
+    indices: np.ndarray
+    measured: np.ndarray
+    predicted: np.ndarray
+    faces: np.ndarray
+    jacobian: np.ndarray
+    window_rad: tuple
+    candidates: int
+
+
+def _outline_window(origin, yaw_laser, pose, pos_cov, theta_var, cart, sigma):
+    """Angular extent (laser frame) of the outline at ``pose``, widened by ``sigma`` standard
+    deviations of a corner's position perpendicular to the line of sight."""
+    xr, xf = cart.box_x_range_m
+    hw = 0.5 * cart.width_m
+    th = float(pose[2])
+    c, s = math.cos(th), math.sin(th)
+    corners_c = np.array([[xr, -hw], [xr, hw], [xf, -hw], [xf, hw]])
+    corners = corners_c @ np.array([[c, s], [-s, c]]) + np.asarray(pose[:2], float)
+    d = corners - origin
+    bearings = np.array([wrap_angle(math.atan2(v[1], v[0]) - yaw_laser) for v in d])
+    dist = np.linalg.norm(d, axis=1)
+    lever = np.linalg.norm(corners_c - np.array([0.5 * (xr + xf), 0.0]), axis=1).max()
+    centre = d.mean(axis=0)
+    perp = np.array([-centre[1], centre[0]]) / max(np.linalg.norm(centre), 1e-9)
+    sd = math.sqrt(max(float(perp @ pos_cov @ perp), 0.0) + theta_var * lever ** 2)
+    margin = sigma * sd / max(dist.min(), 1e-3)
+    return bearings.min() - margin, bearings.max() + margin
+
+
+def select_cart_beams(ranges, angles, base_pose, cart_pose, cart_cov, cart: CartModelParams,
+                      params: CartEkfParams = CartEkfParams(), handle_xy=None) -> BeamSelection:
+    """The beams of one scan that fall on the cart (§6.3.3's sliding window), a pure function.
+
+    1. Window w = (alpha_1, alpha_2): the angular extent of the cart's box outline at the
+       predicted pose, widened by ``window_sigma`` standard deviations of its position from
+       ``cart_cov``; with the handle position from the arm's kinematics, the extent of the outline
+       placed on that handle (at the predicted heading) is added, so that the window stays on the
+       cart when the estimate has drifted.
+    2. In the window: beams with a return that hit the predicted outline away from its corners
+       and not at a grazing angle.
+    3. Innovation gate: |r - r_pred| <= innovation_gate_sigma sqrt(H P H^T + sigma_r^2).
+    4. At most ``max_beams``, spread evenly.
+
+    Args:
+        ranges: (n,) measured ranges [m] (REP 117: inf / -inf without a return).
+        angles: (n,) beam angles in the laser frame (= base frame orientation) [rad].
+        base_pose: (x_b, y_b, theta_b) in the world.
+        cart_pose: the predicted (x_c, y_c, theta_c); cart_cov: its (3, 3) or the full (5, 5) P.
+        handle_xy: the handle position from the arm's kinematics (world), optional.
+    """
+    ranges = np.asarray(ranges, float)
+    angles = np.asarray(angles, float)
+    P = np.asarray(cart_cov, float)[:3, :3]
+    o = laser_origin_world(base_pose, params.laser_xy_in_base_m)
+    yaw = float(base_pose[2])
+    lo, hi = _outline_window(o, yaw, cart_pose, P[:2, :2], P[2, 2], cart, params.window_sigma)
+    if handle_xy is not None:
+        pose_h = cart_pose_from_handle(handle_xy, float(cart_pose[2]), cart.handle_to_axle_m)
+        cov_h = np.eye(2) * params.handle_position_std_m ** 2
+        lo2, hi2 = _outline_window(o, yaw, pose_h, cov_h, P[2, 2], cart, params.window_sigma)
+        lo, hi = min(lo, lo2), max(hi, hi2)
+    in_window = (angles >= lo) & (angles <= hi) & np.isfinite(ranges)
+    idx = np.flatnonzero(in_window)
+    empty = BeamSelection(np.zeros(0, int), np.zeros(0), np.zeros(0), np.zeros(0, int),
+                          np.zeros((0, STATE_DIM)), (lo, hi), int(len(idx)))
+    if len(idx) == 0:
+        return empty
+    dirs = np.stack([np.cos(angles[idx] + yaw), np.sin(angles[idx] + yaw)], axis=1)
+    r_pred, face, q = ray_box_ranges(o, dirs, cart_pose, cart)
+    xr, xf = cart.box_x_range_m
+    hw = 0.5 * cart.width_m
+    along = np.where(face <= 1, np.minimum(q[:, 1] + hw, hw - q[:, 1]),
+                     np.minimum(q[:, 0] - xr, xf - q[:, 0]))
+    ok = (face >= 0) & (along >= params.edge_margin_m)
+    if not ok.any():
+        return empty
+    idx, dirs, face, r_pred = idx[ok], dirs[ok], face[ok], r_pred[ok]
+    r_f, J3 = face_ranges_and_jacobian(o, dirs, face, cart_pose, cart)
+    n_c, _ = _box_faces(cart)
+    th = float(cart_pose[2])
+    R = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    incidence = np.abs(np.sum((n_c[face] @ R.T) * dirs, axis=1))
+    var = np.einsum('ij,jk,ik->i', J3, P, J3) + params.beam_range_std_m ** 2
+    gate = np.abs(ranges[idx] - r_f) <= params.innovation_gate_sigma * np.sqrt(var)
+    keep = gate & (incidence >= params.min_incidence_cos)
+    idx, face, r_f, J3 = idx[keep], face[keep], r_f[keep], J3[keep]
+    if len(idx) > params.max_beams:
+        pick = np.unique(np.round(np.linspace(0, len(idx) - 1, params.max_beams)).astype(int))
+        idx, face, r_f, J3 = idx[pick], face[pick], r_f[pick], J3[pick]
+    J = np.zeros((len(idx), STATE_DIM))
+    J[:, :3] = J3
+    return BeamSelection(idx, ranges[idx], r_f, face, J, (lo, hi), int(in_window.sum()))
+
+
+# ---------------------------------------------------------------------------- models
+def handle_measurement(x, handle_to_axle_m: float) -> np.ndarray:
+    """h(X) = (x_c - L cos theta_c, y_c - L sin theta_c): the handle position [m], (2,)."""
+    return np.array([x[0] - handle_to_axle_m * math.cos(x[2]),
+                     x[1] - handle_to_axle_m * math.sin(x[2])])
+
+
+def handle_jacobian(x, handle_to_axle_m: float) -> np.ndarray:
+    """d h / d X of :func:`handle_measurement`, shape (2, 5)."""
+    L = handle_to_axle_m
+    return np.array([[1.0, 0.0, L * math.sin(x[2]), 0.0, 0.0],
+                     [0.0, 1.0, -L * math.cos(x[2]), 0.0, 0.0]])
+
+
+def process_step(x, force_world, dt: float, cart: CartModelParams, yaw_torque_nm: float = 0.0,
+                 max_substep_s: float = 0.002) -> tuple[np.ndarray, np.ndarray]:
+    """X(t + dt) of (6.10) by Euler sub-steps and its analytic Jacobian d X(t + dt) / d X(t).
+
+    The force (world frame) and the yaw torque are held over dt (the mean of the F/T samples).
+
+    Returns:
+        (X (5,), Phi (5, 5)).
+    """
+    n = max(1, int(math.ceil(dt / max_substep_s - 1e-9)))
+    h = dt / n
+    x = np.asarray(x, float).reshape(STATE_DIM).copy()
+    Phi = np.eye(STATE_DIM)
+    for _ in range(n):
+        A = state_jacobian(x, force_world, cart)
+        x = x + h * state_derivative(x, force_world, cart, yaw_torque_nm)
+        Phi = (np.eye(STATE_DIM) + h * A) @ Phi
+    return x, Phi
+
+
+def process_noise(x, dt: float, params: CartEkfParams) -> np.ndarray:
+    """Q over dt: white accelerations on v1 (along the heading) and omega, lateral slip, (5, 5)."""
+    c, s = math.cos(x[2]), math.sin(x[2])
+    e1, e2 = np.array([c, s]), np.array([-s, c])
+    qv, qw, ql = params.accel_noise_density, params.yaw_accel_noise_density, params.lateral_slip_density
+    Q = np.zeros((STATE_DIM, STATE_DIM))
+    Q[:2, :2] = qv * dt ** 3 / 3.0 * np.outer(e1, e1) + ql * dt * np.outer(e2, e2)
+    Q[:2, 3] = Q[3, :2] = qv * dt ** 2 / 2.0 * e1
+    Q[3, 3] = qv * dt
+    Q[2, 2] = qw * dt ** 3 / 3.0
+    Q[2, 4] = Q[4, 2] = qw * dt ** 2 / 2.0
+    Q[4, 4] = qw * dt
+    return Q
+
+
+class _ModelPredictEKF(ExtendedKalmanFilter):
+    """filterpy's EKF whose state prediction is the nonlinear model (F, Q set per step)."""
+
+    def __init__(self, dim_x: int, dim_z: int):
+        super().__init__(dim_x, dim_z)
+        self.next_x = None
+
+    def predict_x(self, u=0):
+        self.x = self.next_x.reshape(-1, 1)
+
+
+class CartEkf:
+    """The cart EKF of §6.3.3 (state and models: module docstring).
+
+    Args:
+        x0: initial (x_c, y_c, theta_c, v1, omega); P0: its (5, 5) covariance.
+        cart: cart numbers; params: noise, window and gating.
+    """
+
+    def __init__(self, x0, P0, cart: CartModelParams = CartModelParams(),
+                 params: CartEkfParams = CartEkfParams()):
+        self.cart = cart
+        self.params = params
+        self._kf = _ModelPredictEKF(STATE_DIM, 2)
+        self._kf.x = np.asarray(x0, float).reshape(-1, 1).copy()
+        self._kf.P = np.asarray(P0, float).copy()
+        if self._kf.P.shape != (STATE_DIM, STATE_DIM):
+            raise InvalidCartParameter(f'P0 must be 5 x 5, got {self._kf.P.shape}')
+
+    @property
+    def x(self) -> np.ndarray:
+        """The estimate (5,) (a copy)."""
+        return self._kf.x.reshape(-1).copy()
+
+    @property
+    def P(self) -> np.ndarray:
+        """The covariance (5, 5) (a copy)."""
+        return self._kf.P.copy()
+
+    def predict(self, dt: float, force_world, yaw_torque_nm: float = 0.0) -> None:
+        """Propagate over dt [s] with the measured handle force (world) and yaw torque."""
+        if not dt > 0.0:
+            return
+        kf = self._kf
+        x_new, Phi = process_step(kf.x, force_world, dt, self.cart, yaw_torque_nm,
+                                  self.params.max_substep_s)
+        kf.F = Phi
+        kf.Q = process_noise(kf.x.reshape(-1), dt, self.params)
+        kf.next_x = x_new
+        kf.predict()
+        kf.x[2, 0] = wrap_angle(kf.x[2, 0])
+
+    def update_handle(self, handle_xy) -> None:
+        """Update with the handle position from the arm's kinematics (world) [m]."""
+        L = self.cart.handle_to_axle_m
+        R = np.eye(2) * self.params.handle_position_std_m ** 2
+        self._kf.update(np.asarray(handle_xy, float).reshape(2, 1),
+                        lambda x: handle_jacobian(x.reshape(-1), L),
+                        lambda x: handle_measurement(x.reshape(-1), L).reshape(2, 1), R=R)
+        self._kf.x[2, 0] = wrap_angle(self._kf.x[2, 0])
+
+    def update_scan(self, ranges, angles, base_pose, handle_xy=None) -> BeamSelection:
+        """Update with the beams of one scan that fall on the cart; returns the selection
+        (the update is skipped when fewer than ``min_beams`` remain)."""
+        kf = self._kf
+        sel = select_cart_beams(ranges, angles, base_pose, kf.x.reshape(-1)[:3], kf.P,
+                                self.cart, self.params, handle_xy)
+        if len(sel.indices) < self.params.min_beams:
+            return sel
+        o = laser_origin_world(base_pose, self.params.laser_xy_in_base_m)
+        yaw = float(base_pose[2])
+        a = np.asarray(angles, float)[sel.indices]
+        dirs = np.stack([np.cos(a + yaw), np.sin(a + yaw)], axis=1)
+        faces = sel.faces
+
+        def hx(x):
+            return face_ranges_and_jacobian(o, dirs, faces, x.reshape(-1)[:3], self.cart)[0].reshape(-1, 1)
+
+        def H(x):
+            J = np.zeros((len(faces), STATE_DIM))
+            J[:, :3] = face_ranges_and_jacobian(o, dirs, faces, x.reshape(-1)[:3], self.cart)[1]
+            return J
+        R = np.eye(len(faces)) * self.params.beam_range_std_m ** 2
+        kf.update(sel.measured.reshape(-1, 1), H, hx, R=R)
+        kf.x[2, 0] = wrap_angle(kf.x[2, 0])
+        return sel
+
+
+# ---------------------------------------------------------------------------- consistency
+def nees(x_true, x_est, P) -> float:
+    """Normalised estimation error squared e^T P^-1 e (heading error wrapped)."""
+    e = np.asarray(x_true, float) - np.asarray(x_est, float)
+    e[2] = wrap_angle(e[2])
+    return float(e @ np.linalg.solve(np.asarray(P, float), e))
+
+
+def nees_bound(dof: int = STATE_DIM, probability: float = 0.95) -> float:
+    """Upper chi^2 quantile of the NEES for ``dof`` degrees of freedom (11.07 for 5 at 95 %)."""
+    from scipy.stats import chi2
+    return float(chi2.ppf(probability, dof))

@@ -1,0 +1,219 @@
+"""The cart EKF (§6.3.3): analytic Jacobians, the laser model against MuJoCo's rays, the sliding
+window, convergence and consistency (NEES) on a straight push."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mm_cart_pushing.cart_ekf import (CartEkf, CartEkfParams, face_ranges_and_jacobian,
+                                      handle_jacobian, handle_measurement,
+                                      handle_wrench_from_wrist_ft, laser_origin_world, nees,
+                                      nees_bound, process_step, ray_box_ranges, select_cart_beams)
+from mm_cart_pushing.cart_model import (CartModel, CartModelParams, cart_params_from_simulator,
+                                        handle_position, world_force_from_components)
+from mm_cart_pushing.errors import InvalidCartParameter
+from mm_cart_pushing.motion_planning import wrap_angle
+from mm_sim_bridge.params import SimBridgeParams
+from mm_sim_bridge.simulation import Simulation
+
+CART = CartModelParams()
+ANGLES = np.linspace(-math.pi / 2, math.pi / 2, 360)
+LASER = (0.28, 0.0)
+P0 = np.diag([0.03, 0.03, 0.03, 0.03, 0.03]) ** 2
+
+
+def _synthetic_scan(base_pose, cart_pose, rng, noise=0.01, resolution=0.05):
+    """The simulator's laser model on the box outline: noise, then 50 mm quantisation."""
+    o = laser_origin_world(base_pose, LASER)
+    a = ANGLES + base_pose[2]
+    r, _, _ = ray_box_ranges(o, np.stack([np.cos(a), np.sin(a)], 1), cart_pose, CART)
+    hit = np.isfinite(r)
+    r[hit] = np.round((r[hit] + rng.normal(0.0, noise, hit.sum())) / resolution) * resolution
+    return r
+
+
+def test_process_jacobian_matches_finite_differences():
+    """process_step's Phi is d X(t + dt) / d X(t) of the sub-stepped model."""
+    F = np.array([20.0, 9.0])
+    for x in ([1.0, 2.0, 0.4, 0.15, 0.2], [0.0, 0.5, -1.0, 0.002, -0.05]):
+        x = np.array(x)
+        _, Phi = process_step(x, F, 0.05, CART, 0.5)
+        N = np.zeros((5, 5))
+        for j in range(5):
+            h = np.zeros(5)
+            h[j] = 1e-7
+            N[:, j] = (process_step(x + h, F, 0.05, CART, 0.5)[0]
+                       - process_step(x - h, F, 0.05, CART, 0.5)[0]) / 2e-7
+        assert np.allclose(Phi, N, rtol=1e-5, atol=1e-5)
+
+
+def test_beam_jacobian_matches_finite_differences():
+    """d r / d(x_c, y_c, theta_c) of each face model, against central differences."""
+    base = np.array([0.1, -0.1, 0.2])
+    pose = np.array([1.9, 0.1, 0.35])
+    o = laser_origin_world(base, LASER)
+    a = ANGLES + base[2]
+    dirs = np.stack([np.cos(a), np.sin(a)], 1)
+    r, face, _ = ray_box_ranges(o, dirs, pose, CART)
+    hit = np.isfinite(r)
+    assert len(set(face[hit])) >= 2                      # two faces seen
+    rf, J = face_ranges_and_jacobian(o, dirs[hit], face[hit], pose, CART)
+    assert rf == pytest.approx(r[hit])
+    for j in range(3):
+        h = np.zeros(3)
+        h[j] = 1e-7
+        d = (face_ranges_and_jacobian(o, dirs[hit], face[hit], pose + h, CART)[0]
+             - face_ranges_and_jacobian(o, dirs[hit], face[hit], pose - h, CART)[0]) / 2e-7
+        assert J[:, j] == pytest.approx(d, abs=1e-6)
+
+
+def test_handle_jacobian_matches_finite_differences():
+    """d h / d X of the handle position measurement."""
+    x = np.array([1.0, 2.0, 0.7, 0.1, 0.0])
+    H = handle_jacobian(x, 0.89)
+    for j in range(5):
+        e = np.zeros(5)
+        e[j] = 1e-7
+        d = (handle_measurement(x + e, 0.89) - handle_measurement(x - e, 0.89)) / 2e-7
+        assert H[:, j] == pytest.approx(d, abs=1e-7)
+
+
+@pytest.mark.parametrize('pose', [(1.756, -0.15, 0.0), (1.9, 0.2, 0.35), (1.5, 0.4, -0.6)])
+def test_box_outline_ranges_equal_mujoco_rays(pose):
+    """The predicted ranges on the box outline equal the simulator's mj_multiRay ranges (1e-9 m)
+    for every beam that hits the cart, and the outline is hit exactly where MuJoCo hits it."""
+    sp = SimBridgeParams(cart_enabled=True, initial_cart_pose=pose)
+    sim = Simulation(sp)
+    cart = cart_params_from_simulator(sim.scene, sp)
+    r_sim = sim.scan_true()
+    o = laser_origin_world(sim.base_pose(), sim.scene.laser_xyz_in_base[:2])
+    a = sim.scan_angles + sim.base_pose()[2]
+    r, _, _ = ray_box_ranges(o, np.stack([np.cos(a), np.sin(a)], 1), sim.cart_pose(), cart)
+    assert np.array_equal(np.isfinite(r), np.isfinite(r_sim))
+    assert np.isfinite(r).sum() > 50
+    assert np.max(np.abs(r[np.isfinite(r)] - r_sim[np.isfinite(r)])) < 1e-9
+
+
+def test_window_drops_the_environment_beside_the_cart():
+    """In a real MuJoCo scan with an obstacle just beside the cart, the selected beams are all on
+    the cart (their true ranges agree with the outline at the true pose) though the prediction is
+    off by 4 cm and 0.04 rad."""
+    sp = SimBridgeParams(cart_enabled=True, initial_cart_pose=(1.756, -0.15, 0.0))
+    sim = Simulation(sp)
+    sim.place_obstacle('box', 1.2, 0.35, 0.0, (0.2, 0.2, 0.6))
+    mujoco.mj_forward(sim.model, sim.data)
+    r_meas, r_true = sim.scan(), sim.scan_true()
+    truth = sim.cart_pose()
+    o = laser_origin_world(sim.base_pose(), LASER)
+    a = sim.scan_angles
+    r_cart, _, _ = ray_box_ranges(o, np.stack([np.cos(a), np.sin(a)], 1), truth, CART)
+    on_obstacle = np.isfinite(r_true) & ~np.isfinite(r_cart)
+    assert on_obstacle.sum() > 5
+    sel = select_cart_beams(r_meas, a, sim.base_pose(), truth + np.array([0.04, 0.03, 0.04]),
+                            np.diag([0.03, 0.03, 0.03]) ** 2, CART,
+                            handle_xy=handle_position(truth, 0.89))
+    assert len(sel.indices) == CartEkfParams().max_beams
+    assert not on_obstacle[sel.indices].any()
+    assert np.all(np.abs(r_true[sel.indices] - r_cart[sel.indices]) < 1e-9)
+    lo, hi = sel.window_rad
+    assert lo < a[sel.indices].min() and a[sel.indices].max() < hi
+
+
+def test_update_with_a_mujoco_scan_corrects_the_pose():
+    """Five EKF scan updates (50 ms apart) with the simulator's noisy, quantised scans of a cart at
+    rest correct a (4 cm, -3 cm, 0.05 rad) prior error along the rear face's normal and in heading
+    (to < 1.5 cm, 0.03 rad; the quantisation errors of a cart at rest repeat from scan to scan);
+    one face does not fix the lateral position, the handle position from kinematics does (the
+    estimated handle within 5 mm)."""
+    sp = SimBridgeParams(cart_enabled=True, initial_cart_pose=(1.8, -0.1, 0.1), seed=3)
+    sim = Simulation(sp)
+    truth = sim.cart_pose()
+    prior = np.r_[truth + np.array([0.04, -0.03, 0.05]), 0.0, 0.0]
+    ekf = CartEkf(prior, np.diag([0.05, 0.05, 0.06, 0.03, 0.03]) ** 2)
+    for _ in range(5):
+        ekf.predict(0.05, np.zeros(2))
+        sel = ekf.update_scan(sim.scan(), sim.scan_angles, sim.base_pose())
+        assert len(sel.indices) >= 10 and set(sel.faces) == {0}
+        sim.step(50)
+    e1 = np.array([math.cos(truth[2]), math.sin(truth[2])])
+    assert abs(e1 @ (ekf.x[:2] - truth[:2])) < 0.015 and abs(ekf.x[2] - truth[2]) < 0.03
+    ekf.update_handle(handle_position(truth, 0.89))
+    assert np.linalg.norm(handle_position(ekf.x, 0.89) - handle_position(truth, 0.89)) < 0.005
+
+
+def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True):
+    """A cart pushed along its heading (32 N plus a slow steering wiggle), with ``disturb`` white
+    disturbance accelerations of the filter's own intensity, the base following the handle; the EKF at 100 Hz
+    with the measured force (0.2 N noise), the handle from kinematics (5 mm) and the laser
+    (synthetic scan of the box, 0.01 m noise, 50 mm quantisation) at 20 Hz."""
+    rng = np.random.default_rng(seed)
+    prm = CartEkfParams()
+    model = CartModel(CART)
+    truth = np.array([1.756, -0.15, 0.0, 0.0, 0.0])
+    ekf = CartEkf(truth + x0_error, P0, CART, prm)
+    dt, out = 0.01, []
+    for k in range(int(seconds / dt)):
+        t = k * dt
+        F_body = (32.0, 4.0 * math.sin(1.5 * t))
+        F = world_force_from_components(*F_body, truth[2])
+        truth = model.step(truth, F, dt, max_substep_s=2e-3)
+        n = rng.normal(size=3) if disturb else np.zeros(3)
+        truth[3] += math.sqrt(prm.accel_noise_density * dt) * n[0]
+        truth[4] += math.sqrt(prm.yaw_accel_noise_density * dt) * n[1]
+        e2 = np.array([-math.sin(truth[2]), math.cos(truth[2])])
+        truth[:2] += math.sqrt(prm.lateral_slip_density * dt) * n[2] * e2
+        ekf.predict(dt, F + rng.normal(0.0, 0.2, 2))
+        if k % 5 == 4:
+            hx = handle_position(truth, 0.89)
+            base = np.array([hx[0] - 0.616, hx[1], 0.0])       # the base follows the handle
+            ekf.update_scan(_synthetic_scan(base, truth, rng), ANGLES, base)
+            ekf.update_handle(hx + rng.normal(0.0, prm.handle_position_std_m, 2))
+            out.append((t, truth.copy(), ekf.x, ekf.P))
+    return out
+
+
+def test_ekf_converges_on_a_straight_push():
+    """Without disturbances in the truth, from a (8 cm, -6 cm, 0.1 rad, 0.05 m/s) initial error the
+    estimate is within 1.5 cm, 0.02 rad and 0.03 m/s of the truth after 2 s of pushing, and stays
+    there (the filter's own spread: sigma about 5 mm, 0.008 rad, 0.02 m/s)."""
+    out = _straight_push_run(1, np.array([0.08, -0.06, 0.1, 0.05, 0.0]), disturb=False)
+    late = [(x, xe) for t, x, xe, _ in out if t > 2.0]
+    assert out[-1][1][0] > 2.3                                   # the cart really moved
+    assert max(np.linalg.norm(x[:2] - xe[:2]) for x, xe in late) < 0.015
+    assert max(abs(wrap_angle(x[2] - xe[2])) for x, xe in late) < 0.02
+    assert max(abs(x[3] - xe[3]) for x, xe in late) < 0.03
+
+
+def test_nees_inside_the_chi2_bound():
+    """With the truth disturbed at the filter's own noise intensities and the initial error drawn
+    from P0, NEES of the 5-state estimate is inside the 95 % chi^2 bound (11.07) at least 90 % of
+    the updates (three seeds pooled; the scan's quantisation is not in the filter's model)."""
+    inside, n = 0, 0
+    bound = nees_bound(5, 0.95)
+    assert bound == pytest.approx(11.07, abs=0.01)
+    for seed in (11, 12, 13):
+        rng = np.random.default_rng(100 + seed)
+        e0 = rng.multivariate_normal(np.zeros(5), P0)
+        for _, x, xe, P in _straight_push_run(seed, e0):
+            inside += nees(x, xe, P) <= bound
+            n += 1
+    assert inside / n >= 0.9, inside / n
+
+
+def test_wrench_from_the_wrist_sensor():
+    """The F/T reading (tool side on the arm) becomes the gripper's force on the cart, -R f, and
+    the yaw torque is moved from the sensor to the handle."""
+    R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])   # tool z along world x
+    F, tau = handle_wrench_from_wrist_ft([0.0, 2.0, -30.0], [0.0, 0.0, 0.0], R,
+                                         [1.0, 0.0], [1.12, 0.0])
+    assert F == pytest.approx((30.0, -2.0))                  # pushes forward (+x), 2 N to the right
+    assert tau == pytest.approx(-(0.12 * -2.0))
+
+
+def test_bad_filter_parameters_refused():
+    """Invalid EKF parameters raise InvalidCartParameter naming the field."""
+    with pytest.raises(InvalidCartParameter, match='beam_range_std_m'):
+        CartEkfParams(beam_range_std_m=0.0)
+    with pytest.raises(InvalidCartParameter, match='min_beams'):
+        CartEkfParams(min_beams=30, max_beams=20)

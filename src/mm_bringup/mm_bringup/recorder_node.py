@@ -1,10 +1,15 @@
 """The ``recorder`` node: every topic of the graph to an MCAP file (see :mod:`.mcap_recorder`).
 
-It polls the ROS graph (wall-clock timer, ``discovery_period_s``) and opens one raw subscription
-per new topic, with a QoS that matches the publishers: reliable unless a publisher is best effort,
+It polls the ROS graph (wall-clock timer, ``discovery_period_s``) and opens one raw reader per
+new topic, with a QoS that matches the publishers: reliable unless a publisher is best effort,
 transient local when every publisher is (latched topics such as /estop), keep-last
-``depth``. Callbacks only hand the CDR bytes to the recorder's queue; a writer thread compresses
-and writes, so recording never blocks a control loop. The log time of a stamped message is its
+``depth``. The readers are polled (:class:`mm_common.ros.polled.PolledSubscription`): every
+``poll_period_s`` (wall) the node takes what all of them hold and handles it in the order it
+was received (DDS's receive timestamp), so the process wakes ~100 times a second instead of once
+per message of the 1 kHz streams; the readers' histories (``depth``) hold what arrives between
+two polls. It only hands the CDR bytes to the recorder's queue; a writer thread compresses and
+writes, so recording never blocks a control loop. Samples DDS reports lost are read from each
+reader's ``message_lost`` status at every poll. The log time of a stamped message is its
 header stamp; of a message without a header, the newest sim time the recorder has seen, on /clock
 or in a header stamp (/clock runs slower than the 1 kHz streams; a stamp more than
 :data:`MAX_STAMP_LEAD_NS` ahead, e.g. a wall-clock stamp, does not move it). The publish time is
@@ -15,7 +20,7 @@ a loaded machine the control loop goes first; its readers' deep queues (``depth`
 
 Parameters: ``output`` (the .mcap path), ``run_info`` (a JSON file whose mapping of strings is
 stored as the MCAP metadata record ``mm_run``), ``exclude_regex`` (topics not recorded),
-``depth``, ``discovery_period_s``. On SIGINT or SIGTERM it keeps taking the messages its
+``depth``, ``discovery_period_s``, ``poll_period_s``. On SIGINT or SIGTERM it keeps taking the messages its
 readers still hold until none arrived for 0.3 s (at most 10 s), then finishes the file and
 writes ``metadata.yaml``.
 """
@@ -30,12 +35,12 @@ import struct
 import sys
 import time
 
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from mm_common.errors import InvalidParameter
 from mm_common.ros.params import declare_parameters, field, float_field
+from mm_common.ros.polled import PolledSubscription
 
 from .mcap_recorder import McapRecorder, qos_profile_dict
 
@@ -49,6 +54,8 @@ class RecorderParams:
                                read_only=True)
     depth: int = field(1000, 'subscription history depth (keep last) [messages]', read_only=True)
     discovery_period_s: float = float_field(0.1, 'graph polling period [s, wall]', 0.01, 10.0)
+    poll_period_s: float = float_field(0.01, 'period of taking what the readers hold [s, wall]',
+                                       0.001, 1.0)
     niceness: int = field(10, 'added to the process nice value at start (0-19; an observer yields '
                           'to the control loop)', read_only=True)
 
@@ -112,8 +119,10 @@ class RecorderNode(Node):
         self._failed: set[str] = set()
         self._clock_ns = 0
         self.received = 0
+        self._handlers = {}
         self._discover()
         self._timer = self.create_timer(self.params.discovery_period_s, self._discover)
+        self._poll_timer = self.create_timer(self.params.poll_period_s, self.poll)
         self.get_logger().info(f'recording to {self.params.output}')
 
     def _discover(self) -> None:
@@ -148,43 +157,57 @@ class RecorderNode(Node):
         offered = [qos_profile_dict(_policy_name(p.reliability), _policy_name(p.durability),
                                     _policy_name(p.history), p.depth) for p in profiles]
         self.recorder.add_topic(topic, type_name, offered)
+        self._handlers[topic] = self._handler(topic, cls)
+        self._subs[topic] = PolledSubscription(self, cls, topic, qos, raw=True, lost_events=True)
+        self.get_logger().debug(f'recording {topic} [{type_name}]')
+
+    def _handler(self, topic: str, cls):
+        """``handle(data, received_ns)`` for one topic: its log time rule, then the queue."""
         rec = self.recorder
         if topic == '/clock':
-            def cb(data, _rec=rec, _topic=topic):
+            def handle(data, received_ns, _rec=rec, _topic=topic):
                 t = clock_ns_from_cdr(data)
                 if t is not None and t > self._clock_ns:
                     self._clock_ns = t
-                self.received += 1
-                _rec.write(_topic, data, self._clock_ns, time.time_ns())
+                _rec.write(_topic, data, self._clock_ns, received_ns)
         elif has_header(cls):
-            def cb(data, _rec=rec, _topic=topic):
-                self.received += 1
+            def handle(data, received_ns, _rec=rec, _topic=topic):
                 t = stamp_ns_from_cdr(data)
                 if self._clock_ns < t <= self._clock_ns + MAX_STAMP_LEAD_NS:
                     self._clock_ns = t
-                _rec.write(_topic, data, t if t else self._clock_ns, time.time_ns())
+                _rec.write(_topic, data, t if t else self._clock_ns, received_ns)
         else:
-            def cb(data, _rec=rec, _topic=topic):
-                self.received += 1
-                _rec.write(_topic, data, self._clock_ns, time.time_ns())
-        events = SubscriptionEventCallbacks(
-            message_lost=lambda info, _t=topic: self._on_lost(_t, info))
-        self._subs[topic] = self.create_subscription(cls, topic, cb, qos, raw=True,
-                                                     event_callbacks=events)
-        self.get_logger().debug(f'recording {topic} [{type_name}]')
+            def handle(data, received_ns, _rec=rec, _topic=topic):
+                _rec.write(_topic, data, self._clock_ns, received_ns)
+        return handle
 
-    def _on_lost(self, topic: str, info) -> None:
-        """DDS reported samples the recorder never received (e.g. the publisher's history
-        overwrote them before the recorder took them): counted per topic, in metadata.yaml."""
-        self.recorder.stats.lost[topic] = self.recorder.stats.lost.get(topic, 0) + int(
-            info.total_count_change)
+    def poll(self) -> int:
+        """Take what every reader holds, handle it in receive order; return how many."""
+        batch = []
+        lost = self.recorder.stats.lost
+        for topic, sub in self._subs.items():
+            handle = self._handlers[topic]
+            for data, info in sub.take_all_with_info():
+                batch.append((info.get('received_timestamp') or time.time_ns(), handle, data))
+            n_lost = sub.lost_count_change()
+            if n_lost:
+                # DDS reported samples the recorder never received (e.g. the publisher's
+                # history overwrote them before the recorder took them): in metadata.yaml.
+                lost[topic] = lost.get(topic, 0) + n_lost
+        batch.sort(key=lambda b: b[0])
+        for received_ns, handle, data in batch:
+            handle(data, received_ns)
+        self.received += len(batch)
+        return len(batch)
 
     @property
     def topics(self) -> list[str]:
         return sorted(self._subs)
 
     def close(self) -> None:
-        """Finish the file: metadata records, summary, metadata.yaml."""
+        """Finish the file: metadata records, summary, metadata.yaml; the readers deleted."""
+        for sub in self._subs.values():
+            sub.destroy()
         meta = {}
         if self.params.run_info:
             try:
@@ -207,7 +230,8 @@ def drain(executor, node: 'RecorderNode', quiet_s: float = 0.3, max_s: float = 1
     t_quiet = time.monotonic()
     t_end = t_quiet + max_s
     while time.monotonic() < t_end:
-        executor.spin_once(timeout_sec=0.05)
+        executor.spin_once(timeout_sec=0.01)
+        node.poll()
         if node.received != last:
             last, t_quiet = node.received, time.monotonic()
         elif time.monotonic() - t_quiet >= quiet_s:

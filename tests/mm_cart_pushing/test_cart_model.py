@@ -131,10 +131,10 @@ def test_model_predicts_the_simulated_cart(f1, f2):
     """1 s of a handle push in MuJoCo (scene from mm_sim_bridge's builder, wheel forces of its
     Simulation, force through xfrc_applied) against CartModel from the same rest state.
 
-    Tolerance 1 cm in position, 0.01 rad in heading, 0.015 m/s and 0.015 rad/s: the simulator's
-    wheel contacts are stiff spring-dampers with stick-slip (about 1 mm of deflection and a
-    breakaway transient of a few ms) where the model has a regularised Coulomb sign; over 1 s that
-    differs by a few mm (measured 4 mm, 4 mrad for (40, 8)), while the cart travels about 0.3 m.
+    Tolerance 5 mm in position, 5 mrad in heading, 5 mm/s and 5 mrad/s: the simulator's wheel
+    contacts are stiff spring-dampers with stick-slip (about 1 mm of deflection and a breakaway
+    transient of a few ms) where the model has a regularised Coulomb sign; over 1 s (0.3 m of
+    travel) that differs by 1.0-1.4 mm, 1.3-1.8 mrad and up to 2.3 mm/s (measured).
     """
     sim, bp = _sim((2.5, 0.0, 0.3))
     x0 = _sim_state(sim)
@@ -142,10 +142,10 @@ def test_model_predicts_the_simulated_cart(f1, f2):
     x_sim = _sim_state(sim)
     x_model = CartModel(cart_params_from_simulator(sim.scene, bp)).step_body_force(x0, f1, f2, 1.0)
     assert x_sim[3] > 0.2                                     # it really moved
-    assert np.linalg.norm(x_sim[:2] - x_model[:2]) < 0.01
-    assert abs(x_sim[2] - x_model[2]) < 0.01
-    assert abs(x_sim[3] - x_model[3]) < 0.015
-    assert abs(x_sim[4] - x_model[4]) < 0.015
+    assert np.linalg.norm(x_sim[:2] - x_model[:2]) < 0.005
+    assert abs(x_sim[2] - x_model[2]) < 0.005
+    assert abs(x_sim[3] - x_model[3]) < 0.005
+    assert abs(x_sim[4] - x_model[4]) < 0.005
 
 
 def test_simulated_cart_keeps_the_constraint_under_a_lateral_push():

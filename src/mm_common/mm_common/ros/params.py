@@ -7,22 +7,31 @@ dynamic updates with :class:`ParameterSnapshot`, which validates a whole new dat
 anything changes (rejecting with the reason) and swaps the snapshot atomically after.
 
 Field metadata keys: ``description`` (str, with the unit), ``read_only`` (bool, structural
-parameters), ``range`` ((lo, hi) for numbers).
+parameters), ``range`` ((lo, hi) for numbers, inclusive; per element for lists).
+
+Every value is checked the same way at start-up (parameter file, ``-p name:=value``, the scenario
+runner's ``--set``) and on a dynamic update: its type, finiteness and ``range``
+(:func:`mm_common.param_fields.field_error`), then the dataclass's own checks. At start-up an
+invalid value raises :class:`mm_common.errors.InvalidParameter` with one line naming the node,
+the parameter, its value and what would be valid, also for the values rclpy rejects itself (its
+``ParameterException``\ s); :mod:`mm_common.ros.node_main` prints it and exits with status 2. An
+invalid update is rejected with that reason and changes nothing. See docs/architecture.md
+"Parameters and shutdown".
 """
 from __future__ import annotations
 
 import dataclasses
-import math
-import typing
+import re
 from typing import Any, Generic, TypeVar
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..errors import InvalidParameter
-from ..param_fields import field, float_field  # noqa: F401  (re-exported)
+from ..param_fields import field, field_error, float_field, show_value  # noqa: F401 (re-exported)
 
 T = TypeVar('T')
 
@@ -72,17 +81,54 @@ def declare_parameters(node: Node, cls: type[T]) -> T:
     """Declare every field of ``cls`` on ``node`` and return the validated snapshot.
 
     Raises:
-        InvalidParameter: a value fails the dataclass's checks (the node must refuse to start).
+        InvalidParameter: a value given to the node (its overrides) is invalid: the wrong type,
+            not finite, out of the field's range, refused by rclpy, or failing the dataclass's
+            checks. The message is one line, ``<node>: parameter <name> = <value>: <reason>``
+            (the node must refuse to start).
     """
+    who = node.get_name()
+    overrides = getattr(node, '_parameter_overrides', {})   # rclpy's own, from the arguments
     values = {}
     for f in dataclasses.fields(cls):
         default = _default(f)
-        node.declare_parameter(f.name, _to_ros_value(default), _descriptor(f))
-        values[f.name] = _from_ros_value(node.get_parameter(f.name).value, default)
-    for name, v in values.items():
-        if isinstance(v, float) and not math.isfinite(v):
-            raise InvalidParameter(f'parameter {name} must be finite, got {v}')
-    return cls(**values)
+        if f.name in overrides:
+            given = overrides[f.name].value
+            why = field_error(f, given)
+            if why is not None:
+                raise InvalidParameter(f'{who}: parameter {f.name} = {show_value(given)}: {why}')
+        try:
+            node.declare_parameter(f.name, _to_ros_value(default), _descriptor(f))
+        except ParameterException as exc:
+            given = overrides[f.name].value if f.name in overrides else default
+            raise InvalidParameter(f'{who}: parameter {f.name} = {show_value(given)}: '
+                                   f'{one_line(exc)}') from exc
+        value = node.get_parameter(f.name).value
+        why = field_error(f, value)
+        if why is not None:
+            raise InvalidParameter(f'{who}: parameter {f.name} = {show_value(value)}: {why}')
+        values[f.name] = _from_ros_value(value, default)
+    try:
+        return cls(**values)
+    except (InvalidParameter, TypeError, ValueError) as exc:
+        given = {n: overrides[n].value for n in values if n in overrides}
+        raise InvalidParameter(f'{who}: {_culprits(exc, given)}{one_line(exc)}') from exc
+
+
+def one_line(exc: BaseException) -> str:
+    """``str(exc)`` on one line, without rcl's ``, at <file>:<line>`` locations."""
+    text = ' '.join(str(exc).split())
+    return re.sub(r',? at /\S+:\d+', '', text) or type(exc).__name__
+
+
+def _culprits(exc: BaseException, given: dict) -> str:
+    """``parameter a = 1.0: `` for the given parameters a dataclass check names (all of the given
+    ones when it names none of them)."""
+    text = str(exc)
+    named = {n: v for n, v in given.items() if re.search(rf'\b{re.escape(n)}\b', text)} or given
+    if not named:
+        return ''
+    listed = ', '.join(f'{n} = {show_value(v)}' for n, v in named.items())
+    return f'parameter{"s" if len(named) > 1 else ""} {listed}: '
 
 
 class ParameterSnapshot(Generic[T]):
@@ -93,26 +139,40 @@ class ParameterSnapshot(Generic[T]):
 
     def __init__(self, node: Node, cls: type[T], on_change=None):
         self._cls = cls
+        self._node = node
         self._on_change = on_change
         self.value: T = declare_parameters(node, cls)
         self._pending: T | None = None
+        self._fields = {f.name: f for f in dataclasses.fields(cls)}
+        self._defaults = {f.name: _default(f) for f in dataclasses.fields(cls)}
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
-        self._defaults = {f.name: _default(f) for f in dataclasses.fields(cls)}
 
     def _validate(self, params: list[Parameter]) -> SetParametersResult:
+        """Accept ``params`` only when every value passes its field's checks and the new
+        dataclass its own; otherwise reject with the reason (nothing changes)."""
+        self._pending = None
         changes = {}
-        names = {f.name for f in dataclasses.fields(self._cls)}
         for p in params:
-            if p.name not in names:
+            f = self._fields.get(p.name)
+            if f is None:
                 continue
+            why = field_error(f, p.value)
+            if why is not None:
+                return self._reject(f'parameter {p.name} = {show_value(p.value)}: {why}')
             changes[p.name] = _from_ros_value(p.value, self._defaults[p.name])
+        if not changes:
+            return SetParametersResult(successful=True)
         try:
-            self._pending = dataclasses.replace(self.value, **changes) if changes else None
+            self._pending = dataclasses.replace(self.value, **changes)
         except (InvalidParameter, TypeError, ValueError) as exc:
-            self._pending = None
-            return SetParametersResult(successful=False, reason=str(exc))
+            given = {p.name: p.value for p in params if p.name in changes}
+            return self._reject(f'{_culprits(exc, given)}{one_line(exc)}')
         return SetParametersResult(successful=True)
+
+    def _reject(self, reason: str) -> SetParametersResult:
+        self._node.get_logger().warn(f'parameter update rejected: {reason}')
+        return SetParametersResult(successful=False, reason=reason)
 
     def _apply(self, params: list[Parameter]) -> None:
         if self._pending is not None:

@@ -15,6 +15,16 @@ on arrival order; in realtime the latest target is used as it came. Outputs: the
 No target yet, a stale target (older than ``target_timeout_s`` of sim time), a target in another
 frame or with NaNs: hold the position with gravity compensation and say so in the status.
 Malformed or non-finite joint states: the last gravity torque, ERROR status.
+
+Mode ``unified`` (Ch. 5, :mod:`mm_arm_ctrl.unified_control`): the EE target is in ``odom``; the
+node also takes /odom (base pose and twist, extrapolated to the tick) and /base_target with
+/base_target/twist (``odom``), and commands the arm rows of the unified model's torque (5.1) of
+§5.3.1 in Ω0, the Ch. 4 hybrid's torque on the target seen from the moving arm base elsewhere.
+In lockstep a tick at t uses the newest /odom stamped before t and not before the last multiple
+of ``lockstep_odom_period_s`` before t, and the base target of the same stamp rule as the EE
+target, waiting for them as for the EE target. Its own state is /arm_controller/unified_state
+(:data:`mm_arm_ctrl.unified_control.UNIFIED_CHANNELS`). No /odom, or /odom older than
+``odom_timeout_s``: hold position.
 """
 from __future__ import annotations
 
@@ -26,12 +36,13 @@ from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
 
 from mm_common import topics
 from mm_common.input_buffer import StampedInputs
 from mm_common.ros.cdr import CdrError, FixedLayout, JointStateParser, JointStateView
-from mm_common.ros.conversions import stamp_to_ns
+from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
@@ -41,6 +52,7 @@ from .controller import STATE_CHANNELS, ArmController, ControllerStatus
 from .safe_hold import gravity_damping_torque
 from .conversions import joint_index_map, target_from_messages
 from .params import ArmControllerParams
+from .unified_control import UNIFIED_CHANNELS, BaseMotion, BaseTarget, UnifiedArmController
 
 
 class NodeStatus(Status):
@@ -51,7 +63,10 @@ class NodeStatus(Status):
     JOINT_LEVEL = ('OK', 'joint-level control near a singularity (Omega2)')
     WAITING_FOR_TARGET = ('WARN', 'no /ee_target yet: holding position with gravity compensation')
     STALE_TARGET = ('WARN', '/ee_target older than target_timeout_s: holding position')
-    BAD_TARGET = ('ERROR', '/ee_target not finite or not in frame arm_base: holding position')
+    BAD_TARGET = ('ERROR', '/ee_target not finite or not in the expected frame (arm_base; odom in '
+                  'mode unified): holding position')
+    WAITING_FOR_ODOM = ('WARN', 'mode unified: no /odom (or older than odom_timeout_s): holding '
+                        'position')
     BAD_JOINT_STATE = ('ERROR', '/joint_states malformed or not finite: holding last gravity torque')
     JOINT_STATES_STALE = ('ERROR', '/joint_states older than joint_state_timeout_s (wall)')
     JOINT_STATES_LATE = ('WARN', 'loop late (a state older than joint_state_timeout_s when '
@@ -84,7 +99,11 @@ class ArmControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('arm_controller', **kwargs)
         self._params = ParameterSnapshot(self, ArmControllerParams, on_change=self._on_params)
-        self._core = ArmController(self._params.value)
+        p0 = self._params.value
+        self._unified = (UnifiedArmController(p0, p0.base_mass_kg, p0.base_yaw_inertia_kgm2)
+                         if p0.mode == 'unified' else None)
+        self._core = self._unified.core if self._unified else ArmController(p0)
+        self._frame = topics.WORLD_FRAME if self._unified else topics.ARM_BASE_FRAME
         qos = topics.sensor_qos()
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.ARM_EFFORT_CMD, qos)
         self._state_pub = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
@@ -107,7 +126,17 @@ class ArmControllerNode(Node):
         self._saturated = 0
         self._stale_states = 0
         self._loop_late = False
+        self._odom_missing = False
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
+        if self._unified:
+            self._odoms: dict[int, BaseMotion] = {}
+            self._base_targets = StampedInputs(('pose', 'twist'), keep=_TARGETS_KEPT)
+            self._odom_ns = int(round(p0.lockstep_odom_period_s * 1e9))
+            self._unified_pub = NamedStatePublisher(self, '~/unified_state', UNIFIED_CHANNELS)
+            self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos)
+            self.create_subscription(PoseStamped, topics.BASE_TARGET, self._on_base_pose, qos)
+            self.create_subscription(TwistStamped, topics.BASE_TARGET_TWIST, self._on_base_twist,
+                                     qos)
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
         # Raw: the bytes are parsed here (mm_common.ros.cdr), without rclpy's conversion.
@@ -130,7 +159,7 @@ class ArmControllerNode(Node):
                                f'{p.tool_offset_m} m, frame {topics.ARM_BASE_FRAME}')
 
     def _on_params(self, params: ArmControllerParams) -> None:
-        self._core.set_params(params)
+        (self._unified or self._core).set_params(params)
         self.get_logger().info(f'parameters updated (variant {params.variant})')
 
     # ------------------------------------------------------------------ targets
@@ -150,6 +179,66 @@ class ArmControllerNode(Node):
         if self._lockstep_ns:
             self._try_pending()
 
+    # ------------------------------------------------------------------ unified mode inputs
+    def _on_odom(self, msg: Odometry) -> None:
+        po, tw = msg.pose.pose.position, msg.twist.twist
+        yaw = quat_to_yaw(msg.pose.pose.orientation)
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        t_ns = stamp_to_ns(msg.header.stamp)
+        self._odoms[t_ns] = BaseMotion(t_ns / 1e9, np.array([po.x, po.y, yaw]), np.array(
+            [c * tw.linear.x - s_ * tw.linear.y, s_ * tw.linear.x + c * tw.linear.y,
+             tw.angular.z]))
+        while len(self._odoms) > _TARGETS_KEPT:
+            del self._odoms[next(iter(self._odoms))]
+        if self._lockstep_ns:
+            self._try_pending()
+
+    def _on_base_pose(self, msg: PoseStamped) -> None:
+        self._on_base_part('pose', msg)
+
+    def _on_base_twist(self, msg: TwistStamped) -> None:
+        self._on_base_part('twist', msg)
+
+    def _on_base_part(self, part: str, msg) -> None:
+        self._base_targets.add(part, stamp_to_ns(msg.header.stamp), msg)
+        if self._lockstep_ns:
+            self._try_pending()
+
+    def _base_target_at(self, stamp_ns: int | None) -> BaseTarget | None:
+        if stamp_ns is None:
+            return None
+        pm = self._base_targets.get('pose', stamp_ns)
+        tw = self._base_targets.get('twist', stamp_ns)
+        if pm is None or tw is None:
+            return None
+        yaw = quat_to_yaw(pm.pose.orientation)
+        return BaseTarget(stamp_ns / 1e9, np.array([pm.pose.position.x, pm.pose.position.y, yaw]),
+                          np.array([tw.twist.linear.x, tw.twist.linear.y, tw.twist.angular.z]))
+
+    def _odom_before(self, t_ns: int, expired: bool):
+        """(ready, BaseMotion): the newest /odom stamped before t_ns (lockstep: not before the
+        last multiple of its period before t_ns, else not ready unless expired)."""
+        keys = [k for k in self._odoms if k < t_ns]
+        best = max(keys) if keys else None
+        per = self._odom_ns
+        if self._lockstep_ns and per and not expired and t_ns > per and \
+                (best is None or best < ((t_ns - 1) // per) * per):
+            return False, None
+        return True, (None if best is None else self._odoms[best])
+
+    def _unified_inputs(self, t_ns: int, expired: bool):
+        """(ready, base motion, base target) for a unified tick at t_ns."""
+        ok, odom = self._odom_before(t_ns, expired)
+        if self._lockstep_ns:
+            period = self._lockstep_ns
+            required = ((t_ns - 1) // period) * period
+            bt = self._base_targets.newest_complete_before(t_ns, max(required, 0))
+            if bt is None and not expired and required >= 0 and t_ns > period:
+                return False, None, None
+        else:
+            bt = self._base_targets.newest_complete
+        return ok, odom, self._base_target_at(bt)
+
     def _target_at(self, stamp_ns: int):
         """TaskTarget of the target parts stamped ``stamp_ns`` (missing feed-forward parts are
         zero), rebuilt only when the stamp changes."""
@@ -157,7 +246,7 @@ class ArmControllerNode(Node):
             pose = self._targets.get('pose', stamp_ns)
             tw, ac = self._targets.get('twist', stamp_ns), self._targets.get('accel', stamp_ns)
             target = target_from_messages(pose, (tw,) if tw else (), (ac,) if ac else ())
-            if pose.header.frame_id not in ('', topics.ARM_BASE_FRAME):
+            if pose.header.frame_id not in ('', self._frame):
                 target.p = np.full(3, np.nan)    # wrong frame: treated as an invalid target
             self._target, self._target_key = target, stamp_ns
         return self._target
@@ -194,9 +283,13 @@ class ArmControllerNode(Node):
         if msg is None:
             return
         ready, target = self._lockstep_target(msg.stamp_ns, expired)
+        extra = None
+        if ready and self._unified:
+            ok, odom, bt = self._unified_inputs(msg.stamp_ns, expired)
+            ready, extra = ok, (odom, bt)
         if ready:
             self._pending_js = None
-            self._process(msg, target)
+            self._process(msg, target, extra)
 
     def _check_pending(self) -> None:
         """Timer: a tick waiting longer than lockstep_target_wait_s (wall) goes on without."""
@@ -215,7 +308,8 @@ class ArmControllerNode(Node):
             self._pending_js, self._pending_wall = msg, self._last_js_wall
             self._try_pending()
             return
-        self._process(msg, self._latest_target())
+        extra = self._unified_inputs(msg.stamp_ns, True)[1:] if self._unified else None
+        self._process(msg, self._latest_target(), extra)
 
     def _view(self, data) -> JointStateView:
         """The sample as a :class:`JointStateView`; unreadable bytes give a view with no joints
@@ -252,7 +346,7 @@ class ArmControllerNode(Node):
             if age is not None:
                 self._loop_late = age > self._params.value.max_command_age_s * 1e9
 
-    def _process(self, msg: JointStateView, target) -> None:
+    def _process(self, msg: JointStateView, target, extra=None) -> None:
         self._timer.start()
         p = self._params.value
         stamp_ns = msg.stamp_ns
@@ -265,7 +359,14 @@ class ArmControllerNode(Node):
             tau = self._safe_hold(q, dq)
         else:
             fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
-            tau = self._core.tick(t, q, dq, target, fresh)
+            if self._unified:
+                odom, bt = extra if extra is not None else (None, None)
+                if odom is not None and t - odom.stamp_s > p.odom_timeout_s:
+                    odom = None
+                self._odom_missing = odom is None
+                tau = self._unified.tick(t, q, dq, odom, target, bt, fresh)
+            else:
+                tau = self._core.tick(t, q, dq, target, fresh)
         data = tau.tolist()
         self._cmd_pub.publish(self._cmd_layout.pack(None, data))
         self._ages.sent(data, stamp_ns)
@@ -295,6 +396,8 @@ class ArmControllerNode(Node):
         p = self._params.value
         core_status = self._core.status
         self._status = NodeStatus.JOINT_STATES_LATE if stale else _STATUS_MAP[core_status]
+        if self._unified and not stale and self._odom_missing:
+            self._status = NodeStatus.WAITING_FOR_ODOM
         if core_status is ControllerStatus.INVALID_STATE:
             self._bad_joint_states += 1
         elif core_status is ControllerStatus.INVALID_TARGET:
@@ -310,6 +413,8 @@ class ArmControllerNode(Node):
             self._last_event = ev
             st[-1] = dt * 1e6
             self._state_pub.publish(st, stamp_ns=msg.stamp_ns)
+            if self._unified:
+                self._unified_pub.publish(self._unified.state, stamp_ns=msg.stamp_ns)
         if self._diag.due():
             self._publish_diagnostics()
 
@@ -326,7 +431,8 @@ class ArmControllerNode(Node):
         s = dict(zip(STATE_CHANNELS, self._core.state))
         age = (time.monotonic() - self._last_js_wall) if self._last_js_wall else math.inf
         self._diag.publish(self._status, {
-            'variant': self._params.value.variant,
+            'variant': self._params.value.variant, 'mode': self._params.value.mode,
+            'law': float(self._unified.law) if self._unified else -1.0,
             'region': int(s['region']), 'm7': s['m7'], 'm8': s['m8'],
             'gamma_b': s['gamma_b'], 'gamma_i': s['gamma_i'], 'gamma_w': s['gamma_w'],
             'switches': self._core.switch_count,

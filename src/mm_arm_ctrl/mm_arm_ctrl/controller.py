@@ -210,6 +210,11 @@ class ArmController:
                          1.0 if out.replanning else 0.0, out.ms2_max)
         return tau
 
+    def friction_compensation(self, u: np.ndarray, dq: np.ndarray, dq_sign: np.ndarray
+                              ) -> np.ndarray:
+        """u plus the nominal friction compensation when it is on (the unified mode's too)."""
+        return self._with_friction(u, dq, dq_sign)
+
     def _with_friction(self, u: np.ndarray, dq: np.ndarray, dq_sign: np.ndarray) -> np.ndarray:
         """u plus the nominal friction compensation when it is on (Coulomb sign from dq_sign)."""
         p = self.params

@@ -17,6 +17,8 @@ from .errors import InvalidArmParameter
 
 #: Controller variants: the hybrid of Ch. 4 and the baselines of the issue.
 VARIANTS = ('hybrid', 'dls', 'task_inverse', 'servo_scaling')
+#: Modes: the Ch. 4 arm on a fixed base (targets in arm_base) or the Ch. 5 unified model.
+MODES = ('arm_base', 'unified')
 
 
 def _six(name: str, v) -> tuple[float, ...]:
@@ -33,6 +35,30 @@ class ArmControllerParams:
     """Arm controller parameters (§4.5 defaults). Units in the names and descriptions."""
 
     variant: str = field('hybrid', 'controller variant: hybrid | dls | task_inverse | servo_scaling')
+    mode: str = field('arm_base', "'arm_base' (Ch. 4: targets in arm_base, base ignored) or "
+                      "'unified' (Ch. 5: targets in odom, torques from the unified model with the "
+                      "measured base (/odom) and /base_target; the hybrid is the net near "
+                      "singularities)", read_only=True)
+    base_mass_kg: float = float_field(160.0, "unified: base mass incl. pedestal of the 9-DOF "
+                                      "model [kg] (the simulator's base_mass_kg)", 1.0, 2000.0,
+                                      read_only=True)
+    base_yaw_inertia_kgm2: float = float_field(7.2, 'unified: base yaw inertia about its centre '
+                                               "[kg m^2] (the simulator's 0.5 m r^2)", 1e-3,
+                                               1e4, read_only=True)
+    base_kp_per_s2: float = float_field(4.0, 'unified: K_p of the base rows x_b, y_b of (5.4) '
+                                        '[1/s^2] (same as the platform)', 0.0, 1e4)
+    base_kv_per_s: float = float_field(4.0, 'unified: K_v of the base rows x_b, y_b [1/s]',
+                                       0.0, 1e3)
+    base_yaw_kp_per_s2: float = float_field(4.0, 'unified: K_p of the base row theta_b '
+                                            '[1/s^2]', 0.0, 1e4)
+    base_yaw_kv_per_s: float = float_field(4.0, 'unified: K_v of the base row theta_b [1/s]',
+                                           0.0, 1e3)
+    lockstep_odom_period_s: float = float_field(
+        0.0, 'unified, lockstep: /odom period of sim time; a tick at t uses the newest /odom '
+        'stamped before t and not before the last multiple of the period before t, waiting for '
+        'it (0: the newest as it comes) [s]', 0.0, 1.0, read_only=True)
+    odom_timeout_s: float = float_field(0.1, 'unified: /odom older than this (sim time) means '
+                                        'hold position [s]', 1e-3, 10.0)
     tool_offset_m: float = float_field(DEFAULT_TOOL_OFFSET_M,
                                        'tool point offset along the flange z axis [m]', 0.0, 0.5,
                                        read_only=True)
@@ -123,6 +149,11 @@ class ArmControllerParams:
     def __post_init__(self):
         if self.variant not in VARIANTS:
             raise InvalidArmParameter(f'variant must be one of {VARIANTS}, got {self.variant!r}')
+        if self.mode not in MODES:
+            raise InvalidArmParameter(f'mode must be one of {MODES}, got {self.mode!r}')
+        if self.mode == 'unified' and self.variant != 'hybrid':
+            raise InvalidArmParameter("mode 'unified' uses the hybrid as its net near "
+                                      f"singularities: variant must be 'hybrid', got {self.variant!r}")
         for name in ('kp_task', 'kv_task', 'kp_joint', 'kv_joint', 'max_joint_vel_rps',
                      'max_joint_acc_rps2'):
             vals = _six(name, getattr(self, name))

@@ -26,6 +26,7 @@ EE_TARGET = '/ee_target'
 EE_TARGET_TWIST = '/ee_target/twist'    # geometry_msgs/TwistStamped feed-forward (arm_base frame)
 EE_TARGET_ACCEL = '/ee_target/accel'    # geometry_msgs/AccelStamped feed-forward (arm_base frame)
 BASE_TARGET = '/base_target'
+BASE_TARGET_TWIST = '/base_target/twist'  # geometry_msgs/TwistStamped feed-forward (odom frame)
 WRENCH_TARGET = '/wrench_target'
 CART_ESTIMATE = '/cart/estimate'
 JOY = '/joy'

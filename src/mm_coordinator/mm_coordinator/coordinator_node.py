@@ -1,4 +1,4 @@
-"""The ``coordinator`` node; for now the EE path task of the arm scenarios (Fig. 5.2's "task").
+"""The ``coordinator`` node (Fig. 5.2): the EE tasks, the motion reference s and the base references.
 
 Ticks on /joint_states (a target on the first joint state of each period of
 ``publish_every_n`` steps, step index round(stamp / ``joint_state_period_s``): in lockstep, where
@@ -9,29 +9,53 @@ stamp and publishes /ee_target (geometry_msgs/PoseStamped, frame ``arm_base``), 
 (TwistStamped) and /ee_target/accel (AccelStamped) with that stamp, plus /coordinator/state
 (named vector: progress, done, desired x, y, z). The task starts at the first joint state: with
 ``approach_from_measured`` it first moves from the measured EE pose to the path start.
-The event-based coordination of Ch. 5 (s from measured outputs, base references, teleop) will
-replace the time law here; :class:`mm_coordinator.path_task.PathTask` stays the task model.
+
+World tasks (``task`` = ``goals`` or ``teleop``, Ch. 5): ticks on the same /joint_states steps;
+each tick takes the measured q, q̇ of that joint state, the /odom stamped at or before it (in
+lockstep, ``lockstep_odom_period_s`` > 0, the one of the last multiple of the /odom period, waited
+for) and, for teleop, the /joy of the same rule (``lockstep_joy_period_s``), so the target of step
+k uses the state of step k and the run is deterministic. :class:`UnifiedCoordinator` gives the EE
+reference (published in ``odom`` on /ee_target, /ee_target/twist, /ee_target/accel), the base
+target (5.6) of §5.3.2 (/base_target PoseStamped and /base_target/twist TwistStamped, ``odom``),
+/motion_reference (Vector3Stamped x = s, y = ṡ, z = s̈) and /coordinator/state
+(:data:`WORLD_STATE_CHANNELS`). Without a valid /odom newer than ``odom_timeout_s`` nothing is
+published (the controllers hold on their stale targets) and the status says so.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+import time
+
+from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Joy
 
 from mm_common import topics
 from mm_common.frames import matrix_from_quat_xyzw, quat_xyzw_from_matrix
 from mm_common.puma560 import Puma560
 from mm_common.ros.cdr import CdrError, JointStateParser, header_stamp_ns
-from mm_common.ros.conversions import ns_to_stamp
+from mm_common.ros.conversions import ns_to_stamp, quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
-from .params import CoordinatorParams
+from .motion_reference import MotionReferenceParams
+from .params import WORLD_TASKS, CoordinatorParams
 from .path_task import PathTask, line_task, rpy_to_matrix
+from .teleop import JoyInput
+from .unified_coordinator import UnifiedCoordinator, measured_tool_pose
+from .world_tasks import GoalSequenceTask, TeleopTask, flat_goals
 
 STATE_CHANNELS = ('elapsed_s', 'done', 'pd_x', 'pd_y', 'pd_z', 'vd_norm')
+#: /coordinator/state of the world tasks.
+WORLD_STATE_CHANNELS = ('s', 'ds', 'dds', 'r', 'r_case', 'gamma_b', 'gamma_i', 'gamma_w',
+                        'manipulability_ratio', 'goal', 'done', 'sigma', 'p_x', 'p_y', 'p_z',
+                        'pd_x', 'pd_y', 'pd_z', 'xb_d', 'yb_d', 'thb_d', 'input_waits_expired')
+_KEEP = 16          # /odom and /joy samples kept by stamp
 
 
 def _stamp_s(stamp_ns: int) -> float:
@@ -47,6 +71,8 @@ class CoordStatus(Status):
     RUNNING = ('OK', 'publishing the EE path')
     DONE = ('OK', 'path complete: holding the end pose')
     BAD_JOINT_STATE = ('ERROR', 'first /joint_states not usable: task not started')
+    WAITING_FOR_ODOM = ('WARN', 'no valid /odom (or older than odom_timeout_s): no target')
+    COORDINATING = ('OK', 'world task: publishing EE and base references')
 
 
 def build_task(p: CoordinatorParams, measured_pose=None) -> PathTask:
@@ -98,7 +124,211 @@ class CoordinatorNode(Node):
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
                                  topics.control_qos(), raw=True)
         self._parser = JointStateParser()
+        self._world = p.task in WORLD_TASKS
+        if self._world:
+            self._init_world(p)
 
+    # ------------------------------------------------------------------ world tasks (Ch. 5)
+    def _init_world(self, p: CoordinatorParams) -> None:
+        qos = topics.sensor_qos()
+        for m in (self._pose, self._twist, self._accel):
+            m.header.frame_id = topics.WORLD_FRAME
+        self._base_pub = self.create_publisher(PoseStamped, topics.BASE_TARGET, qos)
+        self._base_twist_pub = self.create_publisher(TwistStamped, topics.BASE_TARGET_TWIST, qos)
+        self._ref_pub = self.create_publisher(Vector3Stamped, topics.MOTION_REFERENCE, qos)
+        self._state_pub = NamedStatePublisher(self, '~/state', WORLD_STATE_CHANNELS)
+        self._base_msg = PoseStamped()
+        self._base_msg.header.frame_id = topics.WORLD_FRAME
+        self._base_tw = TwistStamped()
+        self._base_tw.header.frame_id = topics.WORLD_FRAME
+        self._ref = Vector3Stamped()
+        self._ref.header.frame_id = topics.WORLD_FRAME
+        self._odoms: dict[int, tuple] = {}
+        self._joys: dict[int, JoyInput] = {}
+        self._core: UnifiedCoordinator | None = None
+        self._pending = None
+        self._pending_wall = 0.0
+        self._waits_expired = 0
+        self._odom_ns = int(round(p.lockstep_odom_period_s * 1e9))
+        self._joy_ns = int(round(p.lockstep_joy_period_s * 1e9)) if p.task == 'teleop' else 0
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos)
+        if p.task == 'teleop':
+            self.create_subscription(Joy, topics.JOY, self._on_joy, qos)
+        if self._odom_ns or self._joy_ns:
+            self.create_timer(0.02, self._check_pending,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @staticmethod
+    def _keep(d: dict, key: int, value) -> None:
+        d[key] = value
+        while len(d) > _KEEP:
+            del d[next(iter(d))]
+
+    def _on_odom(self, msg: Odometry) -> None:
+        po, o, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        yaw = quat_to_yaw(o)
+        c, s_ = math.cos(yaw), math.sin(yaw)
+        vx, vy = tw.linear.x, tw.linear.y
+        pose = np.array([po.x, po.y, yaw])
+        world_twist = np.array([c * vx - s_ * vy, s_ * vx + c * vy, tw.angular.z])
+        self._keep(self._odoms, stamp_to_ns(msg.header.stamp), (pose, world_twist))
+        self._try_pending()
+
+    def _on_joy(self, msg: Joy) -> None:
+        t_ns = stamp_to_ns(msg.header.stamp)
+        self._keep(self._joys, t_ns, JoyInput(t_ns / 1e9, list(msg.axes), list(msg.buttons)))
+        self._try_pending()
+
+    @staticmethod
+    def _newest(d: dict, t_ns: int, period_ns: int, expired: bool):
+        """(ready, key): the newest key <= t_ns; in lockstep (period > 0) it must be at least
+        the last multiple of the period at or before t_ns, else not ready (unless expired)."""
+        keys = [k for k in d if k <= t_ns]
+        best = max(keys) if keys else None
+        if period_ns and not expired and (best is None or best < (t_ns // period_ns) * period_ns):
+            return False, None
+        return True, best
+
+    def _try_pending(self, expired: bool = False) -> None:
+        if self._pending is None:
+            return
+        msg = self._pending
+        ok_o, ko = self._newest(self._odoms, msg.stamp_ns, self._odom_ns, expired)
+        ok_j, kj = self._newest(self._joys, msg.stamp_ns, self._joy_ns, expired)
+        if not (ok_o and ok_j):
+            return
+        self._pending = None
+        if expired:
+            self._waits_expired += 1
+        self._world_tick(msg, None if ko is None else (ko, *self._odoms[ko]),
+                         None if kj is None else self._joys[kj])
+
+    def _check_pending(self) -> None:
+        if self._pending is not None and \
+                time.monotonic() - self._pending_wall > self._params.value.lockstep_input_wait_s:
+            self._try_pending(expired=True)
+
+    def _world_js(self, data) -> None:
+        p = self._params.value
+        try:
+            stamp_ns = header_stamp_ns(data)
+        except CdrError:
+            return
+        period = round(_stamp_s(stamp_ns) / p.joint_state_period_s) // p.publish_every_n
+        if period <= self._last_period:
+            return
+        self._last_period = period
+        try:
+            msg = self._parser.parse(data)
+        except CdrError:
+            self._status = CoordStatus.BAD_JOINT_STATE
+            return
+        if self._pending is not None:
+            self._try_pending(expired=True)
+        self._pending, self._pending_wall = msg, time.monotonic()
+        self._try_pending()
+
+    def _joint_arrays(self, msg):
+        names = list(msg.name)
+        try:
+            idx = [names.index(n) for n in topics.ARM_JOINT_NAMES]
+            q = np.array([msg.position[i] for i in idx])
+            dq = np.array([msg.velocity[i] for i in idx])
+        except (ValueError, IndexError):
+            return None, None
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
+            return None, None
+        return q, dq
+
+    def _make_core(self, t: float, q, base_pose) -> UnifiedCoordinator:
+        p = self._params.value
+        ee, R_meas = measured_tool_pose(self._arm, q, base_pose)
+        if p.task == 'goals':
+            R = rpy_to_matrix(*p.orientation_rpy_rad)
+            goals = np.vstack([ee, flat_goals(p.goals_xyz_m)])
+            mrp = MotionReferenceParams(p.speed_mps, p.accel_mps2, p.arrive_tol_m, True)
+            task = GoalSequenceTask(goals, R, mrp, p.goal_dwell_s, p.base_lookahead_m,
+                                    p.reference_law, t)
+            self.get_logger().info(f'goals task: {len(goals) - 1} goal(s), '
+                                   f'{task.ref.total_length:.2f} m, law {p.reference_law}')
+        else:
+            task = TeleopTask(p.teleop(), ee, R_meas, t, p.teleop_speed_law(), p.reference_law)
+            self.get_logger().info(f'teleop task from {np.round(ee, 3).tolist()}, frame '
+                                   f'{p.teleop_frame}, law {p.reference_law}')
+        return UnifiedCoordinator(task, p.coordination(), self._arm, p.use_base)
+
+    def _world_tick(self, msg, odom, joy) -> None:
+        p = self._params.value
+        stamp_ns = msg.stamp_ns
+        t = _stamp_s(stamp_ns)
+        q, dq = self._joint_arrays(msg)
+        if q is None:
+            self._status = CoordStatus.BAD_JOINT_STATE
+            self._diag.publish(self._status, {}) if self._diag.due() else None
+            return
+        if odom is None or (stamp_ns - odom[0]) / 1e9 > p.odom_timeout_s or \
+                not (np.all(np.isfinite(odom[1])) and np.all(np.isfinite(odom[2]))):
+            self._status = CoordStatus.WAITING_FOR_ODOM
+            if self._diag.due():
+                self._diag.publish(self._status, {'input_waits_expired': self._waits_expired})
+            return
+        _, pose, twist = odom
+        base_pose = pose + twist * ((stamp_ns - odom[0]) / 1e9)
+        if self._core is None:
+            self._core = self._make_core(t, q, base_pose)
+            self._t0 = t
+        out = self._core.tick(t, q, dq, base_pose, joy)
+        self._publish_world(stamp_ns, out)
+
+    def _publish_world(self, stamp_ns: int, out) -> None:
+        stamp = ns_to_stamp(stamp_ns)
+        smp = out.task
+        pm = self._pose
+        pm.header.stamp = stamp
+        pm.pose.position.x, pm.pose.position.y, pm.pose.position.z = (float(v) for v in smp.p)
+        qx, qy, qz, qw = quat_xyzw_from_matrix(smp.R)
+        o = pm.pose.orientation
+        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
+        tw = self._twist
+        tw.header.stamp = stamp
+        (tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z, tw.twist.angular.x,
+         tw.twist.angular.y, tw.twist.angular.z) = (float(v) for v in smp.twist)
+        ac = self._accel
+        ac.header.stamp = stamp
+        (ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z, ac.accel.angular.x,
+         ac.accel.angular.y, ac.accel.angular.z) = (float(v) for v in smp.accel)
+        bm = self._base_msg
+        bm.header.stamp = stamp
+        xb, yb, th = (float(v) for v in out.base_pose)
+        bm.pose.position.x, bm.pose.position.y = xb, yb
+        bm.pose.orientation.z, bm.pose.orientation.w = math.sin(th / 2), math.cos(th / 2)
+        bt = self._base_tw
+        bt.header.stamp = stamp
+        bt.twist.linear.x, bt.twist.linear.y, bt.twist.angular.z = (float(v)
+                                                                     for v in out.base_twist)
+        ref = self._ref
+        ref.header.stamp = stamp
+        ref.vector.x, ref.vector.y, ref.vector.z = float(smp.s), float(smp.ds), float(smp.dds)
+        # base target and references first, /ee_target last: the bridge waits for /ee_target
+        self._base_twist_pub.publish(bt)
+        self._base_pub.publish(bm)
+        self._ref_pub.publish(ref)
+        self._twist_pub.publish(tw)
+        self._accel_pub.publish(ac)
+        self._pose_pub.publish(pm)
+        g = out.gammas
+        self._state_pub.publish([smp.s, smp.ds, smp.dds, out.r, float(int(out.case)), g[0], g[1],
+                                 g[2], out.ratio, float(smp.goal), float(smp.done), smp.sigma,
+                                 *out.ee, *smp.p, xb, yb, th, float(self._waits_expired)],
+                                stamp=stamp)
+        self._count += 1
+        self._status = CoordStatus.COORDINATING
+        if self._diag.due():
+            self._diag.publish(self._status, {'s': smp.s, 'r': out.r, 'case': out.case.name,
+                                              'manipulability_ratio': out.ratio,
+                                              'input_waits_expired': self._waits_expired})
+
+    # ------------------------------------------------------------------ path tasks (Ch. 4)
     def _start(self, data) -> bool:
         p = self._params.value
         try:
@@ -119,6 +349,9 @@ class CoordinatorNode(Node):
     def _on_joint_states(self, data) -> None:
         """A serialized /joint_states sample (the raw subscription)."""
         if self._params.value.task == 'none':
+            return
+        if self._world:
+            self._world_js(data)
             return
         if self._task is None and not self._start(data):
             self._status = CoordStatus.BAD_JOINT_STATE

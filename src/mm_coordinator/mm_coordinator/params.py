@@ -1,4 +1,6 @@
-"""Parameters of the coordinator node (the EE path task for now; Ch. 5 coordination later)."""
+"""Parameters of the coordinator node: the Ch. 4 EE path tasks (``line``, ``waypoints`` in
+``arm_base``, timed) and the Ch. 5 world tasks (``goals``, ``teleop`` in ``odom``, with the motion
+reference s and the base references (5.6) of §5.3.2)."""
 from __future__ import annotations
 
 import dataclasses
@@ -7,7 +9,13 @@ import math
 from mm_common.errors import InvalidParameter
 from mm_common.param_fields import field, float_field
 
-TASKS = ('none', 'line', 'waypoints')
+from .coordination import CoordinationParams
+from .teleop import TeleopParams
+from .world_tasks import TeleopSpeedLaw, flat_goals
+
+TASKS = ('none', 'line', 'waypoints', 'goals', 'teleop')
+#: The Ch. 5 tasks (world frame, motion reference, base references).
+WORLD_TASKS = ('goals', 'teleop')
 
 
 def _vec(name, v, n=3):
@@ -19,10 +27,13 @@ def _vec(name, v, n=3):
 
 @dataclasses.dataclass(frozen=True)
 class CoordinatorParams:
-    """Coordinator parameters. Positions in the ``arm_base`` frame (DH frame 0, shoulder)."""
+    """Coordinator parameters. ``line`` / ``waypoints`` positions are in ``arm_base`` (DH frame 0,
+    shoulder); ``goals`` and the teleop target are in ``odom``."""
 
     task: str = field('none', "EE task: 'none' (publish nothing), 'line' (start -> end) or "
-                      "'waypoints' (start -> waypoints... -> end, stopping at each)")
+                      "'waypoints' (start -> waypoints... -> end, stopping at each) in arm_base; "
+                      "'goals' (measured EE -> goals_xyz_m..., in odom) or 'teleop' (/joy) with "
+                      "the motion reference and base references of Ch. 5")
     start_xyz_m: tuple = field((0.6, 0.15, 0.0), 'line start, tool point in arm_base [m]')
     end_xyz_m: tuple = field((0.7, 0.15, 0.0), 'line end, tool point in arm_base [m]')
     waypoints_xyz_m: tuple = field((0.0,), "intermediate points for task 'waypoints', flattened "
@@ -51,7 +62,68 @@ class CoordinatorParams:
     tool_offset_m: float = float_field(0.17, 'tool point along flange z for the measured pose '
                                        '[m] (same as the arm controller)', 0.0, 0.5,
                                        read_only=True)
-    frame_id: str = field('arm_base', 'frame of the published targets', read_only=True)
+    frame_id: str = field('arm_base', "frame of the published targets of 'line' and 'waypoints' "
+                          "(the world tasks publish in odom)", read_only=True)
+    # --- Ch. 5 world tasks --------------------------------------------------------------------
+    goals_xyz_m: tuple = field((3.0, 0.0, 0.75), "task 'goals': EE goals in odom after the "
+                               'measured start, flattened x0, y0, z0, x1, ... [m]')
+    goal_dwell_s: float = float_field(1.5, "task 'goals': hold each reached goal this long [s]",
+                                      0.0, 1e3)
+    arrive_tol_m: float = float_field(0.005, "task 'goals': distance that counts as reaching a "
+                                      'goal [m]', 1e-5, 0.5)
+    base_lookahead_m: float = float_field(0.2, "task 'goals': the base chases the point this far "
+                                          'ahead of s along the segment [m]', 0.0, 5.0)
+    reference_law: str = field('non_time', "'non_time' (s from the measured EE: projection for "
+                               "goals, the manipulability speed law for teleop) or 'time_based' "
+                               '(s from sim time)')
+    use_base: bool = field(True, 'let the base help (r rule); false: r = 0, the base target is '
+                           'the measured base pose')
+    alpha1: float = float_field(0.2, 'r while assisting, alpha1 > 0 [-]', 1e-6, 1.0)
+    alpha2: float = float_field(0.6, 'r near a singularity, alpha1 < alpha2 <= 1 [-]', 1e-6, 1.0)
+    gamma_min_b: float = float_field(0.25, 'gamma_min of the boundary condition [m]', 1e-6, 0.43)
+    gamma_min_i: float = float_field(0.15, 'gamma_min of the interior condition [m]', 1e-6, 0.86)
+    gamma_min_w: float = float_field(0.15, 'gamma_min of the wrist condition [-]', 1e-6, 0.99)
+    band_b: float = float_field(0.03, 'release band above gamma_min_b [m]', 1e-6, 0.2)
+    band_i: float = float_field(0.03, 'release band above gamma_min_i [m]', 1e-6, 0.2)
+    band_w: float = float_field(0.05, 'release band above gamma_min_w [-]', 1e-6, 0.5)
+    trend_eps_b: float = float_field(0.002, 'trend dead band of |gamma_b| [m/s]', 0.0, 1.0)
+    trend_eps_i: float = float_field(0.002, 'trend dead band of |gamma_i| [m/s]', 0.0, 1.0)
+    trend_eps_w: float = float_field(0.005, 'trend dead band of |gamma_w| [1/s]', 0.0, 1.0)
+    # teleop (teleop_twist_joy's names; axis_linear etc. are its .x, .y, .z as one list)
+    require_enable_button: bool = field(True, 'teleop: require the dead-man (enable) button')
+    enable_button: int = field(0, 'teleop: joystick button enabling motion (dead-man)')
+    enable_turbo_button: int = field(-1, 'teleop: joystick button enabling turbo (-1: none)')
+    axis_linear: tuple = field((1, 0, 4), 'teleop: joystick axis for EE velocity x, y, z '
+                               '(-1: none)')
+    scale_linear: tuple = field((0.05, 0.05, 0.05), 'teleop: EE velocity per unit axis [m/s]')
+    scale_linear_turbo: tuple = field((0.15, 0.15, 0.15), 'teleop: same with turbo [m/s]')
+    teleop_frame: str = field('world', "teleop: frame of the joystick velocity, 'world' (odom) "
+                              "or 'base' (base_link)")
+    joy_timeout_s: float = float_field(0.5, 'teleop: /joy older than this means stop [s]',
+                                       1e-3, 60.0)
+    max_accel_mps2: float = float_field(0.5, 'teleop: bound on the target acceleration '
+                                        '[m/s^2]', 1e-4, 50.0)
+    max_decel_mps2: float = float_field(0.5, 'teleop: bound on the deceleration to rest '
+                                        '[m/s^2]', 1e-4, 50.0)
+    ratio_stop: float = float_field(0.09, 'teleop non_time: s stops at this manipulability '
+                                    'ratio [-]', 0.0, 1.0)
+    ratio_slow: float = float_field(0.15, 'teleop non_time: full speed above this ratio [-]',
+                                    0.0, 1.0)
+    max_lead_m: float = float_field(0.05, 'teleop non_time: s stops when the target leads the '
+                                    'measured EE by this much [m]', 1e-4, 1.0)
+    # lockstep inputs of the world tasks
+    lockstep_odom_period_s: float = float_field(
+        0.0, 'lockstep: /odom is published every this period of sim time; a tick at t uses the '
+        'newest /odom stamped at or before t and not before the last multiple of the period, '
+        'waiting for it (0: realtime, the newest as it comes) [s]', 0.0, 1.0, read_only=True)
+    lockstep_joy_period_s: float = float_field(
+        0.0, 'lockstep: the same for /joy (a scripted joystick published every period) [s]',
+        0.0, 1.0, read_only=True)
+    lockstep_input_wait_s: float = float_field(
+        0.5, 'lockstep: wall time a tick waits for its /odom or /joy before going on with the '
+        'newest it has (counted in /diagnostics) [s]', 1e-3, 10.0)
+    odom_timeout_s: float = float_field(0.1, 'world tasks: /odom older than this (sim time) '
+                                        'means hold: no target is published [s]', 1e-3, 10.0)
 
     def __post_init__(self):
         if self.task not in TASKS:
@@ -68,7 +140,34 @@ class CoordinatorParams:
         elif len(q) > 1:
             raise InvalidParameter('orientation_quat_xyzw needs 4 values (x, y, z, w) or one '
                                    f'placeholder, got {q}')
+        if self.reference_law not in ('non_time', 'time_based'):
+            raise InvalidParameter("reference_law must be 'non_time' or 'time_based', got "
+                                   f'{self.reference_law!r}')
+        if self.task in WORLD_TASKS:
+            self.coordination()
+            if self.task == 'teleop':
+                self.teleop()
+                self.teleop_speed_law()
+            else:
+                flat_goals(self.goals_xyz_m)
         w = tuple(float(x) for x in self.waypoints_xyz_m)
         if self.task == 'waypoints' and (len(w) % 3 != 0 or len(w) < 3):
             raise InvalidParameter('waypoints_xyz_m needs 3 values per waypoint, got '
                                    f'{len(w)} values')
+
+    def coordination(self) -> CoordinationParams:
+        """The r rule's parameters (raises InvalidParameter with the reason)."""
+        names = [f.name for f in dataclasses.fields(CoordinationParams)]
+        return CoordinationParams(**{n: getattr(self, n) for n in names})
+
+    def teleop(self) -> TeleopParams:
+        """The joystick mapping's parameters."""
+        return TeleopParams(
+            require_enable_button=self.require_enable_button, enable_button=self.enable_button,
+            enable_turbo_button=self.enable_turbo_button, axis_linear=self.axis_linear,
+            scale_linear=self.scale_linear, scale_linear_turbo=self.scale_linear_turbo,
+            frame=self.teleop_frame, joy_timeout_s=self.joy_timeout_s,
+            max_accel_mps2=self.max_accel_mps2, max_decel_mps2=self.max_decel_mps2)
+
+    def teleop_speed_law(self) -> TeleopSpeedLaw:
+        return TeleopSpeedLaw(self.ratio_stop, self.ratio_slow, self.max_lead_m)

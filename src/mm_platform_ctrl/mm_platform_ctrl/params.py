@@ -19,11 +19,45 @@ from .polar_tracker import PolarTrackerGains
 from .pure_pursuit import PurePursuitParams
 
 VARIANTS = ('non_time', 'time_based', 'pure_pursuit')
+#: 'path': the Ch. 2-3 path tracking; 'unified': the base rows of the Ch. 5 unified law.
+MODES = ('path', 'unified', 'force')   # 'force': Ch. 6, mm_platform_ctrl.laws.force_push
 PATH_TYPES = ('sine', 'circle', 'ellipse')
 
 
 @dataclass(frozen=True)
 class PlatformControllerParams:
+    mode: str = field('path', "'path' (Ch. 2-3: track path_type with variant) or 'unified' (Ch. 5: "
+                      'realise the base rows of the unified law from /base_target, see '
+                      'docs/mm_platform_ctrl.md)', read_only=True)
+    base_kp_per_s2: float = float_field(4.0, 'unified: K_p of x_b, y_b in (5.4) [1/s^2] (same as '
+                                        'the arm)', 0.0, 1e4)
+    base_kv_per_s: float = float_field(4.0, 'unified: K_v of x_b, y_b [1/s]', 0.0, 1e3)
+    base_yaw_kp_per_s2: float = float_field(4.0, 'unified: K_p of theta_b [1/s^2]', 0.0, 1e4)
+    base_yaw_kv_per_s: float = float_field(4.0, 'unified: K_v of theta_b [1/s]', 0.0, 1e3)
+    max_velocity_lead_mps: float = float_field(
+        0.2, 'unified: the integrated velocity reference stays within this of the measured '
+        'velocity per axis (anti-windup) [m/s]', 0.0, 5.0)
+    max_yaw_rate_lead_radps: float = float_field(0.5, 'unified: the same for the yaw rate '
+                                                 '[rad/s]', 0.0, 10.0)
+    lockstep_target_period_s: float = float_field(
+        0.0, "unified, lockstep: the coordinator's base target period; a tick at t uses the "
+        'newest target stamped before t and not before the last multiple of the period before '
+        't, waiting for it (0: the newest as it comes) [s]', 0.0, 1.0, read_only=True)
+    lockstep_target_wait_s: float = float_field(0.2, 'unified, lockstep: wall time a tick waits '
+                                                'for its target [s]', 1e-3, 10.0)
+    base_target_timeout_s: float = float_field(0.2, 'unified: /base_target older than this (sim '
+                                               'time) means brake to rest [s]', 1e-3, 10.0)
+    force_kp_mps2_per_n: float = float_field(0.01, 'force: k_fp of (6.2) [(m/s^2)/N]', 0.0, 10.0)
+    force_ki_mps2_per_ns: float = float_field(0.05, 'force: k_fi of (6.2) [(m/s^2)/(N s)]',
+                                              0.0, 100.0)
+    force_yaw_kp_per_s: float = float_field(4.0, 'force: gain of theta_b on the base target yaw '
+                                            '[1/s]', 0.0, 100.0)
+    force_velocity_lead_mps: float = float_field(0.1, 'force: |v_ref - v| bound (anti-windup) '
+                                                 '[m/s]', 0.0, 5.0)
+    force_integral_limit_ns: float = float_field(50.0, 'force: bound of the force error '
+                                                 'integral [N s]', 0.0, 1e4)
+    force_target_timeout_s: float = float_field(0.05, 'force: /wrench_target older than this '
+                                                '(sim) means brake to rest [s]', 1e-3, 10.0)
     variant: str = field('non_time', "controller: 'non_time' (reference projection, default), "
                          "'time_based' (s = v(t) from sim time), 'pure_pursuit' (RPP-style peer)")
     path_type: str = field('sine', "'sine' (y = A sin(k x) + y0, s = x [m]), 'circle' or "
@@ -83,6 +117,8 @@ class PlatformControllerParams:
                                         's [s] (only with use_laser_speed_law)', 0.01, 60.0)
 
     def __post_init__(self):
+        if self.mode not in MODES:
+            raise InvalidParameter(f'mode must be one of {MODES}, got {self.mode!r}')
         if self.variant not in VARIANTS:
             raise InvalidParameter(f'variant must be one of {VARIANTS}, got {self.variant!r}')
         if self.path_type not in PATH_TYPES:
@@ -127,3 +163,19 @@ class PlatformControllerParams:
         if self.path_type == 'sine':
             return self.nominal_speed_mps
         return self.nominal_speed_mps / self.path().mean_radius_m
+
+    def unified_gains(self):
+        """The unified mode's gains and limits."""
+        from .unified_base import UnifiedBaseGains
+        return UnifiedBaseGains(self.base_kp_per_s2, self.base_kv_per_s, self.base_yaw_kp_per_s2,
+                                self.base_yaw_kv_per_s, self.max_velocity_lead_mps,
+                                self.max_yaw_rate_lead_radps, self.max_linear_vel_mps,
+                                self.max_angular_vel_radps)
+
+    def force_gains(self):
+        """The force mode's gains and limits (mm_platform_ctrl.laws.force_push)."""
+        from .laws.force_push import ForcePushGains
+        return ForcePushGains(self.force_kp_mps2_per_n, self.force_ki_mps2_per_ns,
+                              self.force_yaw_kp_per_s, self.force_velocity_lead_mps,
+                              self.force_integral_limit_ns, self.max_linear_vel_mps,
+                              self.max_angular_vel_radps)

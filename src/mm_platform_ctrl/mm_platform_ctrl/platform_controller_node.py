@@ -7,19 +7,29 @@ virtual car's v, angular.z = its heading rate), /motion_reference (geometry_msgs
 x = s, y = ds/dt, z = d2s/dt2), /platform_controller/state (named vector, channels in
 :data:`mm_platform_ctrl.platform_controller.STATE_CHANNELS`) and /diagnostics.
 Bad input (NaN pose, stale /odom) gives a zero twist and an ERROR status; a stale /scan freezes s.
+
+Mode ``unified`` (Ch. 5, :mod:`mm_platform_ctrl.unified_base`): one /cmd_vel (linear.x, linear.y,
+angular.z in base_link) per /odom from /base_target and /base_target/twist (``odom``): the base
+rows u_b of the unified law integrated into a velocity reference. In lockstep
+(``lockstep_target_period_s`` > 0) a tick at t uses the newest complete base target stamped
+before t and not before the last multiple of the period before t, waiting for it. State:
+/platform_controller/state with :data:`mm_platform_ctrl.unified_base.UNIFIED_CHANNELS`. No /scan
+is used; /motion_reference is the coordinator's.
 """
 from __future__ import annotations
 
 import math
 import time
 
-from geometry_msgs.msg import Twist, Vector3Stamped
+from geometry_msgs.msg import (AccelStamped, PoseStamped, Twist, TwistStamped, Vector3Stamped,
+                               WrenchStamped)
+from rclpy.clock import Clock, ClockType
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 
 from mm_common import topics
-from mm_common.input_buffer import LatestInput
+from mm_common.input_buffer import LatestInput, StampedInputs
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns, stamp_to_s
@@ -28,6 +38,15 @@ from mm_common.ros.params import ParameterSnapshot
 from .params import PlatformControllerParams
 from .platform_controller import STATE_CHANNELS, PlatformController, TickStatus
 from .speed_law import nearest_obstacle_ahead
+from .unified_base import UNIFIED_CHANNELS, UnifiedBaseController
+from .laws.force_push import FORCE_CHANNELS, ForcePushController
+
+#: Force mode (Ch. 6): cart_pusher's outputs of one stamp, (name, type, topic).
+FORCE_INPUTS = (('wrench', WrenchStamped, topics.WRENCH_TARGET),
+                ('measured', WrenchStamped, '/cart_pusher/handle_wrench'),
+                ('pose', PoseStamped, topics.BASE_TARGET),
+                ('twist', TwistStamped, '/base_target/twist'),
+                ('accel', AccelStamped, '/base_target/accel'))
 
 
 class NodeStatus(Status):
@@ -39,6 +58,10 @@ class NodeStatus(Status):
     ODOM_STALE = ('ERROR', '/odom older than odom_timeout_s: commanded zero twist')
     SCAN_STALE = ('WARN', '/scan older than scan_timeout_s: s frozen')
     LAW_FAULT = ('ERROR', 'control law raised: commanding zero twist')
+    UNIFIED = ('OK', 'unified: realising the base rows of u from /base_target')
+    NO_BASE_TARGET = ('WARN', 'unified: no /base_target (or stale): braking to rest')
+    FORCE = ('OK', 'force: base driven by the force error (6.2) toward /wrench_target')
+    NO_FORCE_TARGET = ('WARN', 'force: no /wrench_target (or stale, or not finite): braking to rest')
 
 
 class PlatformControllerNode(Node):
@@ -47,11 +70,18 @@ class PlatformControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('platform_controller', **kwargs)
         self._params = ParameterSnapshot(self, PlatformControllerParams, on_change=self._rebuild)
-        self._core = PlatformController(self._params.value)
+        p0 = self._params.value
+        self._unified = p0.mode in ('unified', 'force')   # both follow cart/coordinator targets
+        self._force = p0.mode == 'force'
+        self._core = (ForcePushController(p0.force_gains()) if self._force else
+                      UnifiedBaseController(p0.unified_gains()) if self._unified
+                      else PlatformController(p0))
         qos = topics.sensor_qos()
         self._cmd_pub = self.create_publisher(Twist, topics.CMD_VEL, qos)
         self._ref_pub = self.create_publisher(Vector3Stamped, topics.MOTION_REFERENCE, qos)
-        self._state_pub = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
+        self._state_pub = NamedStatePublisher(self, '~/state', FORCE_CHANNELS if self._force
+                                              else UNIFIED_CHANNELS if self._unified
+                                              else STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
         self._scan: LatestInput[LaserScan] = LatestInput()
@@ -64,8 +94,152 @@ class PlatformControllerNode(Node):
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.control_qos())
         self.create_timer(0.1, self._watchdog)
+        if self._unified:
+            self._targets = StampedInputs(tuple(n for n, _, _ in FORCE_INPUTS) if self._force
+                                          else ('pose', 'twist'), keep=32)
+            self._target_ns = int(round(p0.lockstep_target_period_s * 1e9))
+            self._pending: Odometry | None = None
+            self._pending_wall = 0.0
+            self._target_waits_expired = 0
+            if self._force:
+                for name, typ, topic in FORCE_INPUTS:
+                    self.create_subscription(typ, topic, self._force_input(name), qos)
+            else:
+                self.create_subscription(PoseStamped, topics.BASE_TARGET, self._on_target_pose, qos)
+                self.create_subscription(TwistStamped, topics.BASE_TARGET_TWIST,
+                                         self._on_target_twist, qos)
+            if self._target_ns:
+                self.create_timer(0.02, self._check_pending,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # ------------------------------------------------------------------ unified mode
+    def _on_target_pose(self, msg: PoseStamped) -> None:
+        self._targets.add('pose', stamp_to_ns(msg.header.stamp), msg)
+        self._try_pending()
+
+    def _on_target_twist(self, msg: TwistStamped) -> None:
+        self._targets.add('twist', stamp_to_ns(msg.header.stamp), msg)
+        self._try_pending()
+
+    def _target_for(self, t_ns: int, expired: bool):
+        """(ready, stamp of the base target for a tick at t_ns or None)."""
+        if not self._target_ns:
+            return True, self._targets.newest_complete
+        period = self._target_ns
+        required = ((t_ns - 1) // period) * period
+        best = self._targets.newest_complete_before(t_ns, max(required, 0))
+        if best is None and not expired and t_ns > period:
+            return False, None
+        if best is None:
+            best = self._targets.newest_complete_before(t_ns)
+        return True, best
+
+    def _try_pending(self, expired: bool = False) -> None:
+        msg = self._pending
+        if msg is None:
+            return
+        ready, key = self._target_for(stamp_to_ns(msg.header.stamp), expired)
+        if not ready:
+            return
+        self._pending = None
+        if expired:
+            self._target_waits_expired += 1
+        (self._force_tick if self._force else self._unified_tick)(msg, key)
+
+    # ------------------------------------------------------------------ force mode (Ch. 6)
+    def _force_input(self, name: str):
+        def on_msg(msg) -> None:
+            self._targets.add(name, stamp_to_ns(msg.header.stamp), msg)
+            self._try_pending()
+        return on_msg
+
+    def _force_tick(self, msg: Odometry, key) -> None:
+        """One /cmd_vel of :class:`~.laws.force_push.ForcePushController` from cart_pusher's
+        outputs stamped ``key`` (none or older than force_target_timeout_s: brake to rest)."""
+        self._timer.start()
+        p = self._params.value
+        t_ns = stamp_to_ns(msg.header.stamp)
+        pos, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        pose = (pos.x, pos.y, quat_to_yaw(q))
+        body = (tw.linear.x, tw.linear.y, tw.angular.z)
+        target = None
+        if key is not None and (t_ns - key) / 1e9 <= p.force_target_timeout_s:
+            g = {n: self._targets.get(n, key) for n, _, _ in FORCE_INPUTS}
+            fd, fm = g['wrench'].wrench.force, g['measured'].wrench.force
+            target = {'force_desired': (fd.x, fd.y), 'force_measured': (fm.x, fm.y),
+                      'accel_ff': (g['accel'].accel.linear.x, g['accel'].accel.linear.y),
+                      'yaw': quat_to_yaw(g['pose'].pose.orientation),
+                      'yaw_rate': g['twist'].twist.angular.z}
+            vals = [*target['force_desired'], *target['force_measured'], *target['accel_ff'],
+                    target['yaw'], target['yaw_rate']]
+            if not all(math.isfinite(v) for v in vals):
+                target = None
+        if not all(math.isfinite(v) for v in (*pose, *body)):
+            self._publish_twist(0.0, 0.0)
+            self._faults += 1
+            self._set_status(NodeStatus.ODOM_INVALID)
+            self._timer.stop()
+            return
+        cmd, ch = self._core.tick(t_ns / 1e9, pose, body, target)
+        m = Twist()
+        m.linear.x, m.linear.y, m.angular.z = (float(v) for v in cmd)
+        self._cmd_pub.publish(m)
+        self._state_pub.publish([ch[n] for n in FORCE_CHANNELS], msg.header.stamp)
+        self._last_channels = ch
+        self._ticks += 1
+        self._set_status(NodeStatus.FORCE if target is not None else NodeStatus.NO_FORCE_TARGET)
+        self._timer.stop()
+
+    def _check_pending(self) -> None:
+        if self._pending is not None and \
+                time.monotonic() - self._pending_wall > self._params.value.lockstep_target_wait_s:
+            self._try_pending(expired=True)
+
+    def _on_odom_unified(self, msg: Odometry) -> None:
+        if self._pending is not None:
+            self._try_pending(expired=True)
+        self._pending, self._pending_wall = msg, time.monotonic()
+        self._try_pending()
+
+    def _unified_tick(self, msg: Odometry, key) -> None:
+        self._timer.start()
+        p = self._params.value
+        t_ns = stamp_to_ns(msg.header.stamp)
+        pos, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        pose = (pos.x, pos.y, quat_to_yaw(q))
+        body = (tw.linear.x, tw.linear.y, tw.angular.z)
+        if not all(math.isfinite(v) for v in (*pose, *body)):
+            self._publish_twist(0.0, 0.0)
+            self._faults += 1
+            self._set_status(NodeStatus.ODOM_INVALID)
+            self._timer.stop()
+            return
+        target = twist = None
+        if key is not None and (t_ns - key) / 1e9 <= p.base_target_timeout_s:
+            pm = self._targets.get('pose', key)
+            tm = self._targets.get('twist', key)
+            dt = (t_ns - key) / 1e9
+            tv = (tm.twist.linear.x, tm.twist.linear.y, tm.twist.angular.z)
+            target = (pm.pose.position.x + tv[0] * dt, pm.pose.position.y + tv[1] * dt,
+                      quat_to_yaw(pm.pose.orientation) + tv[2] * dt)
+            twist = tv
+        cmd, ch = self._core.tick(t_ns / 1e9, pose, body, target, twist)
+        m = Twist()
+        m.linear.x, m.linear.y, m.angular.z = (float(v) for v in cmd)
+        self._cmd_pub.publish(m)
+        self._state_pub.publish([ch[n] for n in UNIFIED_CHANNELS], msg.header.stamp)
+        self._last_channels = ch
+        self._ticks += 1
+        self._set_status(NodeStatus.UNIFIED if target is not None else NodeStatus.NO_BASE_TARGET)
+        self._timer.stop()
 
     def _rebuild(self, params: PlatformControllerParams) -> None:
+        if params.mode == 'unified':
+            self._core.gains = params.unified_gains()
+            return
+        if params.mode == 'force':
+            self._core.gains = params.force_gains()
+            return
         self._core = PlatformController(params)
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
@@ -89,10 +263,13 @@ class PlatformControllerNode(Node):
         self._cmd_pub.publish(msg)
 
     def _on_odom(self, msg: Odometry) -> None:
-        self._timer.start()
         t_ns = stamp_to_ns(msg.header.stamp)
         self._odom.set(t_ns, msg, time.monotonic())
         self._stale_stopped = False
+        if self._unified:
+            self._on_odom_unified(msg)
+            return
+        self._timer.start()
         p = self._params.value
         t = stamp_to_s(msg.header.stamp)
         pos, q = msg.pose.pose.position, msg.pose.pose.orientation
@@ -147,7 +324,7 @@ class PlatformControllerNode(Node):
         age = self._odom.wall_age_s(time.monotonic()) if self._odom.get() is not None else -1.0
         ch = self._last_channels
         self._diag.publish(self._status, {
-            'variant': p.variant, 'path_type': p.path_type, 'ticks': self._ticks,
+            'mode': p.mode, 'variant': p.variant, 'path_type': p.path_type, 'ticks': self._ticks,
             'faults': self._faults, 'odom_age_wall_s': age,
             's': ch.get('s', float('nan')), 'speed_scale': ch.get('speed_scale', float('nan')),
             'cross_track_m': ch.get('cross_track_m', float('nan')),

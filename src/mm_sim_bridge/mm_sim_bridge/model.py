@@ -314,6 +314,7 @@ def build_mjcf(p: SceneParams = SceneParams()) -> str:
   </worldbody>
   <equality>
     {'<weld name="grasp" body1="gripper" body2="cart" active="false" solref="0.01 1" solimp="0.95 0.99 0.001"/>' if p.cart_enabled else ''}
+    {'' if p.fixed_base else '<weld name="base_block" body1="base_link" active="false" solref="0.005 1"/>'}
   </equality>
   <actuator>{actuators}</actuator>
   <sensor>

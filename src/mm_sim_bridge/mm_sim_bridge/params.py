@@ -18,7 +18,8 @@ from mm_common.param_fields import field, float_field
 
 LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel', 'ee_target')
 MODES = ('lockstep', 'realtime')
-EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch')
+EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch', 'block_base',
+                 'release_base', 'joy')
 OBSTACLE_POOL = 8   # mocap boxes in the scene (model.SceneParams.n_obstacles)
 
 
@@ -97,9 +98,24 @@ def parse_events(text: str) -> list[dict]:
                 ev[k] = float(ev[k])
             if ev['mu'] < 0:
                 raise InvalidEvent(f'event {i}: mu must be >= 0')
+        elif action == 'joy':
+            ev['axes'], ev['buttons'] = _joy_fields(ev, i)
         out.append(ev)
     out.sort(key=lambda e: e['t'])
     return out
+
+
+def _joy_fields(ev: dict, i: int) -> tuple[list, list]:
+    """The ``axes`` (floats in [-1, 1]) and ``buttons`` (0/1) of a ``joy`` event."""
+    axes, buttons = ev.get('axes', []), ev.get('buttons', [])
+    if not isinstance(axes, (list, tuple)) or not all(
+            isinstance(a, (int, float)) and not isinstance(a, bool) and -1.0 <= a <= 1.0
+            for a in axes):
+        raise InvalidEvent(f'event {i} (joy): axes must be a list of numbers in [-1, 1], got '
+                           f'{axes!r}')
+    if not isinstance(buttons, (list, tuple)) or not all(b in (0, 1) for b in buttons):
+        raise InvalidEvent(f'event {i} (joy): buttons must be a list of 0/1, got {buttons!r}')
+    return [float(a) for a in axes], [int(b) for b in buttons]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,7 +161,10 @@ class SimBridgeParams:
                                   '(default: handle at the default tool point)', read_only=True)
     grasp_at_start: bool = _v(False, 'engage the gripper-handle weld at t = 0', read_only=True)
     events: str = _v('[]', 'YAML list of {t: sim s, action: place_obstacle|remove_obstacle|grasp|'
-                     'set_slip_patch, ...}', read_only=True)
+                     'set_slip_patch|block_base|release_base|joy, ...}', read_only=True)
+    joy_rate_hz: float = _f(50.0, '/joy rate [Hz] of the scripted joystick (published only when '
+                            'events has joy entries: the newest axes and buttons, stamped with '
+                            'the step)', 1.0, 1000.0, read_only=True)
     # --- arm ---------------------------------------------------------------------------------
     friction_scale: float = _f(1.0, 'scale of the PUMA viscous and Coulomb friction (1 = Corke)',
                                0.0, 10.0, read_only=True)
@@ -217,7 +236,7 @@ class SimBridgeParams:
                 raise InvalidParameter(f'{name} must be an integer >= 1, got {v!r}')
         step_hz = 1.0 / self.timestep_s
         for name in ('clock_rate_hz', 'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz',
-                     'scan_rate_hz', 'ground_truth_rate_hz', 'state_rate_hz'):
+                     'scan_rate_hz', 'ground_truth_rate_hz', 'state_rate_hz', 'joy_rate_hz'):
             n = step_hz / getattr(self, name)
             if abs(n - round(n)) > 1e-6 or round(n) < 1:
                 raise InvalidParameter(f'{name} must divide the step rate {step_hz:g} Hz, got '
@@ -250,6 +269,8 @@ class SimBridgeParams:
         events = parse_events(self.events)  # raises InvalidEvent
         if not self.cart_enabled and (self.grasp_at_start or any(e['action'] == 'grasp' for e in events)):
             raise InvalidEvent('grasp events and grasp_at_start need cart_enabled: true')
+        if self.base_fixed and any(e['action'] in ('block_base', 'release_base') for e in events):
+            raise InvalidEvent('block_base and release_base need a moving base (base_fixed: false)')
         names = {e['name'] for e in events if e['action'] == 'place_obstacle'}
         if len(names) > OBSTACLE_POOL:
             raise InvalidEvent(f'{len(names)} distinct obstacle names; the pool holds {OBSTACLE_POOL} '

@@ -82,7 +82,7 @@ class SimBridgeNode(Node):
         self._sync = p.sync_inputs
         self._periods = {name: p.period_steps(name) for name in (
             'clock_rate_hz', 'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
-            'ground_truth_rate_hz', 'state_rate_hz')}
+            'ground_truth_rate_hz', 'state_rate_hz', 'joy_rate_hz')}
         self._make_publishers(p)
         # Inputs: stored by callbacks, applied by the stepping thread.
         self._cv = threading.Condition()
@@ -143,6 +143,13 @@ class SimBridgeNode(Node):
         self._pub_gt_base = self.create_publisher(PoseStamped, T.GT_BASE_POSE, qos)
         self._pub_gt_ee = self.create_publisher(PoseStamped, T.GT_EE_POSE, qos)
         self._pub_gt_cart = self.create_publisher(PoseStamped, T.GT_CART_POSE, qos)
+        # The scripted joystick of the events (joy entries), stamped with the step like a
+        # sensor, so that a coordinator matching /joy by stamp gives the same run every time.
+        self._pub_joy = None
+        if self.sim.has_joy_script:
+            from sensor_msgs.msg import Joy
+            self._pub_joy = self.create_publisher(Joy, T.JOY, qos)
+            self._m_joy = Joy()
         self._state = NamedStatePublisher(self, '/sim_bridge/state', STATE_CHANNELS)
         # The 1 kHz streams are packed into their serialized form (mm_common.ros.cdr).
         self._clock_layout = FixedLayout(Clock(), {}, stamp='clock')
@@ -359,6 +366,12 @@ class SimBridgeNode(Node):
         dt_ns = self._dt_ns
         if k % per['clock_rate_hz'] == 0:
             self._pub_clock.publish(self._clock_layout.pack(k * dt_ns))
+        if self._pub_joy is not None and k % per['joy_rate_hz'] == 0:
+            m = self._m_joy
+            _set_stamp(m.header.stamp, k, dt_ns)
+            axes, buttons = sim.joy if sim.joy is not None else ([], [])
+            m.axes, m.buttons = [float(a) for a in axes], [int(b) for b in buttons]
+            self._pub_joy.publish(m)
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
             self._pub_js.publish(self._js_layout.pack(k * dt_ns, q, dq, tau))

@@ -126,6 +126,7 @@ class Simulation:
             self._base_madr = [int(m.M_rowadr[v] + m.M_rownnz[v] - 1) for v in self._base_vadr]
             self._base_qadr = [int(v) for v in self._base_qadr]
             self._base_vadr = [int(v) for v in self._base_vadr]
+            self._base_block_eq = m.equality('base_block').id
         self.has_cart = params.cart_enabled
         if self.has_cart:
             self._cart_qadr = np.array([m.joint(n).qposadr[0] for n in CART_JOINTS])
@@ -186,6 +187,11 @@ class Simulation:
         self.base_saturation_steps = 0
         self.slip_patch = None             # (x0, y0, x1, y1, mu)
         self.grasp_engaged = False
+        self.base_blocked = False
+        self.joy: tuple[list, list] | None = None   # scripted joystick (axes, buttons)
+        self.has_joy_script = any(e['action'] == 'joy' for e in parse_events(p.events))
+        if self.has_base_dofs:
+            d.eq_active[self._base_block_eq] = 0
         self.cart_slipping = False
         self._cart_drift = np.zeros(2)      # fixed-axle contact: (along heading, lateral) [m]
         self._caster_drift = np.zeros(2)    # caster contact, world frame [m]
@@ -450,6 +456,10 @@ class Simulation:
             self.set_grasp(ev['engage'])
         elif a == 'set_slip_patch':
             self.set_slip_patch(ev['x0'], ev['y0'], ev['x1'], ev['y1'], ev['mu'])
+        elif a in ('block_base', 'release_base'):
+            self.set_base_blocked(a == 'block_base')
+        elif a == 'joy':
+            self.joy = (list(ev['axes']), list(ev['buttons']))
         self.event_log.append((self.time, a))
 
     def place_obstacle(self, name: str, x: float, y: float, yaw: float, size, frame: str = 'world'):
@@ -510,6 +520,28 @@ class Simulation:
             eq[10] = 1.0
         d.eq_active[self._grasp_eq] = 1 if engage else 0
         self.grasp_engaged = bool(engage)
+
+    def set_base_blocked(self, blocked: bool) -> None:
+        """Block the base physically (a weld of ``base_link`` to the world at its pose now, as a
+        base wedged against an obstacle: the drive forces and the arm's reaction are resisted) or
+        release it. The drive keeps running (its velocity loop saturates and stops integrating)."""
+        if not self.has_base_dofs:
+            raise SimulationError('block_base needs a moving base (base_fixed: false)')
+        m, d = self.model, self.data
+        if blocked:
+            self._fresh_kinematics()
+            b = self._base_body
+            q = np.zeros(4)
+            R = d.xmat[b].reshape(3, 3)
+            # relpose: the world (body2) in base_link's frame.
+            mujoco.mju_mat2Quat(q, R.T.reshape(-1))
+            eq = m.eq_data[self._base_block_eq]
+            eq[0:3] = 0.0
+            eq[3:6] = -R.T @ d.xpos[b]
+            eq[6:10] = q
+            eq[10] = 1.0
+        d.eq_active[self._base_block_eq] = 1 if blocked else 0
+        self.base_blocked = bool(blocked)
 
     def set_slip_patch(self, x0, y0, x1, y1, mu) -> None:
         """A floor rectangle [m] where the cart's fixed wheels grip with lateral coefficient ``mu``."""

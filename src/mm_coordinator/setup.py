@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'coordinator = mm_coordinator.coordinator_node:main',
+            'joy_device = mm_coordinator.joy_device:main',
         ],
     },
 )

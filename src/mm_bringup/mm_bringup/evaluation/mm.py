@@ -69,10 +69,12 @@ def _goals(run: RunData) -> np.ndarray:
 def _ratio_and_region(run: RunData):
     from mm_arm_ctrl.params import ArmControllerParams
     from mm_common.puma560 import manipulability_ratio, singular_conditions
-    tj, qj, _, _ = run.joint_states()
-    if tj.size < 100:
+    msgs = [(t, list(m.position)) for t, m in run.messages('/joint_states')[::10]
+            if len(m.position) == 6]
+    if len(msgs) < 10:
         raise EvaluationError('/joint_states has too few messages to evaluate')
-    tj, qj = tj[::10], qj[::10]
+    tj = np.array([m[0] for m in msgs])
+    qj = np.array([m[1] for m in msgs])
     gam = np.array([singular_conditions(q) for q in qj])
     ratio = np.array([manipulability_ratio(g) for g in gam])
     arm = run.params.get('arm_controller', {})
@@ -135,7 +137,9 @@ def evaluate_mm_multi_task(run: RunData) -> Evaluation:
         ev.checks['min_ratio_after_transient'] = Check(
             float(np.min(ratio[tr])) if tr.any() else math.nan, float(S.get('ratio_min', 0.09)),
             '>', 'manipulability ratio |det J_w| / max from /joint_states')
-    tc, tau = run.float_arrays('/arm_effort_controller/commands')
+    cmds = [list(m.data) for _, m in run.messages('/arm_effort_controller/commands')
+            if len(m.data) == 6]
+    tau = np.array(cmds).reshape(-1, 6)
     lim = P.TORQUE_LIMITS_NM
     tmax = float(np.max(np.abs(tau) / lim)) if tau.size and np.all(np.isfinite(tau)) else math.inf
     ev.checks['max_torque_ratio'] = Check(tmax, 1.0, '<=', 'commanded |tau| / PUMA limit')

@@ -13,8 +13,8 @@ Every value is checked the same way at start-up (parameter file, ``-p name:=valu
 runner's ``--set``) and on a dynamic update: its type, finiteness and ``range``
 (:func:`mm_common.param_fields.field_error`), then the dataclass's own checks. At start-up an
 invalid value raises :class:`mm_common.errors.InvalidParameter` with one line naming the node,
-the parameter, its value and what would be valid, also for the values rclpy rejects itself (its
-``ParameterException``\ s); :mod:`mm_common.ros.node_main` prints it and exits with status 2. An
+the parameter, its value and what would be valid, also for the values rclpy rejects itself (a
+``ParameterException``); :mod:`mm_common.ros.node_main` prints it and exits with status 2. An
 invalid update is rejected with that reason and changes nothing. See docs/architecture.md
 "Parameters and shutdown".
 """

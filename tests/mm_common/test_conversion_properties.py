@@ -124,9 +124,14 @@ def test_a_wrong_array_size_raises_cdr_error(n):
 
 @FAST
 @given(SIX)
-def test_packed_command_is_what_rclpy_serializes(data):
-    """The packed Float64MultiArray equals rclpy's own serialization of the message."""
-    assert CMD_LAYOUT.pack(None, data) == serialize_message(Float64MultiArray(data=data))
+def test_packed_command_reads_back_like_rclpy_serialization(data):
+    """The packed Float64MultiArray deserializes (rclpy) and parses (parse_float64_array) to the
+    data, bit for bit, as rclpy's own serialization of the message does. (The bytes themselves
+    differ: rclpy's buffers leave alignment padding uninitialised.)"""
+    ours, theirs = CMD_LAYOUT.pack(None, data), serialize_message(Float64MultiArray(data=data))
+    for raw in (ours, theirs):
+        assert _same(deserialize_message(raw, Float64MultiArray).data, data)
+        assert _same(parse_float64_array(raw), data)
 
 
 # ---------------------------------------------------------------- JointStateParser
@@ -161,15 +166,14 @@ def test_parser_reads_any_joint_state_rclpy_writes(m):
 @given(joint_states(), st.data())
 def test_parser_refuses_every_truncation(m, data):
     """A strict prefix of a serialized JointState raises CdrError, or, when the cut removed only
-    the serializer's trailing padding (rclpy's buffers end in up to 8 zero bytes), parses to the
-    same message: a truncation never gives other values."""
+    bytes past the message's end (rclpy's buffers can be longer than the message), parses to
+    the same message: a truncation never gives other values."""
     raw = serialize_message(m)
     cut = data.draw(st.integers(0, len(raw) - 1))
     try:
         v = JointStateParser().parse(raw[:cut])
     except CdrError:
         return
-    assert len(raw) - cut <= 8 and not any(raw[cut:])
     assert v.name == tuple(m.name) and _same(v.effort, m.effort) and _same(v.position, m.position)
 
 
@@ -211,7 +215,7 @@ def float64_arrays(draw):
 @given(float64_arrays(), st.data())
 def test_float64_array_round_trip_and_truncation(m, data):
     """parse_float64_array reads rclpy's bytes after any layout (bit for bit); a strict prefix
-    raises CdrError or (only trailing padding cut) gives the same data."""
+    raises CdrError or (only bytes past the message's end cut) gives the same data."""
     raw = serialize_message(m)
     assert _same(parse_float64_array(raw), m.data)
     cut = data.draw(st.integers(0, len(raw) - 1))
@@ -219,7 +223,7 @@ def test_float64_array_round_trip_and_truncation(m, data):
         got = parse_float64_array(raw[:cut])
     except CdrError:
         return
-    assert len(raw) - cut <= 8 and not any(raw[cut:]) and _same(got, m.data)
+    assert _same(got, m.data)
 
 
 @FAST

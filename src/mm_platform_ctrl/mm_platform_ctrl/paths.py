@@ -42,8 +42,16 @@ class SinePath:
         """d^order y_d / dx^order at x (order 0..3)."""
         A, k = self.amplitude_m, self.wavenumber_per_m
         x = np.asarray(x, dtype=float)
-        v = [A * np.sin(k * x) + self.y_offset_m, A * k * np.cos(k * x),
-             -A * k * k * np.sin(k * x), -A * k ** 3 * np.cos(k * x)][order]
+        if order == 0:
+            v = A * np.sin(k * x) + self.y_offset_m
+        elif order == 1:
+            v = A * k * np.cos(k * x)
+        elif order == 2:
+            v = -A * k * k * np.sin(k * x)
+        elif order == 3:
+            v = -A * k ** 3 * np.cos(k * x)
+        else:
+            raise IndexError(f'order must be 0..3, got {order}')
         return v if v.ndim else float(v)
 
     def point(self, s):
@@ -64,12 +72,17 @@ class SinePath:
         pts = np.atleast_2d(np.asarray(pts, dtype=float))
         px, py = pts[:, 0], pts[:, 1]
         x = px.copy()
+        A, k, c = self.amplitude_m, self.wavenumber_per_m, self.y_offset_m
         for _ in range(20):   # minimise (x - px)^2 + (y(x) - py)^2
-            f0, f1, f2 = self.y(x), self.y(x, 1), self.y(x, 2)
+            sn, cs = np.sin(k * x), np.cos(k * x)
+            f0, f1, f2 = A * sn + c, A * k * cs, -A * k * k * sn
             g = (x - px) + (f0 - py) * f1
             h = 1.0 + f1 * f1 + (f0 - py) * f2
             h = np.where(h > 0.1, h, 0.1)
-            x = x - np.clip(g / h, -0.2, 0.2)
+            step = np.clip(g / h, -0.2, 0.2)
+            x = x - step
+            if not np.any(np.abs(step) > 1e-12):   # converged (quadratically) everywhere
+                break
         return np.hypot(x - px, self.y(x) - py)
 
 

@@ -29,10 +29,12 @@ $(BUILD_STAMP): $(STAMP) $(SRC)
 
 build: $(BUILD_STAMP)
 
-# The most complete scenario that exists today (see README "Demo").
-DEMO_SCENARIO ?= base_sine_block
+# The cart push of Ch. 6 (see README "Demo"): MCAP, metrics, plots and rendered frames of the
+# push (the bridge's renderer, one frame per sim second) in runs/demo/.
+DEMO_SCENARIO ?= cart_straight
 demo: build
-	$(ENV) mm-scenario run $(DEMO_SCENARIO) --out runs/demo
+	$(ENV) mm-scenario run $(DEMO_SCENARIO) --out runs/demo \
+	  --set sim_bridge.render_dir=$(CURDIR)/runs/demo/frames --set sim_bridge.render_rate_hz=1.0
 
 test: build
 	$(ENV) python -m pytest tests $(PYTEST_ARGS)

@@ -1,24 +1,325 @@
-"""The ``cart_pusher`` node: placeholder until the cart-pushing capability (Ch. 6) lands.
+"""The ``cart_pusher`` node (Ch. 6): cart EKF, s, force planning and the cart-referenced targets.
 
-It declares and validates its parameters (:class:`CartPusherParams`), starts and shuts down
-cleanly, and claims nothing more: no estimate or wrench target is published yet.
+Thin wrapper around :class:`mm_cart_pushing.cart_pusher.CartPusher` (docs/mm_cart_pushing.md#node).
+Inputs: /joint_states (sensor_msgs/JointState), /wrist_ft (geometry_msgs/WrenchStamped, frame
+``ft_sensor``), /odom (nav_msgs/Odometry), /scan (sensor_msgs/LaserScan). One tick per
+/joint_states whose step index is a multiple of ``publish_every_n`` (200 Hz), stamped with it;
+in lockstep (``use_lockstep_inputs``) the tick at t waits for the /wrist_ft stamped t and the /odom
+and /scan stamped at the last multiple of their periods, so a run does not depend on arrival order
+(a wait longer than ``lockstep_wait_s`` of wall time goes on with what it has, counted).
+
+Outputs, all stamped with the tick:
+
+* /cart/estimate (nav_msgs/Odometry, ``odom`` -> ``cart``): the EKF's axle-midpoint pose and
+  twist (linear.x = v1 in the cart frame, angular.z = omega) with their covariance;
+* /motion_reference (geometry_msgs/Vector3Stamped, x = s, y = ds/dt, z = d2s/dt2): this node
+  publishes it in the cart scenarios;
+* /wrench_target (geometry_msgs/WrenchStamped, ``odom``): the planned force of the end effector on
+  the cart, force.z = 0 (f_z^d = 0); zero when an input is stale or invalid;
+* /cart_pusher/handle_wrench (WrenchStamped, ``odom``): the measured force on the cart (from
+  /wrist_ft by the arm's kinematics) and the yaw torque about the handle;
+* /base_target (PoseStamped, ``odom``), /base_target/twist (TwistStamped), /base_target/accel
+  (AccelStamped): the cart-referenced base target of the platform's force mode;
+* /ee_target (PoseStamped, ``arm_base``) with /ee_target/twist and /ee_target/accel (zero): the
+  handle pose held relative to the base (the tool pose at the first tick), published last (in
+  lockstep the bridge waits for it);
+* /cart_pusher/state (named vector, :data:`mm_cart_pushing.cart_pusher.STATE_CHANNELS`),
+  /diagnostics.
 """
-from rclpy.node import Node
+from __future__ import annotations
 
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState, LaserScan
+
+from mm_common import topics
+from mm_common.frames import quat_xyzw_from_matrix
+from mm_common.ros.cdr import CdrError, JointStateParser
+from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
+from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
+from .cart_pusher import STATE_CHANNELS, CartPusher, PusherStatus
 from .params import CartPusherParams
+
+HANDLE_WRENCH = '/cart_pusher/handle_wrench'
+BASE_TARGET_ACCEL = '/base_target/accel'
+BASE_TARGET_TWIST = '/base_target/twist'
+_KEEP = 400
+
+
+class NodeStatus(Status):
+    WAITING = ('WARN', 'waiting for /joint_states and /odom')
+    OK = ('OK', 'pushing the cart')
+    COMPLETE = ('OK', 'path complete: the cart is at the end of the path')
+    HELD = ('WARN', 'cart held back: s frozen, ds/dt ramped to zero')
+    STALE_INPUT = ('ERROR', 'an input is stale: desired force zero')
+    BAD_INPUT = ('ERROR', 'non-finite input: desired force zero')
+
+
+_STATUS = {PusherStatus.OK: NodeStatus.OK, PusherStatus.COMPLETE: NodeStatus.COMPLETE,
+           PusherStatus.HELD: NodeStatus.HELD, PusherStatus.STALE_INPUT: NodeStatus.STALE_INPUT,
+           PusherStatus.BAD_INPUT: NodeStatus.BAD_INPUT}
+
+
+def _set_stamp(header, ns: int, frame: str) -> None:
+    header.stamp.sec, header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+    header.frame_id = frame
 
 
 class CartPusherNode(Node):
-    """Declares the cart model parameters; no estimation or planning yet."""
+    """One tick of :class:`CartPusher` per ``publish_every_n`` joint states."""
 
     def __init__(self, **kwargs):
         super().__init__('cart_pusher', **kwargs)
-        self.params = ParameterSnapshot(self, CartPusherParams)
-        self.get_logger().info('cart_pusher: placeholder (parameters declared; the EKF and '
-                               'force planning of Ch. 6 are not implemented yet)')
+        self._params = ParameterSnapshot(self, CartPusherParams)
+        p = self._params.value
+        self._core = CartPusher(
+            p.path(), p.cart_model_params(), p.planner_params(), p.ekf_params(),
+            p.speed_law_params(), p.tool_offset_m, p.ft_sensor_offset_m,
+            initial_pose_std=p.initial_pose_std,
+            timeouts_s={'ft': p.wrist_ft_timeout_s, 'scan': p.laser_timeout_s,
+                        'odom': p.odom_timeout_s})
+        qos = topics.sensor_qos()
+        pub = self.create_publisher
+        self._pub_est = pub(Odometry, topics.CART_ESTIMATE, qos)
+        self._pub_ref = pub(Vector3Stamped, topics.MOTION_REFERENCE, qos)
+        self._pub_wrench = pub(WrenchStamped, topics.WRENCH_TARGET, qos)
+        self._pub_meas = pub(WrenchStamped, HANDLE_WRENCH, qos)
+        self._pub_base = pub(PoseStamped, topics.BASE_TARGET, qos)
+        self._pub_base_tw = pub(TwistStamped, BASE_TARGET_TWIST, qos)
+        self._pub_base_ac = pub(AccelStamped, BASE_TARGET_ACCEL, qos)
+        self._pub_ee = pub(PoseStamped, topics.EE_TARGET, qos)
+        self._pub_ee_tw = pub(TwistStamped, topics.EE_TARGET_TWIST, qos)
+        self._pub_ee_ac = pub(AccelStamped, topics.EE_TARGET_ACCEL, qos)
+        self._state = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
+        self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
+        self._timer = LoopTimer()
+        self._parser = JointStateParser()
+        self._ft: dict[int, np.ndarray] = {}
+        self._odom: dict[int, tuple] = {}
+        self._scans: dict[int, tuple] = {}
+        self._last_scan_used = -1
+        self._last_tick_ns: int | None = None
+        self._pending = None
+        self._pending_wall = 0.0
+        self._waits_expired = 0
+        self._ticks = 0
+        self._status = NodeStatus.WAITING
+        self._detail = ''
+        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                 topics.sensor_qos(), raw=True)
+        self.create_subscription(WrenchStamped, topics.WRIST_FT, self._on_ft, topics.sensor_qos())
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.sensor_qos())
+        self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
+        self.create_timer(0.02, self._check_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f'cart_pusher: path {p.path_type} from {list(p.path_start_xy_m)}, '
+                               f'{p.nominal_rate_mps} m/s, cart {p.cart_mass_kg} kg')
+
+    # ------------------------------------------------------------------ inputs
+    @staticmethod
+    def _trim(d: dict) -> None:
+        while len(d) > _KEEP:
+            del d[next(iter(d))]
+
+    def _on_ft(self, m: WrenchStamped) -> None:
+        f, tq = m.wrench.force, m.wrench.torque
+        self._ft[stamp_to_ns(m.header.stamp)] = np.array([f.x, f.y, f.z, tq.x, tq.y, tq.z])
+        self._trim(self._ft)
+        self._try_pending()
+
+    def _on_odom(self, m: Odometry) -> None:
+        pos, q = m.pose.pose.position, m.pose.pose.orientation
+        self._odom[stamp_to_ns(m.header.stamp)] = (pos.x, pos.y, quat_to_yaw(q))
+        self._trim(self._odom)
+        self._try_pending()
+
+    def _on_scan(self, m: LaserScan) -> None:
+        n = len(m.ranges)
+        angles = m.angle_min + m.angle_increment * np.arange(n)
+        self._scans[stamp_to_ns(m.header.stamp)] = (np.asarray(m.ranges, float), angles)
+        while len(self._scans) > 8:
+            del self._scans[next(iter(self._scans))]
+        self._try_pending()
+
+    def _on_joint_states(self, data) -> None:
+        try:
+            v = self._parser.parse(data) if not isinstance(data, JointState) else None
+        except CdrError:
+            return
+        if v is None:
+            return
+        p = self._params.value
+        step = int(round(v.stamp_ns * 1e-9 / p.joint_state_period_s))
+        if step % p.publish_every_n:
+            return
+        if self._pending is not None:
+            self._try_pending(expired=True)
+        self._pending, self._pending_wall = v, time.monotonic()
+        self._try_pending()
+
+    # ------------------------------------------------------------------ lockstep matching
+    @staticmethod
+    def _newest_at_or_before(d: dict, t_ns: int):
+        best = None
+        for s in d:
+            if s <= t_ns and (best is None or s > best):
+                best = s
+        return best
+
+    def _ready(self, t_ns: int) -> bool:
+        p = self._params.value
+        if not p.use_lockstep_inputs:
+            return True
+        if t_ns not in self._ft:
+            return False
+        need_odom = (t_ns // int(p.odom_period_s * 1e9)) * int(p.odom_period_s * 1e9)
+        if need_odom not in self._odom:
+            return False
+        need_scan = (t_ns // int(p.scan_period_s * 1e9)) * int(p.scan_period_s * 1e9)
+        return need_scan in self._scans or need_scan <= self._last_scan_used
+
+    def _try_pending(self, expired: bool = False) -> None:
+        v = self._pending
+        if v is None:
+            return
+        if not expired and not self._ready(v.stamp_ns):
+            return
+        if expired:
+            self._waits_expired += 1
+        self._pending = None
+        self._tick(v)
+
+    def _check_pending(self) -> None:
+        if self._pending is not None and \
+                time.monotonic() - self._pending_wall > self._params.value.lockstep_wait_s:
+            self._try_pending(expired=True)
+
+    # ------------------------------------------------------------------ the tick
+    def _tick(self, v) -> None:
+        self._timer.start()
+        p = self._params.value
+        t_ns = v.stamp_ns
+        lo = self._last_tick_ns if self._last_tick_ns is not None else t_ns - 1
+        for s in sorted(k for k in self._ft if lo < k <= t_ns):
+            self._core.add_wrist_ft(self._ft[s])
+        ft_s = self._newest_at_or_before(self._ft, t_ns)
+        od_s = self._newest_at_or_before(self._odom, t_ns)
+        sc_s = self._newest_at_or_before(self._scans, t_ns)
+        self._last_tick_ns = t_ns
+        if od_s is None:
+            self._set_status(NodeStatus.WAITING)
+            self._timer.stop()
+            return
+        scan = None
+        if sc_s is not None and sc_s > self._last_scan_used:
+            scan = self._scans[sc_s]
+            self._last_scan_used = sc_s
+        inf = math.inf
+        ages = {'ft': inf if ft_s is None else (t_ns - ft_s) / 1e9,
+                'odom': (t_ns - od_s) / 1e9,
+                'scan': inf if sc_s is None and self._last_scan_used < 0
+                else (t_ns - max(sc_s or 0, self._last_scan_used)) / 1e9}
+        q = self._joint_positions(v)
+        out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan)
+        self._publish(out, t_ns)
+        self._ticks += 1
+        self._timer.stop()
+        if self._ticks % p.state_publish_every == 0 or scan is not None:
+            self._state.publish([out.channels[n] for n in STATE_CHANNELS], stamp_ns=t_ns)
+        self._set_status(_STATUS[out.status], out.detail)
+
+    def _joint_positions(self, v) -> np.ndarray:
+        idx = {n: i for i, n in enumerate(v.name)}
+        try:
+            return np.array([v.position[idx[n]] for n in topics.ARM_JOINT_NAMES], float)
+        except (KeyError, IndexError):
+            return np.full(6, np.nan)
+
+    def _publish(self, out, t_ns: int) -> None:
+        W = topics.WORLD_FRAME
+        x, P = out.x, out.P
+        est = Odometry()
+        _set_stamp(est.header, t_ns, W)
+        est.child_frame_id = 'cart'
+        est.pose.pose.position.x, est.pose.pose.position.y = float(x[0]), float(x[1])
+        est.pose.pose.orientation.z = math.sin(0.5 * float(x[2]))
+        est.pose.pose.orientation.w = math.cos(0.5 * float(x[2]))
+        cov = np.zeros((6, 6))
+        idx = (0, 1, 5)
+        for i, a in enumerate(idx):
+            for j, b in enumerate(idx):
+                cov[a, b] = P[i, j]
+        est.pose.covariance = [float(c) for c in cov.ravel()]
+        est.twist.twist.linear.x, est.twist.twist.angular.z = float(x[3]), float(x[4])
+        tcov = np.zeros((6, 6))
+        tcov[0, 0], tcov[0, 5], tcov[5, 0], tcov[5, 5] = P[3, 3], P[3, 4], P[4, 3], P[4, 4]
+        est.twist.covariance = [float(c) for c in tcov.ravel()]
+        self._pub_est.publish(est)
+        ref = Vector3Stamped()
+        _set_stamp(ref.header, t_ns, W)
+        ref.vector.x, ref.vector.y, ref.vector.z = float(out.s), float(out.s_dot), float(out.s_ddot)
+        self._pub_ref.publish(ref)
+        for pub, F, tz in ((self._pub_wrench, out.force_desired, 0.0),
+                           (self._pub_meas, out.force_measured, out.channels.get('tau_z', 0.0))):
+            m = WrenchStamped()
+            _set_stamp(m.header, t_ns, W)
+            m.wrench.force.x, m.wrench.force.y, m.wrench.force.z = float(F[0]), float(F[1]), 0.0
+            m.wrench.torque.z = float(tz)
+            pub.publish(m)
+        if np.all(np.isfinite(out.base_target)):
+            b = PoseStamped()
+            _set_stamp(b.header, t_ns, W)
+            b.pose.position.x, b.pose.position.y = float(out.base_target[0]), float(out.base_target[1])
+            b.pose.orientation.z = math.sin(0.5 * float(out.base_target[2]))
+            b.pose.orientation.w = math.cos(0.5 * float(out.base_target[2]))
+            self._pub_base.publish(b)
+            tw = TwistStamped()
+            _set_stamp(tw.header, t_ns, W)
+            tw.twist.linear.x, tw.twist.linear.y, tw.twist.angular.z = (
+                float(v) for v in out.base_twist)
+            self._pub_base_tw.publish(tw)
+            ac = AccelStamped()
+            _set_stamp(ac.header, t_ns, W)
+            ac.accel.linear.x, ac.accel.linear.y, ac.accel.angular.z = (
+                float(v) for v in out.base_accel)
+            self._pub_base_ac.publish(ac)
+        if out.ee_target is not None:
+            # The arm's target is complete with its (zero) feed-forward of the same stamp.
+            etw, eac = TwistStamped(), AccelStamped()
+            _set_stamp(etw.header, t_ns, topics.ARM_BASE_FRAME)
+            _set_stamp(eac.header, t_ns, topics.ARM_BASE_FRAME)
+            self._pub_ee_tw.publish(etw)
+            self._pub_ee_ac.publish(eac)
+            pe, R = out.ee_target
+            e = PoseStamped()
+            _set_stamp(e.header, t_ns, topics.ARM_BASE_FRAME)
+            e.pose.position.x, e.pose.position.y, e.pose.position.z = (float(v) for v in pe)
+            qx, qy, qz, qw = quat_xyzw_from_matrix(R)
+            e.pose.orientation.x, e.pose.orientation.y = float(qx), float(qy)
+            e.pose.orientation.z, e.pose.orientation.w = float(qz), float(qw)
+            self._pub_ee.publish(e)
+
+    def _set_status(self, status: NodeStatus, detail: str = '') -> None:
+        if status is not self._status or detail != self._detail:
+            text = f'{status.name}: {status.message}{" (" + detail + ")" if detail else ""}'
+            if status.value[0] == 'ERROR':
+                self.get_logger().error(text)
+            else:
+                self.get_logger().info(text)
+            self._status, self._detail = status, detail
+        self._diag.publish(self._status, {
+            'ticks': self._ticks, 'waits_expired': self._waits_expired,
+            's': float(self._core.projector.s), 'held': bool(self._core.speed.held),
+            'tick_p50_us': self._timer.percentile_us(50),
+            'tick_p99_us': self._timer.percentile_us(99)})
 
 
 main = main_for(CartPusherNode)

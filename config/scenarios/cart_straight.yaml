@@ -1,0 +1,47 @@
+name: cart_straight
+figure: "Fig. 6.8"
+description: >-
+  The mobile manipulator holds the handle of the 45 kg cart and pushes it along y from 1.675 m to
+  2.675 m (axle midpoint, odom). cart_pusher estimates the cart (laser + F/T + arm kinematics),
+  projects it onto the path for s, plans the handle force (§6.3.2) and publishes /motion_reference;
+  the platform's force mode drives the base by the force error (6.2); the arm holds the handle pose
+  in arm_base (Ch. 4 hybrid controller).
+duration_s: 13.0
+ci_duration_s: 6.0
+nodes: [sim_bridge, arm_controller, cart_pusher, platform_controller]
+# cart_pusher's /ee_target every 5 bridge steps is a lockstep input of the bridge (as the
+# coordinator's is in the arm scenarios); the arm uses the newest one stamped before its state.
+target_period_steps: 5
+settings:
+  cart_x_m: 0.15              # axle midpoint at the start [m]
+  cart_y_m: 1.675
+  length_m: 1.0               # to y = 2.675 m
+  speed_mps: 0.1              # nominal ds/dt
+  base_y_m: -0.081            # base behind the cart: the handle at the default tool point
+  lateral_error_limit_m: 0.03
+  breakaway_limit_s: 2.0
+  force_rms_limit_n: 8.0      # push-force tracking RMS after the breakaway [N]
+  ekf_position_rms_limit_m: 0.02
+  ekf_heading_rms_limit_rad: 0.05236   # 3 deg
+  nees_inside_fraction: 0.9
+parameters:
+  sim_bridge:
+    lockstep_inputs: [arm_effort, cmd_vel, ee_target]
+    base_fixed: false
+    cart_enabled: true
+    grasp_at_start: true
+    initial_base_pose: [0.0, "${base_y_m}", 1.5707963268]
+    initial_cart_pose: ["${cart_x_m}", "${cart_y_m}", 1.5707963268]
+  arm_controller:
+    state_publish_every: 10
+  cart_pusher:
+    path_type: straight
+    path_start_xy_m: ["${cart_x_m}", "${cart_y_m}"]
+    path_heading_rad: 1.5707963268
+    path_length_m: "${length_m}"
+    nominal_rate_mps: "${speed_mps}"
+  platform_controller:
+    mode: force
+    lockstep_target_period_s: 0.005
+    use_laser_speed_law: false
+evaluate: mm_bringup.evaluation.cart:evaluate_cart_straight

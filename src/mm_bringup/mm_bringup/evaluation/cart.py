@@ -1,0 +1,157 @@
+"""Checks and plots of the cart scenarios (Ch. 6): cart_straight (Fig. 6.7, 6.8).
+
+Every number comes from the recording: the true cart from /sim/ground_truth/cart_pose (axle
+midpoint, heading), the estimate and its covariance from /cart/estimate, s, the desired and the
+measured handle force (both ``odom``) and the laser window from /cart_pusher/state. The path is
+rebuilt from cart_pusher's resolved parameters.
+
+NEES: the true state has no velocity in the recording, so the consistency check uses the pose
+part (x_c, y_c, theta_c) and its 3 x 3 covariance: the 95 % chi^2 bound for 3 degrees of freedom.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from mm_common.frames import yaw_from_quat_xyzw
+
+from ..errors import EvaluationError
+from .api import Check, Evaluation, RunData
+
+GT = '/sim/ground_truth/cart_pose'
+EST = '/cart/estimate'
+STATE = '/cart_pusher/state'
+
+
+def pusher_params(run: RunData):
+    """The run's CartPusherParams (resolved node parameters, unknown keys dropped)."""
+    from mm_cart_pushing.params import CartPusherParams
+    raw = dict(run.params.get('cart_pusher', {}))
+    names = {f.name: f for f in dataclasses.fields(CartPusherParams)}
+    kw = {}
+    for k, v in raw.items():
+        if k not in names:
+            continue
+        d = names[k].default
+        if isinstance(d, tuple):
+            v = tuple(float(x) if isinstance(d[0], float) else x for x in v)
+        elif isinstance(d, float) and isinstance(v, (int, float)) and not isinstance(v, bool):
+            v = float(v)
+        kw[k] = v
+    return CartPusherParams(**kw)
+
+
+def _truth(run: RunData):
+    t, p, q = run.poses(GT)
+    if t.size < 10:
+        raise EvaluationError(f'{GT} has {t.size} messages: nothing to evaluate')
+    return t, p[:, 0], p[:, 1], np.unwrap(yaw_from_quat_xyzw(q))
+
+
+def _estimate(run: RunData):
+    msgs = run.messages(EST)
+    if not msgs:
+        raise EvaluationError(f'{EST} has no messages')
+    t = np.array([m[0] for m in msgs])
+    x = np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
+                   2.0 * math.atan2(m.pose.pose.orientation.z, m.pose.pose.orientation.w)]
+                  for _, m in msgs])
+    cov = np.array([np.asarray(m.pose.covariance).reshape(6, 6)[np.ix_((0, 1, 5), (0, 1, 5))]
+                    for _, m in msgs])
+    x[:, 2] = np.unwrap(x[:, 2])
+    return t, x, cov
+
+
+def _interp(t_to, t, y):
+    return np.interp(t_to, t, y)
+
+
+def _plots(run, tt, xt, yt, tht, te, xe, st, ch, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    d = run.plots_dir
+    ss = np.linspace(path.s_start, path.s_end, 200)
+    ref = np.array([path.sample(s).p for s in ss])
+    fig, ax = plt.subplots(figsize=(5, 6))
+    ax.plot(ref[:, 0], ref[:, 1], 'k--', label='planned path')
+    ax.plot(xt, yt, label='cart (ground truth)')
+    ax.plot(xe[:, 0], xe[:, 1], ':', label='cart (EKF)')
+    ax.plot(ch['handle_x'], ch['handle_y'], alpha=0.6, label='handle (EE, kinematics)')
+    ax.set_xlabel('x [m]'), ax.set_ylabel('y [m]'), ax.axis('equal'), ax.legend(fontsize=7)
+    ax.set_title('cart path (Fig. 6.8c)')
+    fig.tight_layout(), fig.savefig(d / 'cart_path.png', dpi=110), plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3))
+    ax.plot(tt, np.degrees(tht), label='ground truth')
+    ax.plot(te, np.degrees(xe[:, 2]), ':', label='EKF')
+    ax.plot(st, np.degrees(ch['thetad_c']), 'k--', label='reference')
+    ax.set_xlabel('t [s]'), ax.set_ylabel('theta_c [deg]'), ax.legend(fontsize=7)
+    ax.set_title('cart heading (Fig. 6.8d)')
+    fig.tight_layout(), fig.savefig(d / 'cart_heading.png', dpi=110), plt.close(fig)
+    fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for ax, k in zip(axs[:2], ('x', 'y')):
+        ax.plot(st, ch[f'f_{k}'], label=f'measured f_{k}')
+        ax.plot(st, ch[f'fd_{k}'], label=f'desired f_{k}^d')
+        ax.set_ylabel('[N]'), ax.legend(fontsize=7)
+    axs[2].plot(st, np.hypot(ch['fd_x'] - ch['f_x'], ch['fd_y'] - ch['f_y']))
+    axs[2].set_ylabel('|f^d - f| [N]'), axs[2].set_xlabel('t [s]')
+    axs[0].set_title('handle force in odom (Fig. 6.8a, b)')
+    fig.tight_layout(), fig.savefig(d / 'cart_force.png', dpi=110), plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 3))
+    ok = ch['scan_used'] > 0
+    ax.plot(st[ok], np.degrees(ch['window_lo'][ok]), label='window alpha_1')
+    ax.plot(st[ok], np.degrees(ch['window_hi'][ok]), label='window alpha_2')
+    ax2 = ax.twinx()
+    ax2.plot(st[ok], ch['beams'][ok], 'k.', ms=2, label='beams used')
+    ax.set_xlabel('t [s]'), ax.set_ylabel('laser angle [deg]'), ax2.set_ylabel('beams')
+    ax.legend(fontsize=7, loc='upper left'), ax.set_title('sliding laser window (Fig. 6.7)')
+    fig.tight_layout(), fig.savefig(d / 'cart_laser_window.png', dpi=110), plt.close(fig)
+
+
+def evaluate_cart_straight(run: RunData) -> Evaluation:
+    """cart_straight: lateral error, breakaway, force tracking, the EKF against ground truth."""
+    s = run.settings
+    p = pusher_params(run)
+    path = p.path()
+    tt, xt, yt, tht = _truth(run)
+    te, xe, cov = _estimate(run)
+    st, ch = run.named(STATE)
+    if st.size < 10:
+        raise EvaluationError(f'{STATE} has {st.size} messages')
+    ev = Evaluation()
+    x0, y0 = (float(v) for v in p.path_start_xy_m)
+    lateral = np.abs(xt - x0)
+    ev.checks['lateral_error_max_m'] = Check(float(lateral.max()), s['lateral_error_limit_m'], '<')
+    moved = np.flatnonzero(yt - yt[0] > 0.005)
+    t_break = float(tt[moved[0]] - tt[0]) if moved.size else math.inf
+    ev.checks['static_friction_broken_s'] = Check(t_break, s['breakaway_limit_s'], '<=')
+    after = st > min(t_break + 0.5, st[-1])
+    err = np.hypot(ch['fd_x'] - ch['f_x'], ch['fd_y'] - ch['f_y'])[after]
+    rms_f = float(np.sqrt(np.mean(err ** 2))) if err.size else math.nan
+    ev.checks['push_force_rms_error_n'] = Check(rms_f, s['force_rms_limit_n'], '<=',
+                                                'RMS of |f^d - f| (odom) after the breakaway')
+    xi, yi = _interp(te, tt, xt), _interp(te, tt, yt)
+    thi = _interp(te, tt, tht)
+    e = np.stack([xi - xe[:, 0], yi - xe[:, 1],
+                  np.remainder(thi - xe[:, 2] + math.pi, 2 * math.pi) - math.pi], axis=1)
+    ev.checks['ekf_position_rms_m'] = Check(float(np.sqrt(np.mean(e[:, 0] ** 2 + e[:, 1] ** 2))),
+                                            s['ekf_position_rms_limit_m'], '<')
+    ev.checks['ekf_heading_rms_rad'] = Check(float(np.sqrt(np.mean(e[:, 2] ** 2))),
+                                             s['ekf_heading_rms_limit_rad'], '<')
+    from scipy.stats import chi2
+    bound = float(chi2.ppf(0.95, 3))
+    nees = np.array([ei @ np.linalg.solve(c, ei) for ei, c in zip(e, cov)])
+    ev.checks['ekf_pose_nees_inside_95_fraction'] = Check(float(np.mean(nees <= bound)),
+                                                          s['nees_inside_fraction'], '>=',
+                                                          f'pose NEES <= {bound:.2f} (chi^2, 3 dof)')
+    y_end = float(path.sample(path.s_end).p[1])
+    ev.metrics.update({'final_cart_y_m': float(yt[-1]), 'path_end_y_m': y_end,
+                       'final_s_m': float(ch['s'][-1]), 'breakaway_s': t_break,
+                       'push_force_rms_error_n': rms_f, 'nees_mean': float(np.mean(nees)),
+                       'sim_duration_s': float(tt[-1] - tt[0])})
+    if tt[-1] - tt[0] >= 12.0:         # full length: the push completes
+        ev.checks['reaches_path_end_m'] = Check(float(abs(yt[-1] - y_end)), 0.02, '<=')
+    _plots(run, tt, xt, yt, tht, te, xe, st, ch, path)
+    return ev

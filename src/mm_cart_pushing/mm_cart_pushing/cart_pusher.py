@@ -1,0 +1,244 @@
+"""The cart pusher's tick (Ch. 6), ROS-free: kinematics, F/T, EKF, s, speed law, force plan, targets.
+
+One :meth:`CartPusher.tick` per control period (the node calls it at the /joint_states stamps of
+its period, docs/mm_cart_pushing.md#node):
+
+1. arm kinematics (:mod:`mm_common.puma560`) with the base pose: the handle position (the tool
+   point, where the gripper holds the handle) and the F/T sensor's pose in ``odom``;
+2. the measured handle force, the mean of the /wrist_ft samples of the period mapped by
+   :func:`~.cart_ekf.handle_wrench_from_wrist_ft` (F on the cart, ``odom``);
+3. the EKF (§6.3.3): predict with that force, update with the kinematic handle position and,
+   when a new scan came, with the laser beams on the cart;
+4. s = the estimated cart projected onto the path (:class:`~.motion_planning.CartPathProjector`,
+   never decreasing), its rate from :class:`~.motion_reference.CartSpeedLaw`;
+5. the force plan (§6.3.2, :class:`~.force_planning.CartForcePlanner`) at the reference of s;
+6. the targets: the planned handle force F^d (``odom``, f_z^d = 0), the base target (its yaw
+   follows the estimated cart heading with the grasp's initial offset, its position keeps the
+   handle where it is estimated, its feed-forward is the planned handle acceleration) and the
+   arm's constant handle pose in ``arm_base`` (the pose at the first tick).
+
+An input older than its timeout (or a non-finite one) sets F^d = 0 and the status says which.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+import numpy as np
+
+from mm_common import puma560
+
+from .cart_ekf import CartEkf, CartEkfParams, handle_wrench_from_wrist_ft
+from .cart_model import cart_pose_from_handle
+from .force_planning import CartForcePlanner, ForcePlannerParams
+from .motion_planning import CartPathProjector, reference_at, wrap_angle
+from .motion_reference import CartSpeedLaw, SpeedLawParams
+
+#: Channels of /cart_pusher/state (a named vector).
+STATE_CHANNELS = ('s', 's_dot', 's_ddot', 'held', 'x_c', 'y_c', 'theta_c', 'v1', 'omega',
+                  'xd_c', 'yd_c', 'thetad_c', 'f1_d', 'f2_d', 'fd_x', 'fd_y', 'f_x', 'f_y',
+                  'tau_z', 'f1', 'f2', 'handle_x', 'handle_y', 'beams', 'window_lo',
+                  'window_hi', 'scan_used', 'pivot', 'saturated', 'status')
+
+
+class PusherStatus(enum.IntEnum):
+    OK = 0
+    COMPLETE = 1
+    HELD = 2
+    STALE_INPUT = 3
+    BAD_INPUT = 4
+
+
+@dataclasses.dataclass
+class PusherOutput:
+    """One tick's outputs (module docstring)."""
+
+    stamp_s: float
+    x: np.ndarray                 # (5,) the estimate
+    P: np.ndarray                 # (5, 5)
+    s: float
+    s_dot: float
+    s_ddot: float
+    force_desired: np.ndarray     # (2,) odom [N]
+    force_measured: np.ndarray    # (2,) odom [N]
+    base_target: np.ndarray       # (3,) x, y, yaw odom
+    base_twist: np.ndarray        # (3,)
+    base_accel: np.ndarray        # (3,)
+    ee_target: tuple              # (p (3,), R (3, 3)) in arm_base
+    status: PusherStatus
+    detail: str
+    channels: dict
+
+
+def _se2(x, y, yaw):
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
+
+
+class CartPusher:
+    """The cart pusher's core (module docstring).
+
+    Args:
+        path: the cart path (:mod:`.motion_planning`).
+        cart: the cart numbers (:class:`~.cart_model.CartModelParams`).
+        planner, ekf, speed: the parameter sets.
+        tool_offset_m, sensor_offset_m: tool point and F/T measuring plane along the flange z [m].
+        mount_xyz, mount_yaw: the arm's mount in ``base_link``.
+        initial_pose_std: P0's standard deviations of (x_c, y_c, theta_c, v1, omega).
+        timeouts_s: {'ft': .., 'scan': .., 'odom': .., 'joint_states': ..} [s].
+    """
+
+    def __init__(self, path, cart, planner: ForcePlannerParams, ekf: CartEkfParams,
+                 speed: SpeedLawParams, tool_offset_m: float = puma560.DEFAULT_TOOL_OFFSET_M,
+                 sensor_offset_m: float = 0.05, mount_xyz=puma560.MOUNT_XYZ_IN_BASE,
+                 mount_yaw: float = puma560.MOUNT_YAW_IN_BASE,
+                 initial_pose_std=(0.05, 0.05, 0.1, 0.02, 0.02), timeouts_s=None):
+        self.path = path
+        self.cart = cart
+        self.planner = CartForcePlanner(cart, planner)
+        self.ekf_params = ekf
+        self.speed = CartSpeedLaw(speed, path.s_end)
+        self.projector = CartPathProjector(path)
+        self.arm = puma560.Puma560.create(0.0, with_armature=False)
+        self.tool_offset_m = tool_offset_m
+        self.sensor_offset_m = sensor_offset_m
+        self.T_base_arm = _se2(mount_xyz[0], mount_xyz[1], mount_yaw)
+        self.T_base_arm[2, 3] = mount_xyz[2]
+        self.initial_pose_std = np.asarray(initial_pose_std, float)
+        self.timeouts_s = dict(timeouts_s or {})
+        self.ekf: CartEkf | None = None
+        self.ee_target = None
+        self.yaw_offset = 0.0
+        self.handle_in_base = None
+        self._t = None
+        self._ft_sum = np.zeros(6)
+        self._ft_n = 0
+        self._ft_last = np.zeros(6)
+
+    # ------------------------------------------------------------------ inputs
+    def add_wrist_ft(self, wrench) -> None:
+        """One /wrist_ft sample (fx, fy, fz, tx, ty, tz) in the sensor frame (averaged per tick)."""
+        w = np.asarray(wrench, float)
+        if w.shape == (6,) and np.all(np.isfinite(w)):
+            self._ft_sum += w
+            self._ft_n += 1
+
+    def _mean_ft(self) -> np.ndarray:
+        if self._ft_n:
+            self._ft_last = self._ft_sum / self._ft_n
+        self._ft_sum[:] = 0.0
+        self._ft_n = 0
+        return self._ft_last
+
+    def kinematics(self, q, base_pose):
+        """(handle xyz, sensor xyz, R_world_sensor, tool pose in arm_base) from q and the base."""
+        T_fl = self.arm.frame_pose(np.asarray(q, float), 'flange').homogeneous
+        T_w_arm = _se2(*base_pose) @ self.T_base_arm
+        T_tool = T_fl.copy()
+        T_tool[:3, 3] = T_fl[:3, 3] + T_fl[:3, 2] * self.tool_offset_m
+        T_w_tool = T_w_arm @ T_tool
+        T_w_fl = T_w_arm @ T_fl
+        p_sensor = T_w_fl[:3, 3] + T_w_fl[:3, 2] * self.sensor_offset_m
+        return T_w_tool[:3, 3], p_sensor, T_w_fl[:3, :3], T_tool
+
+    # ------------------------------------------------------------------ the tick
+    def tick(self, t: float, q, base_pose, ages_s: dict, scan=None) -> PusherOutput:
+        """One tick at sim time t [s].
+
+        Args:
+            q: arm joint angles (6,) [rad]; base_pose: (x_b, y_b, theta_b) in ``odom``.
+            ages_s: sim-time age of each input {'ft', 'scan', 'odom', 'joint_states'} [s].
+            scan: (ranges (n,), angles (n,)) of a scan not used before, or None.
+        """
+        q = np.asarray(q, float)
+        base_pose = np.asarray(base_pose, float)
+        ft = self._mean_ft()
+        dt = 0.0 if self._t is None else max(t - self._t, 0.0)
+        self._t = t
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(base_pose))):
+            return self._safe(t, PusherStatus.BAD_INPUT, 'non-finite joint state or odometry')
+        p_h, p_s, R_ws, T_tool = self.kinematics(q, base_pose)
+        F, tau = handle_wrench_from_wrist_ft(ft[:3], ft[3:], R_ws, p_s[:2], p_h[:2])
+        if self.ekf is None:
+            self._start(p_h, R_ws, base_pose, T_tool)
+        ekf = self.ekf
+        ekf.predict(dt, F, tau)
+        ekf.update_handle(p_h[:2])
+        sel = None
+        if scan is not None:
+            sel = ekf.update_scan(scan[0], scan[1], base_pose, handle_xy=p_h[:2])
+        x = ekf.x
+        s = self.projector.update(x[:3])
+        e1 = np.array([math.cos(x[2]), math.sin(x[2])])
+        s_dot, s_ddot = self.speed.update(t, s, float(x[3]), float(F @ e1))
+        ref = reference_at(self.path, s, s_dot, s_ddot)
+        plan = self.planner.plan(x, ref, tau)
+        status, detail = PusherStatus.OK, ''
+        stale = [k for k, v in ages_s.items() if v > self.timeouts_s.get(k, math.inf)]
+        fd = plan.force_world
+        if stale:
+            status, detail, fd = PusherStatus.STALE_INPUT, ', '.join(sorted(stale)), np.zeros(2)
+        elif self.projector.done(1e-3) and s_dot == 0.0:
+            status, fd = PusherStatus.COMPLETE, np.zeros(2)   # at the end: hold, don't push
+        elif self.speed.held:
+            status = PusherStatus.HELD
+        out = self._targets(t, x, ekf.P, s, s_dot, s_ddot, fd, F, plan, status, detail, p_h)
+        ch = out.channels
+        ch.update({'tau_z': tau, 'f1': float(F @ e1),
+                   'f2': float(-F @ np.array([-e1[1], e1[0]])),
+                   'xd_c': float(ref.p[0]), 'yd_c': float(ref.p[1]), 'thetad_c': ref.theta,
+                   'f1_d': plan.f1 if not stale else 0.0, 'f2_d': plan.f2 if not stale else 0.0,
+                   'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated)})
+        if sel is not None:
+            ch.update({'beams': float(len(sel.indices)), 'window_lo': sel.window_rad[0],
+                       'window_hi': sel.window_rad[1], 'scan_used': 1.0})
+        return out
+
+    def _start(self, p_h, R_ws, base_pose, T_tool) -> None:
+        """First tick: the EKF from the handle and the tool's heading, the held arm pose."""
+        z = R_ws[:, 2]                       # the tool axis points along the cart's heading
+        th = math.atan2(z[1], z[0])
+        pose = cart_pose_from_handle(p_h[:2], th, self.cart.handle_to_axle_m)
+        x0 = np.array([pose[0], pose[1], th, 0.0, 0.0])
+        self.ekf = CartEkf(x0, np.diag(self.initial_pose_std ** 2), self.cart, self.ekf_params)
+        self.ee_target = (T_tool[:3, 3].copy(), T_tool[:3, :3].copy())
+        self.yaw_offset = wrap_angle(float(base_pose[2]) - th)
+        c, s = math.cos(base_pose[2]), math.sin(base_pose[2])
+        d = p_h[:2] - base_pose[:2]
+        self.handle_in_base = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+    def _targets(self, t, x, P, s, s_dot, s_ddot, fd, F, plan, status, detail, p_h
+                 ) -> PusherOutput:
+        th, v1, om = float(x[2]), float(x[3]), float(x[4])
+        e1 = np.array([math.cos(th), math.sin(th)])
+        e2 = np.array([-e1[1], e1[0]])
+        L = self.cart.handle_to_axle_m
+        v1_dot = float(e1 @ plan.w) if status in (PusherStatus.OK, PusherStatus.HELD) else 0.0
+        om_dot = plan.omega_dot if status in (PusherStatus.OK, PusherStatus.HELD) else 0.0
+        # Handle velocity and acceleration: p_h = p_c - L e1, e1' = omega e2, e2' = -omega e1.
+        v_h = v1 * e1 - L * om * e2
+        a_h = v1_dot * e1 + v1 * om * e2 - L * om_dot * e2 + L * om * om * e1
+        yaw_b = wrap_angle(th + self.yaw_offset)
+        hb = self.handle_in_base
+        c, sn = math.cos(yaw_b), math.sin(yaw_b)
+        h_est = np.array([x[0], x[1]]) - L * e1
+        base_xy = h_est - np.array([c * hb[0] - sn * hb[1], sn * hb[0] + c * hb[1]])
+        ch = {n: 0.0 for n in STATE_CHANNELS}
+        ch.update({'s': s, 's_dot': s_dot, 's_ddot': s_ddot, 'held': float(self.speed.held),
+                   'x_c': x[0], 'y_c': x[1], 'theta_c': th, 'v1': v1, 'omega': om,
+                   'fd_x': fd[0], 'fd_y': fd[1], 'f_x': F[0], 'f_y': F[1],
+                   'handle_x': p_h[0], 'handle_y': p_h[1], 'status': float(int(status))})
+        return PusherOutput(t, x, P, s, s_dot, s_ddot, np.asarray(fd, float), F,
+                            np.array([base_xy[0], base_xy[1], yaw_b]),
+                            np.array([v_h[0], v_h[1], om]), np.array([a_h[0], a_h[1], om_dot]),
+                            self.ee_target, status, detail, ch)
+
+    def _safe(self, t, status, detail) -> PusherOutput:
+        ch = {n: 0.0 for n in STATE_CHANNELS}
+        ch['status'] = float(int(status))
+        x = self.ekf.x if self.ekf is not None else np.full(5, np.nan)
+        P = self.ekf.P if self.ekf is not None else np.eye(5)
+        z3 = np.zeros(3)
+        return PusherOutput(t, x, P, self.projector.s, 0.0, 0.0, np.zeros(2), np.zeros(2),
+                            np.full(3, np.nan), z3, z3, self.ee_target, status, detail, ch)

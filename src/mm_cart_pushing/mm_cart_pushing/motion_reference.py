@@ -1,0 +1,92 @@
+"""The rate of the cart's motion reference s (§6.3.1, §6.4.1): a speed law, event-driven.
+
+s itself is the estimated cart's projection onto its path (:class:`~.motion_planning.
+CartPathProjector`), so it freezes when the cart is held back. Its rate s_dot, which times the
+reference (:func:`~.motion_planning.reference_at`), comes from this speed law (the role of
+v(d, t) of §3.3.3):
+
+* s_dot follows the nominal rate ``nominal_rate_mps`` with the acceleration bound
+  ``accel_mps2`` (s_ddot), and slows down to reach zero at the path's end
+  (s_dot <= sqrt(2 a (s_end - s)));
+* **held back**: the reference runs (s_dot at least half the nominal rate) and the cart is
+  pushed (the measured push force along its heading is above ``hold_force_n``) but does not
+  move (the estimated forward speed is below ``hold_speed_mps``) for ``hold_time_s``: s_dot ramps to zero at ``stop_decel_mps2``. With s frozen and s_dot = 0
+  the cart reference is at rest where the cart is, and the planned force goes to zero (Fig. 6.9);
+* after ``retry_after_s`` held, s_dot ramps up again (the reference "starts evolving again"):
+  if the cart is still held, the hold is detected again; if it was freed, the push resumes from
+  the same s without replanning.
+
+Pure state machine: sim-time stamps in, no clock.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .errors import InvalidCartParameter
+
+
+@dataclasses.dataclass(frozen=True)
+class SpeedLawParams:
+    """Parameters of :class:`CartSpeedLaw` (units in the names)."""
+
+    nominal_rate_mps: float = 0.1
+    accel_mps2: float = 0.1
+    stop_decel_mps2: float = 0.5
+    hold_force_n: float = 20.0
+    hold_speed_mps: float = 0.01
+    hold_time_s: float = 0.5
+    retry_after_s: float = 1.0
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise InvalidCartParameter(f'{f.name} must be a finite number > 0, got {v}')
+
+
+class CartSpeedLaw:
+    """s_dot and s_ddot of the cart's motion reference (module docstring).
+
+    Args:
+        params: the speed law; s_end: the path's end [m].
+    """
+
+    def __init__(self, params: SpeedLawParams, s_end: float):
+        self.params = params
+        self.s_end = float(s_end)
+        self.s_dot = 0.0
+        self.s_ddot = 0.0
+        self.held = False
+        self._hold_since: float | None = None
+        self._held_at: float | None = None
+        self._t: float | None = None
+
+    def update(self, t: float, s: float, v1: float, push_force_n: float) -> tuple[float, float]:
+        """One tick at sim time t [s]: s [m], the estimated forward speed v1 [m/s], the
+        measured push force along the cart's heading [N]. Returns (s_dot, s_ddot)."""
+        p = self.params
+        dt = 0.0 if self._t is None else max(t - self._t, 0.0)
+        self._t = t
+        pushed = (push_force_n > p.hold_force_n and abs(v1) < p.hold_speed_mps
+                  and self.s_dot >= 0.5 * p.nominal_rate_mps)
+        if not self.held:
+            if pushed:
+                self._hold_since = t if self._hold_since is None else self._hold_since
+                if t - self._hold_since >= p.hold_time_s:
+                    self.held, self._held_at = True, t
+            else:
+                self._hold_since = None
+        elif t - self._held_at >= p.retry_after_s:
+            self.held, self._hold_since = False, None
+        remaining = max(self.s_end - s, 0.0)
+        target = 0.0 if self.held else min(p.nominal_rate_mps,
+                                           math.sqrt(2.0 * p.accel_mps2 * remaining))
+        if target > self.s_dot:
+            new = min(target, self.s_dot + p.accel_mps2 * dt)
+        else:
+            rate = p.stop_decel_mps2 if self.held else p.accel_mps2
+            new = max(target, self.s_dot - max(rate, p.accel_mps2) * dt)
+        self.s_ddot = (new - self.s_dot) / dt if dt > 0.0 else 0.0
+        self.s_dot = new
+        return self.s_dot, self.s_ddot

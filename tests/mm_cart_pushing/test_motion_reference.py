@@ -1,0 +1,51 @@
+"""motion_reference.py: the speed law of s (ramp, end, held back, retry)."""
+import pytest
+
+from mm_cart_pushing.errors import InvalidCartParameter
+from mm_cart_pushing.motion_reference import CartSpeedLaw, SpeedLawParams
+
+
+def _run(law, t0, t1, s, v1, f, dt=0.005):
+    t = t0
+    while t < t1 - 1e-9:
+        t += dt
+        law.update(t, s, v1, f)
+    return law
+
+
+def test_ramps_to_the_nominal_rate_under_the_acceleration_bound():
+    """s_dot rises at accel_mps2 to nominal_rate_mps and stays there."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 0.5, 0.0, 0.05, 30.0)
+    assert law.s_dot == pytest.approx(p.accel_mps2 * 0.5, rel=0.02)
+    _run(law, 0.5, 3.0, 0.1, 0.1, 10.0)
+    assert law.s_dot == pytest.approx(p.nominal_rate_mps)
+
+
+def test_held_back_ramps_to_zero_and_retries():
+    """Pushed but not moving for hold_time_s: s_dot reaches 0 within 0.5 s after that; after
+    retry_after_s it rises again."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)          # cruising
+    _run(law, 2.0, 2.0 + p.hold_time_s + 0.01, 0.6, 0.0, 40.0)
+    assert law.held
+    _run(law, law._t, law._t + 0.5, 0.6, 0.0, 40.0)
+    assert law.s_dot == 0.0
+    _run(law, law._t, 2.0 + p.hold_time_s + p.retry_after_s + 0.2, 0.6, 0.0, 0.0)
+    assert not law.held and law.s_dot > 0.0
+
+
+def test_slows_to_zero_at_the_end():
+    """s_dot <= sqrt(2 a (s_end - s)), rate-limited: zero at the end of the path."""
+    law = CartSpeedLaw(SpeedLawParams(), s_end=1.0)
+    _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)
+    _run(law, 2.0, 3.1, 1.0, 0.1, 10.0)           # decelerates at accel_mps2
+    assert law.s_dot == 0.0
+
+
+def test_bad_parameter_refused():
+    """Non-positive values raise InvalidCartParameter."""
+    with pytest.raises(InvalidCartParameter, match='hold_time_s'):
+        SpeedLawParams(hold_time_s=0.0)

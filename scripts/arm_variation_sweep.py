@@ -21,6 +21,7 @@ the family's margins are tens of times larger).
 Usage (with ``scripts/env.sh`` sourced)::
 
     python scripts/arm_variation_sweep.py [--out sweep.json]
+    python scripts/arm_variation_sweep.py --ci          # the subset make test sweeps
     python scripts/arm_variation_sweep.py --arm '{"replan_step_about": "velocity"}' --only arm_interior
     python scripts/arm_variation_sweep.py --common '{"friction_velocity_width_rps": 0.05}'
 """
@@ -68,6 +69,21 @@ VARIATIONS = [
     ('arm_wrist', {'speed_mps': 0.1}, 8.0), ('arm_wrist', {'speed_mps': 0.3}, None),
     ('arm_wrist', _vertical(0.50, _WRIST_Y), None), ('arm_wrist', _vertical(0.58, _WRIST_Y), None),
 ]
+
+#: ``--ci``: the variations ``make test`` sweeps (``make paper`` sweeps all of them). The ones
+#: the graph tests do not already run through mm-scenario (tests/integration/test_arm_scenarios.py:
+#: the four as configured, boundary at 0.1 m/s, the wrist at x = 0.58 m, interior at z = 0.40 m),
+#: with the two where dls does not complete and the hybrid's worst case (z = 0.39 m); the 14 s
+#: slow interior run is left to ``make paper``.
+CI_VARIATIONS = [
+    ('arm_interior', {'speed_mps': 0.15}, None),
+    *[('arm_interior', _line(-0.3, 0.25, 0.0, z), None) for z in (0.39, 0.395, 0.475)],
+    ('arm_interior_wrist', {'speed_mps': 0.15}, None),
+    ('arm_interior_wrist', _line(*_IW, _WRIST_Y, 0.40), None),
+    ('arm_wrist', {'speed_mps': 0.3}, None), ('arm_wrist', _vertical(0.50, _WRIST_Y), None),
+]
+assert all(v in VARIATIONS for v in CI_VARIATIONS)
+
 
 def _label(settings: dict) -> str:
     """Short text of a variation: 'as configured', 'speed 0.05 m/s', 'z = 0.40 m', ..."""
@@ -125,12 +141,14 @@ def main(argv=None) -> int:
     ap.add_argument('--common', default='{}',
                     help='arm_controller parameters of both variants (JSON)')
     ap.add_argument('--only', nargs='*', help='scenario names to keep')
+    ap.add_argument('--ci', action='store_true',
+                    help='only the CI_VARIATIONS subset (make test; make paper runs all)')
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--out', type=Path, help='write the numbers and the family checks as JSON')
     a = ap.parse_args(argv)
     common = json.loads(a.common)
     hyb = {**common, **json.loads(a.arm)}
-    var = [v for v in VARIATIONS if not a.only or v[0] in a.only]
+    var = [v for v in (CI_VARIATIONS if a.ci else VARIATIONS) if not a.only or v[0] in a.only]
     jobs = ([(n, s, T, 'dls', common) for n, s, T in var]
             + [(n, s, T, 'hybrid', hyb) for n, s, T in var])
     t0 = time.monotonic()

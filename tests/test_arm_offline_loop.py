@@ -81,13 +81,15 @@ def test_family_checks():
 
 
 def test_hybrid_family_checks_pass(tmp_path):
-    """The whole family (20 variations, dls and the hybrid, MuJoCo in the ROS-free loop): every
-    family check passes, and the JSON carries both sides of every variation."""
+    """The family's CI subset (``--ci``: 8 of the 20 variations, the ones the graph tests do not
+    run, with both where dls does not complete; dls and the hybrid, MuJoCo in the ROS-free
+    loop): every family check passes, and the JSON carries both sides of every variation. The
+    full family runs in ``make paper``."""
     import json
     mod = _sweep()
     out = tmp_path / 'sweep.json'
-    assert mod.main(['--jobs', '2', '--out', str(out)]) == 0
+    assert mod.main(['--ci', '--jobs', '2', '--out', str(out)]) == 0
     d = json.loads(out.read_text())
     assert d['ok'] and all(c['ok'] for c in d['checks'].values())
-    assert len(d['variations']) == len(mod.VARIATIONS)
+    assert len(d['variations']) == len(mod.CI_VARIATIONS)
     assert d['checks']['family_has_variations_dls_does_not_complete']['value'] >= 1

@@ -17,7 +17,8 @@ From the recording alone:
   joint at its torque limit (a loop that lost its commands or diverged shows here).
 
 In realtime mode (``sim_bridge.mode: realtime``) the first three are checks with the limits of
-:data:`REALTIME_LIMITS`; in lockstep they are reported as metrics.
+:data:`REALTIME_LIMITS` when a controller is in the loop (the bridge alone, as in ``smoke``, has
+no loop to judge: its misses are reported); in lockstep they are reported as metrics.
 """
 from __future__ import annotations
 
@@ -111,7 +112,7 @@ def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:
         checks['realtime_command_age_p99_ms'] = Check(
             float('inf'), lim['command_age_p99_ms'], '<=',
             'no command age on /diagnostics: no command was matched to its applied echo')
-    if 'sim_bridge.deadline_misses' in m:
+    if 'sim_bridge.deadline_misses' in m and any(node in run.params for node in LOOPS):
         checks['realtime_no_deadline_misses'] = Check(
             m['sim_bridge.deadline_misses'], lim['deadline_misses'], '<=',
             'the bridge never fell 100 ms behind the wall clock')

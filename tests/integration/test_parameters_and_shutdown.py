@@ -134,44 +134,49 @@ def test_bad_dynamic_update_is_rejected_and_changes_nothing(ros_processes, ctx):
 #: The graph a user starts by hand; signalled in this order, each while the bridge streams.
 GRAPH = ['arm_controller', 'coordinator', 'platform_controller', 'sim_bridge']
 FLOW_S = 2.0
-#: Traffic the probe in this process must see [1/s]. The bridge streams at 1 kHz; on a loaded
-#: 2-core machine running five processes the probe and the arm controller see a part of it
-#: (measured 170-700 states/s and 17-220 commands/s); the arm controller is then in a callback
-#: nearly all the time, which is what the shutdown race needs.
+#: Traffic the probe in this process must see [1/s]. The bridge streams at 1 kHz and the arm
+#: answers each state it takes; the bar is far below that because a loaded 2-core machine running
+#: five processes delivers a part of it: the point is that callbacks run when the signal comes.
 MIN_STATES_PER_S = 100
 MIN_COMMANDS_PER_S = 10
 
 
-def _count_commands(ctx, duration_s: float) -> dict[str, int]:
-    """Messages on /joint_states (1 kHz from the bridge) and the arm's effort commands (its
-    answers) seen by a subscriber in this process during ``duration_s``."""
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
+class TrafficProbe:
+    """Counts /joint_states (1 kHz from the bridge) and the arm's effort commands (its answers)
+    in this process; one node for the whole test, so discovery happens once."""
 
-    from mm_common import topics as T
-    node = rclpy.create_node('traffic_probe', context=ctx)
-    counts = {'joint_states': 0, 'effort': 0}
+    def __init__(self, ctx):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
 
-    def count(key):
+        from mm_common import topics as T
+        self.node = rclpy.create_node('traffic_probe', context=ctx)
+        self.counts = {'joint_states': 0, 'effort': 0}
+        for key, typ, topic in (('joint_states', JointState, T.JOINT_STATES),
+                                ('effort', Float64MultiArray, T.ARM_EFFORT_CMD)):
+            self.node.create_subscription(typ, topic, self._counter(key), T.sensor_qos(100),
+                                          raw=True)
+        self.ex = EventsExecutor(context=ctx)
+        self.ex.add_node(self.node)
+
+    def _counter(self, key):
         def cb(_raw):
-            counts[key] += 1
+            self.counts[key] += 1
         return cb
-    node.create_subscription(JointState, T.JOINT_STATES, count('joint_states'), T.sensor_qos(100),
-                             raw=True)
-    node.create_subscription(Float64MultiArray, T.ARM_EFFORT_CMD, count('effort'),
-                             T.sensor_qos(100), raw=True)
-    ex = EventsExecutor(context=ctx)
-    ex.add_node(node)
-    try:
+
+    def count(self, duration_s: float) -> dict[str, int]:
+        """The messages received during the next ``duration_s``."""
+        before = dict(self.counts)
         t0 = time.monotonic()
         while time.monotonic() - t0 < duration_s:
-            ex.spin_once(timeout_sec=0.05)
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-    return counts
+            self.ex.spin_once(timeout_sec=0.05)
+        return {k: self.counts[k] - before[k] for k in self.counts}
+
+    def close(self) -> None:
+        self.ex.shutdown()
+        self.node.destroy_node()
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
@@ -180,18 +185,17 @@ def test_signal_under_1khz_traffic_exits_0_without_traceback(sig, ros_processes,
     at 1 kHz, the coordinator and the platform controller: after the streams flowed, each process
     in turn gets the signal (as Ctrl-C or ``kill`` on its process group) and exits 0 within 10 s,
     with no traceback and no publish into a shut-down context in its log."""
-    procs = {}
-    procs['sim_bridge'] = ros_processes.start(
-        'sim_bridge', executable('sim_bridge') + ['--ros-args', '-p', 'mode:=realtime'])
-    for name in GRAPH[:-1]:
-        procs[name] = ros_processes.start(name, executable(name))
-    counts = {}
-
-    def flowing():
-        counts.update(_count_commands(ctx, 0.5))
-        return counts['effort'] > 0
-    wait_for(flowing, 30.0, 'the arm controller answering the bridge', period_s=0.0)
-    counts = _count_commands(ctx, FLOW_S)
+    probe = TrafficProbe(ctx)
+    try:
+        procs = {'sim_bridge': ros_processes.start(
+            'sim_bridge', executable('sim_bridge') + ['--ros-args', '-p', 'mode:=realtime'])}
+        for name in GRAPH[:-1]:
+            procs[name] = ros_processes.start(name, executable(name))
+        wait_for(lambda: probe.count(0.2)['effort'] > 0, 30.0,
+                 'the arm controller answering the bridge', period_s=0.0)
+        counts = probe.count(FLOW_S)
+    finally:
+        probe.close()
     assert (counts['joint_states'] >= MIN_STATES_PER_S * FLOW_S
             and counts['effort'] >= MIN_COMMANDS_PER_S * FLOW_S), counts
     for name in GRAPH:

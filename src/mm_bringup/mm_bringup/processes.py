@@ -341,18 +341,18 @@ def mapped_shm(pids: Sequence[int] | None = None, shm_dir: Path = SHM_DIR) -> se
     /proc/<pid>/maps and /proc/<pid>/fd are read.
     """
     prefix = str(shm_dir) + '/'
+    in_maps = re.compile(re.escape(prefix.encode()) + rb'([^\n]+)')
     out: set[str] = set()
     if pids is None:
         pids = [int(d) for d in os.listdir('/proc') if d.isdigit()]
     for pid in pids:
         try:
-            with open(f'/proc/{pid}/maps', errors='replace') as f:
-                for line in f:
-                    i = line.find(prefix)
-                    if i >= 0:
-                        out.add(line[i + len(prefix):].strip().removesuffix(' (deleted)'))
+            with open(f'/proc/{pid}/maps', 'rb') as f:
+                maps = f.read()
         except OSError:
             continue
+        for m in in_maps.finditer(maps):
+            out.add(m.group(1).decode(errors='replace').strip().removesuffix(' (deleted)'))
         try:
             fds = os.listdir(f'/proc/{pid}/fd')
         except OSError:

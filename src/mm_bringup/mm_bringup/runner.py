@@ -51,6 +51,10 @@ STARTUP_TIMEOUT_S = 60.0
 FIRST_CLOCK_TIMEOUT_S = 30.0
 SETTLE_S = 0.3
 START_SETTLE_S = 1.0
+#: While the run follows /clock: how often the shared-memory janitor reads the processes'
+#: /proc maps and fds (FastDDS creates its files at start-up, which is observed at every
+#: readiness poll) and the domain is checked for a second graph [s, wall].
+OBSERVE_PERIOD_S = 2.0
 
 
 @dataclass
@@ -438,7 +442,7 @@ class _Session:
             if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
                 break
             guard.check(sim, wall)
-            if wall - last_observe > 0.5:
+            if wall - last_observe > OBSERVE_PERIOD_S:
                 self._observe()
                 watcher.check_domain(list(run.nodes))
                 last_observe = wall

@@ -133,17 +133,25 @@ class ProcessGroup:
             _stop_one(p, int_timeout_s, term_timeout_s)
         return {p.name: p.returncode for p in todo}
 
-    def teardown(self, int_timeout_s: float = 5.0, term_timeout_s: float = 3.0) -> dict[str, int]:
-        """Stop every process (SIGINT to all at once, then escalate per process) and reap."""
-        for p in self.procs.values():
+    def stop_together(self, names: Sequence[str] | None = None, int_timeout_s: float = 5.0,
+                      term_timeout_s: float = 3.0) -> dict[str, int]:
+        """SIGINT to the named processes (all by default) at once, one shared wait, then
+        SIGTERM -> wait -> SIGKILL per process still alive. Returns exit codes."""
+        todo = [self.procs[n] for n in (names if names is not None else list(self.procs))
+                if n in self.procs]
+        for p in todo:
             if p.poll() is None:
                 _signal_group(p, signal.SIGINT)
         deadline = time.monotonic() + int_timeout_s
-        for p in self.procs.values():
+        for p in todo:
             _wait(p, max(0.0, deadline - time.monotonic()))
-        for p in self.procs.values():
+        for p in todo:
             _stop_one(p, 0.0, term_timeout_s)
-        return {p.name: p.returncode for p in self.procs.values()}
+        return {p.name: p.returncode for p in todo}
+
+    def teardown(self, int_timeout_s: float = 5.0, term_timeout_s: float = 3.0) -> dict[str, int]:
+        """Stop every process (SIGINT to all at once, then escalate per process) and reap."""
+        return self.stop_together(None, int_timeout_s, term_timeout_s)
 
 
 def _signal_group(p: ManagedProcess, sig: int) -> None:

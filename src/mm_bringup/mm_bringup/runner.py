@@ -579,17 +579,13 @@ def _compose_spec():
 
 def _teardown(group: ProcessGroup, run: ResolvedRun, clock_source, compose: bool,
               executor) -> dict:
-    """Stop the simulation first, then the controllers, then (after a moment to let the last
-    messages reach it) the recorder; every process is gone afterwards."""
-    order = []
-    if compose:
-        order.append('compose')
-    else:
-        if clock_source:
-            order.append(clock_source)
-        order += [n for n in run.nodes if n != clock_source]
-    codes = group.stop([n for n in order if n in group.procs], int_timeout_s=5.0,
+    """Stop the simulation first, then the controllers (together), then (after a moment to
+    let the last messages reach it) the recorder; every process is gone afterwards."""
+    first = ['compose'] if compose else [clock_source] if clock_source else []
+    codes = group.stop([n for n in first if n in group.procs], int_timeout_s=5.0,
                        term_timeout_s=3.0)
+    rest = [n for n in run.nodes if n != clock_source and n in group.procs and not compose]
+    codes.update(group.stop_together(rest, int_timeout_s=5.0, term_timeout_s=3.0))
     if 'recorder' in group.procs:
         t_end = time.monotonic() + 0.3
         while executor is not None and time.monotonic() < t_end:

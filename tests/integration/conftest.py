@@ -10,6 +10,10 @@ are removed, so a failing test leaves nothing behind::
     def test_bridge_publishes(ros_processes):
         p = ros_processes.start('sim_bridge', executable('sim_bridge') + ['--ros-args', ...])
 
+Every test collected from this directory carries the ``integration`` marker (so
+``make test-unit``, ``-m "not integration"``, never starts a graph), whether or not its module
+sets it.
+
 ``fake_config``: a config directory (copy of config/ plus the ``fake`` scenario of
 bringup_helpers.fake_scenario, a fake bridge without MuJoCo) for runner tests.
 
@@ -28,6 +32,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bringup_helpers import _Observed, fake_scenario  # noqa: E402
 from mm_bringup.processes import ShmJanitor  # noqa: E402
+
+
+_HERE = Path(__file__).resolve().parent
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if _HERE in Path(str(item.fspath)).resolve().parents:
+            item.add_marker(pytest.mark.integration)
 
 
 @pytest.fixture

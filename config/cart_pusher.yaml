@@ -13,5 +13,3 @@ cart_pusher:
     laser_timeout_s: 1.5
     wrist_ft_timeout_s: 0.05
     odom_timeout_s: 0.05
-    handle_position_std_m: 0.02         # the grasp's compliance: 5 mm made the filter overconfident
-    yaw_accel_noise_density: 0.05

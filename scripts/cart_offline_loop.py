@@ -37,7 +37,7 @@ def make_path(kind: str):
 
 
 def run(seconds: float = 12.0, kind: str = 'straight', sim_overrides=None, events='[]',
-        force_gains=None, speed=None):
+        force_gains=None, speed=None, ekf=None):
     from mm_arm_ctrl.controller import ArmController, TaskTarget
     from mm_arm_ctrl.params import ArmControllerParams
     from mm_cart_pushing.cart_ekf import CartEkfParams
@@ -55,7 +55,7 @@ def run(seconds: float = 12.0, kind: str = 'straight', sim_overrides=None, event
     sim = Simulation(sp)
     arm = ArmController(ArmControllerParams())
     path = make_path(kind)
-    pusher = CartPusher(path, CartModelParams(), ForcePlannerParams(), CartEkfParams(),
+    pusher = CartPusher(path, CartModelParams(), ForcePlannerParams(), CartEkfParams(**(ekf or {})),
                         SpeedLawParams(**(speed or {})),
                         timeouts_s={'ft': 0.05, 'scan': 1.5, 'odom': 0.05, 'joint_states': 0.05})
     base = ForcePushController(ForcePushGains(**(force_gains or {})))

@@ -15,7 +15,8 @@ from mm_cart_pushing.motion_planning import (CartPathProjector, SinePath, corner
                                              reference_at, straight_path)
 
 EXACT = ForcePlannerParams(v1_regularisation_mps=1e-9, max_yaw_rate_radps=1e6, max_force_n=1e6,
-                           use_friction_feedforward=False)
+                           use_friction_feedforward=False,
+                           max_curvature_per_m=1e12)
 
 
 def _closed_loop(path, x0, s_dot, seconds, planner, model, dt=0.02, use_friction=True):

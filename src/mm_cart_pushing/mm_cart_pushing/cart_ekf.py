@@ -18,6 +18,16 @@ Measurements (6.11) (the text's G, here ``h``): (a) laser ranges of the beams th
 cart's box outline inside a sliding window (:func:`select_cart_beams`), (b) the handle position
 from the arm's kinematics (the grasped handle is the tool point).
 
+The laser's range quantisation (50 mm) is not white noise for this filter: the base holds the
+handle, so the outline sits at almost the same pose in the laser frame scan after scan and the
+quantised ranges of a face err the same way every time, a face orientation error of about 1 deg
+that a filter of independent beams would average down to nothing (docs/mm_cart_pushing.md#ekf-state).
+The filter carries it as a sixth, internal state b: the laser sees the outline at heading
+theta_c + b, b a first-order Gauss-Markov process (stationary ``laser_heading_bias_std_rad``,
+correlation time ``laser_heading_bias_time_s``). b is separated from theta_c by the handle's
+motion: the handle (arm kinematics) moves along e1 (6.6), which the laser's bias does not affect.
+:attr:`CartEkf.x` and :attr:`CartEkf.P` are the cart state's five components.
+
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` carries x, P and the update; its
 ``predict_x`` is replaced by the nonlinear model.
 """
@@ -34,6 +44,8 @@ from .errors import InvalidCartParameter
 from .motion_planning import wrap_angle
 
 STATE_DIM = 5
+#: The filter's own state: the cart's five and the laser's heading bias b [rad].
+FILTER_DIM = 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,6 +74,10 @@ class CartEkfParams:
             (the face they hit is ambiguous) [m].
         min_incidence_cos: beams hitting a face at a grazing angle (|cos| below this) are dropped.
         max_substep_s: Euler sub-step of the prediction [s].
+        laser_heading_bias_std_rad: stationary sigma of the laser's face-orientation error b
+            (the quantisation pattern of a face at a fixed pose in the laser frame) [rad].
+        laser_heading_bias_time_s: correlation time of b (the pattern changes as the cart turns
+            relative to the base) [s].
     """
 
     laser_xy_in_base_m: tuple = (0.28, 0.0)
@@ -77,6 +93,8 @@ class CartEkfParams:
     edge_margin_m: float = 0.02
     min_incidence_cos: float = 0.2
     max_substep_s: float = 0.002
+    laser_heading_bias_std_rad: float = 0.025
+    laser_heading_bias_time_s: float = 5.0
 
     def __post_init__(self):
         if len(self.laser_xy_in_base_m) != 2:
@@ -84,7 +102,7 @@ class CartEkfParams:
                 f'laser_xy_in_base_m needs 2 entries, got {len(self.laser_xy_in_base_m)}')
         for name in ('beam_range_std_m', 'handle_position_std_m', 'accel_noise_density',
                      'yaw_accel_noise_density', 'window_sigma', 'innovation_gate_sigma',
-                     'max_substep_s'):
+                     'max_substep_s', 'laser_heading_bias_std_rad', 'laser_heading_bias_time_s'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
@@ -386,7 +404,8 @@ class CartEkf:
     """The cart EKF of §6.3.3 (state and models: module docstring).
 
     Args:
-        x0: initial (x_c, y_c, theta_c, v1, omega); P0: its (5, 5) covariance.
+        x0: initial (x_c, y_c, theta_c, v1, omega); P0: its (5, 5) covariance (the laser bias b
+            starts at 0 with its stationary variance).
         cart: cart numbers; params: noise, window and gating.
     """
 
@@ -394,32 +413,52 @@ class CartEkf:
                  params: CartEkfParams = CartEkfParams()):
         self.cart = cart
         self.params = params
-        self._kf = _ModelPredictEKF(STATE_DIM, 2)
-        self._kf.x = np.asarray(x0, float).reshape(-1, 1).copy()
-        self._kf.P = np.asarray(P0, float).copy()
-        if self._kf.P.shape != (STATE_DIM, STATE_DIM):
-            raise InvalidCartParameter(f'P0 must be 5 x 5, got {self._kf.P.shape}')
+        P0 = np.asarray(P0, float)
+        if P0.shape != (STATE_DIM, STATE_DIM):
+            raise InvalidCartParameter(f'P0 must be 5 x 5, got {P0.shape}')
+        x0 = np.asarray(x0, float).reshape(-1)
+        if x0.shape != (STATE_DIM,) or not np.all(np.isfinite(x0)):
+            raise InvalidCartParameter(f'x0 must be 5 finite numbers, got {x0}')
+        self._kf = _ModelPredictEKF(FILTER_DIM, 2)
+        self._kf.x = np.append(x0, 0.0).reshape(-1, 1)
+        P = np.zeros((FILTER_DIM, FILTER_DIM))
+        P[:STATE_DIM, :STATE_DIM] = P0
+        P[5, 5] = params.laser_heading_bias_std_rad ** 2
+        self._kf.P = P
 
     @property
     def x(self) -> np.ndarray:
-        """The estimate (5,) (a copy)."""
-        return self._kf.x.reshape(-1).copy()
+        """The cart estimate (5,) (a copy)."""
+        return self._kf.x.reshape(-1)[:STATE_DIM].copy()
 
     @property
     def P(self) -> np.ndarray:
-        """The covariance (5, 5) (a copy)."""
-        return self._kf.P.copy()
+        """The cart estimate's covariance (5, 5) (a copy)."""
+        return self._kf.P[:STATE_DIM, :STATE_DIM].copy()
+
+    @property
+    def laser_heading_bias(self) -> tuple[float, float]:
+        """(b, its standard deviation) [rad]: the laser's face-orientation error."""
+        return float(self._kf.x[5, 0]), math.sqrt(max(float(self._kf.P[5, 5]), 0.0))
 
     def predict(self, dt: float, force_world, yaw_torque_nm: float = 0.0) -> None:
         """Propagate over dt [s] with the measured handle force (world) and yaw torque."""
         if not dt > 0.0:
             return
         kf = self._kf
-        x_new, Phi = process_step(kf.x, force_world, dt, self.cart, yaw_torque_nm,
-                                  self.params.max_substep_s)
-        kf.F = Phi
-        kf.Q = process_noise(kf.x.reshape(-1), dt, self.params)
-        kf.next_x = x_new
+        p = self.params
+        x = kf.x.reshape(-1)
+        x_new, Phi5 = process_step(x[:STATE_DIM], force_world, dt, self.cart, yaw_torque_nm,
+                                   p.max_substep_s)
+        a = math.exp(-dt / p.laser_heading_bias_time_s)
+        F = np.zeros((FILTER_DIM, FILTER_DIM))
+        F[:STATE_DIM, :STATE_DIM] = Phi5
+        F[5, 5] = a
+        Q = np.zeros((FILTER_DIM, FILTER_DIM))
+        Q[:STATE_DIM, :STATE_DIM] = process_noise(x, dt, p)
+        Q[5, 5] = p.laser_heading_bias_std_rad ** 2 * (1.0 - a * a)
+        kf.F, kf.Q = F, Q
+        kf.next_x = np.append(x_new, a * x[5])
         kf.predict()
         kf.x[2, 0] = wrap_angle(kf.x[2, 0])
 
@@ -427,17 +466,30 @@ class CartEkf:
         """Update with the handle position from the arm's kinematics (world) [m]."""
         L = self.cart.handle_to_axle_m
         R = np.eye(2) * self.params.handle_position_std_m ** 2
-        self._kf.update(np.asarray(handle_xy, float).reshape(2, 1),
-                        lambda x: handle_jacobian(x.reshape(-1), L),
+
+        def H(x):
+            J = np.zeros((2, FILTER_DIM))
+            J[:, :STATE_DIM] = handle_jacobian(x.reshape(-1), L)
+            return J
+        self._kf.update(np.asarray(handle_xy, float).reshape(2, 1), H,
                         lambda x: handle_measurement(x.reshape(-1), L).reshape(2, 1), R=R)
         self._kf.x[2, 0] = wrap_angle(self._kf.x[2, 0])
+
+    def laser_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The outline's pose as the laser sees it, (x_c, y_c, theta_c + b), and its (3, 3)
+        covariance."""
+        x = self._kf.x.reshape(-1)
+        T = np.zeros((3, FILTER_DIM))
+        T[0, 0] = T[1, 1] = T[2, 2] = T[2, 5] = 1.0
+        return np.array([x[0], x[1], x[2] + x[5]]), T @ self._kf.P @ T.T
 
     def update_scan(self, ranges, angles, base_pose, handle_xy=None) -> BeamSelection:
         """Update with the beams of one scan that fall on the cart; returns the selection
         (the update is skipped when fewer than ``min_beams`` remain)."""
         kf = self._kf
-        sel = select_cart_beams(ranges, angles, base_pose, kf.x.reshape(-1)[:3], kf.P,
-                                self.cart, self.params, handle_xy)
+        pose, cov = self.laser_pose()
+        sel = select_cart_beams(ranges, angles, base_pose, pose, cov, self.cart, self.params,
+                                handle_xy)
         if len(sel.indices) < self.params.min_beams:
             return sel
         o = laser_origin_world(base_pose, self.params.laser_xy_in_base_m)
@@ -446,12 +498,18 @@ class CartEkf:
         dirs = np.stack([np.cos(a + yaw), np.sin(a + yaw)], axis=1)
         faces = sel.faces
 
+        def seen(x):
+            x = x.reshape(-1)
+            return np.array([x[0], x[1], x[2] + x[5]])
+
         def hx(x):
-            return face_ranges_and_jacobian(o, dirs, faces, x.reshape(-1)[:3], self.cart)[0].reshape(-1, 1)
+            return face_ranges_and_jacobian(o, dirs, faces, seen(x), self.cart)[0].reshape(-1, 1)
 
         def H(x):
-            J = np.zeros((len(faces), STATE_DIM))
-            J[:, :3] = face_ranges_and_jacobian(o, dirs, faces, x.reshape(-1)[:3], self.cart)[1]
+            J3 = face_ranges_and_jacobian(o, dirs, faces, seen(x), self.cart)[1]
+            J = np.zeros((len(faces), FILTER_DIM))
+            J[:, :3] = J3
+            J[:, 5] = J3[:, 2]
             return J
         R = np.eye(len(faces)) * self.params.beam_range_std_m ** 2
         kf.update(sel.measured.reshape(-1, 1), H, hx, R=R)

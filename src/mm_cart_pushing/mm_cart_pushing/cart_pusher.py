@@ -17,6 +17,12 @@ its period, docs/mm_cart_pushing.md#node):
    handle where it is estimated, its feed-forward is the planned handle acceleration) and the
    arm's constant handle pose in ``arm_base`` (the pose at the first tick).
 
+At the path's end (``COMPLETE``) F^d = 0 and the base yaw is held where it was when the push
+completed, with zero yaw rate. Following the estimated heading there would close a neutral loop
+through the rigid grasp: the base turns the handle, the cart turns, the estimate and the base's
+yaw-rate feed-forward follow, and nothing (no steering law any more) stops a rotation once it
+has started.
+
 An input older than its timeout (or a non-finite one) sets F^d = 0 and the status says which.
 """
 from __future__ import annotations
@@ -112,6 +118,7 @@ class CartPusher:
         self.yaw_offset = 0.0
         self.handle_in_base = None
         self._t = None
+        self._yaw_hold: float | None = None
         self._ft_sum = np.zeros(6)
         self._ft_n = 0
         self._ft_last = np.zeros(6)
@@ -220,6 +227,13 @@ class CartPusher:
         v_h = v1 * e1 - L * om * e2
         a_h = v1_dot * e1 + v1 * om * e2 - L * om_dot * e2 + L * om * om * e1
         yaw_b = wrap_angle(th + self.yaw_offset)
+        yaw_rate_b = om
+        if status is PusherStatus.COMPLETE:
+            if self._yaw_hold is None:
+                self._yaw_hold = yaw_b
+            yaw_b, yaw_rate_b, om_dot = self._yaw_hold, 0.0, 0.0
+        else:
+            self._yaw_hold = None
         hb = self.handle_in_base
         c, sn = math.cos(yaw_b), math.sin(yaw_b)
         h_est = np.array([x[0], x[1]]) - L * e1
@@ -231,7 +245,8 @@ class CartPusher:
                    'handle_x': p_h[0], 'handle_y': p_h[1], 'status': float(int(status))})
         return PusherOutput(t, x, P, s, s_dot, s_ddot, np.asarray(fd, float), F,
                             np.array([base_xy[0], base_xy[1], yaw_b]),
-                            np.array([v_h[0], v_h[1], om]), np.array([a_h[0], a_h[1], om_dot]),
+                            np.array([v_h[0], v_h[1], yaw_rate_b]),
+                            np.array([a_h[0], a_h[1], om_dot]),
                             self.ee_target, status, detail, ch)
 
     def _safe(self, t, status, detail) -> PusherOutput:

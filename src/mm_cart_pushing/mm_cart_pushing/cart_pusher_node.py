@@ -8,6 +8,15 @@ in lockstep (``use_lockstep_inputs``) the tick at t waits for the /wrist_ft stam
 and /scan stamped at the last multiple of their periods, so a run does not depend on arrival order
 (a wait longer than ``lockstep_wait_s`` of wall time goes on with what it has, counted).
 
+/wrist_ft (1 kHz) is read by polling (:class:`mm_common.ros.polled.PolledSubscription`, raw CDR):
+the node needs its samples only at its own ticks, and an executor wakeup per sample cost more than
+the rest of the node. The bridge publishes /wrist_ft right after /joint_states of the same step, so
+a tick whose sample is not there yet polls for it for up to ``ft_poll_wait_s``.
+
+Outputs every ``output_every_n``-th tick, on the tick just before each /odom period (the platform's
+force tick at an /odom stamp t uses the outputs stamped in (t - 5 ms, t)); /ee_target, the bridge's
+lockstep input, every tick.
+
 Outputs, all stamped with the tick:
 
 * /cart/estimate (nav_msgs/Odometry, ``odom`` -> ``cart``): the EKF's axle-midpoint pose and
@@ -29,6 +38,7 @@ Outputs, all stamped with the tick:
 from __future__ import annotations
 
 import math
+import struct
 import time
 
 import numpy as np
@@ -45,6 +55,7 @@ from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
+from mm_common.ros.polled import PolledSubscription
 
 from .cart_pusher import STATE_CHANNELS, CartPusher, PusherStatus
 from .params import CartPusherParams
@@ -67,6 +78,26 @@ class NodeStatus(Status):
 _STATUS = {PusherStatus.OK: NodeStatus.OK, PusherStatus.COMPLETE: NodeStatus.COMPLETE,
            PusherStatus.HELD: NodeStatus.HELD, PusherStatus.STALE_INPUT: NodeStatus.STALE_INPUT,
            PusherStatus.BAD_INPUT: NodeStatus.BAD_INPUT}
+
+
+def parse_wrench_stamped(data) -> tuple[int, np.ndarray]:
+    """(stamp [ns], (fx, fy, fz, tx, ty, tz)) of a serialized geometry_msgs/WrenchStamped.
+
+    Raises:
+        CdrError: truncated or not little-endian CDR.
+    """
+    b = memoryview(data)
+    if len(b) < 16 or b[0] != 0 or b[1] != 1:
+        raise CdrError('not a little-endian CDR message')
+    body = b[4:]
+    try:
+        sec, nsec, flen = struct.unpack_from('<iII', body, 0)
+        off = 12 + flen
+        off += (-off) % 8
+        w = struct.unpack_from('<6d', body, off)
+    except struct.error as exc:
+        raise CdrError(f'truncated WrenchStamped: {exc}') from exc
+    return sec * 1_000_000_000 + nsec, np.array(w)
 
 
 def _set_stamp(header, ns: int, frame: str) -> None:
@@ -116,7 +147,8 @@ class CartPusherNode(Node):
         self._detail = ''
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
                                  topics.sensor_qos(), raw=True)
-        self.create_subscription(WrenchStamped, topics.WRIST_FT, self._on_ft, topics.sensor_qos())
+        self._ft_reader = PolledSubscription(self, WrenchStamped, topics.WRIST_FT,
+                                             topics.sensor_qos(200), raw=True)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.sensor_qos())
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
         self.create_timer(0.02, self._check_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -129,11 +161,18 @@ class CartPusherNode(Node):
         while len(d) > _KEEP:
             del d[next(iter(d))]
 
-    def _on_ft(self, m: WrenchStamped) -> None:
-        f, tq = m.wrench.force, m.wrench.torque
-        self._ft[stamp_to_ns(m.header.stamp)] = np.array([f.x, f.y, f.z, tq.x, tq.y, tq.z])
+    def _poll_ft(self) -> None:
+        for data in self._ft_reader.take_all():
+            try:
+                stamp, w = parse_wrench_stamped(data)
+            except CdrError:
+                continue
+            self._ft[stamp] = w
         self._trim(self._ft)
-        self._try_pending()
+
+    def destroy_node(self):
+        self._ft_reader.destroy()
+        return super().destroy_node()
 
     def _on_odom(self, m: Odometry) -> None:
         pos, q = m.pose.pose.position, m.pose.pose.orientation
@@ -176,10 +215,16 @@ class CartPusherNode(Node):
 
     def _ready(self, t_ns: int) -> bool:
         p = self._params.value
+        self._poll_ft()
         if not p.use_lockstep_inputs:
             return True
         if t_ns not in self._ft:
-            return False
+            deadline = time.monotonic() + p.ft_poll_wait_s
+            while t_ns not in self._ft and time.monotonic() < deadline:
+                time.sleep(5e-5)
+                self._poll_ft()
+            if t_ns not in self._ft:
+                return False
         need_odom = (t_ns // int(p.odom_period_s * 1e9)) * int(p.odom_period_s * 1e9)
         if need_odom not in self._odom:
             return False
@@ -229,10 +274,14 @@ class CartPusherNode(Node):
                 else (t_ns - max(sc_s or 0, self._last_scan_used)) / 1e9}
         q = self._joint_positions(v)
         out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan)
-        self._publish(out, t_ns)
+        tick_ns = int(round(p.publish_every_n * p.joint_state_period_s * 1e9))
+        # Every output_every_n-th tick, the one just before each multiple of n ticks (2: the
+        # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses).
+        outputs = (t_ns // tick_ns + 1) % p.output_every_n == 0
+        self._publish(out, t_ns, outputs)
         self._ticks += 1
         self._timer.stop()
-        if self._ticks % p.state_publish_every == 0 or scan is not None:
+        if outputs or scan is not None:
             self._state.publish([out.channels[n] for n in STATE_CHANNELS], stamp_ns=t_ns)
         self._set_status(_STATUS[out.status], out.detail)
 
@@ -243,9 +292,12 @@ class CartPusherNode(Node):
         except (KeyError, IndexError):
             return np.full(6, np.nan)
 
-    def _publish(self, out, t_ns: int) -> None:
+    def _publish(self, out, t_ns: int, outputs: bool = True) -> None:
         W = topics.WORLD_FRAME
         x, P = out.x, out.P
+        if not outputs:
+            self._publish_ee(out, t_ns)
+            return
         est = Odometry()
         _set_stamp(est.header, t_ns, W)
         est.child_frame_id = 'cart'
@@ -291,6 +343,9 @@ class CartPusherNode(Node):
             ac.accel.linear.x, ac.accel.linear.y, ac.accel.angular.z = (
                 float(v) for v in out.base_accel)
             self._pub_base_ac.publish(ac)
+        self._publish_ee(out, t_ns)
+
+    def _publish_ee(self, out, t_ns: int) -> None:
         if out.ee_target is not None:
             # The arm's target is complete with its (zero) feed-forward of the same stamp.
             etw, eac = TwistStamped(), AccelStamped()

@@ -56,6 +56,10 @@ class ForcePlannerParams:
         max_yaw_rate_radps: phi is saturated smoothly to this bound, phi_max tanh(phi / phi_max),
             so that a lateral error at low speed does not spin the cart round [rad/s].
         max_force_n: bound on |F| of the desired handle force (scaled down as a vector) [N].
+        max_curvature_per_m: kappa_max: phi is also bounded by the yaw rate a path of this
+            curvature needs at the current speed, phi_lim = phi_max tanh(kappa_max |v1| /
+            phi_max) (:func:`yaw_rate_limit`), so that the steering gain, which the damped
+            inverse makes largest at v1 = eps, cannot spin a cart that is coming to rest [1/m].
     """
 
     kp_per_s2: float = 4.0
@@ -68,6 +72,7 @@ class ForcePlannerParams:
     friction_lookahead_s: float = 0.05
     max_yaw_rate_radps: float = 0.5
     max_force_n: float = 150.0
+    max_curvature_per_m: float = 2.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -141,10 +146,24 @@ def phi_rate(theta: float, v1: float, omega: float, w, w_dot, v1_dot: float, eps
     return dg * v1_dot * nu + g * (-s * w_dot[0] + c * w_dot[1] - omega * mu)
 
 
-def saturate_phi(phi: float, phi_dot: float, phi_max: float) -> tuple[float, float]:
-    """phi_max tanh(phi / phi_max) and its rate: a smooth bound on the virtual yaw-rate control."""
-    t = math.tanh(phi / phi_max)
-    return phi_max * t, (1.0 - t * t) * phi_dot
+def saturate_phi(phi: float, phi_dot: float, phi_max: float, phi_max_dot: float = 0.0
+                 ) -> tuple[float, float]:
+    """phi_max tanh(phi / phi_max) and its rate: a smooth bound on the virtual yaw-rate control
+    (phi_max may vary in time at the rate phi_max_dot)."""
+    u = phi / phi_max
+    t = math.tanh(u)
+    return phi_max * t, (1.0 - t * t) * phi_dot + phi_max_dot * (t - u * (1.0 - t * t))
+
+
+def yaw_rate_limit(v1: float, v1_dot: float, phi_max: float, kappa_max: float
+                   ) -> tuple[float, float]:
+    """phi_lim = phi_max tanh(kappa_max |v1| / phi_max) (about kappa_max |v1| at low speed, phi_max
+    at high speed) and its rate; at least 1e-6 rad/s."""
+    t = math.tanh(kappa_max * abs(v1) / phi_max)
+    lim = phi_max * t
+    if lim < 1e-6:
+        return 1e-6, 0.0
+    return lim, kappa_max * math.copysign(1.0, v1) * v1_dot * (1.0 - t * t)
 
 
 def backstepping_yaw_acceleration(phi: float, phi_dot: float, omega: float, k_theta: float) -> float:
@@ -215,7 +234,8 @@ class CartForcePlanner:
         acc = v1_dot * e1 + v1 * om * e2            # x'' with that f1 and the actual yaw rate
         w_dot = ref.j + pp.kp_per_s2 * (ref.v - vel) + pp.kd_per_s * (ref.a - acc)
         phi_dot = phi_rate(th, v1, om, w, w_dot, v1_dot, pp.v1_regularisation_mps)
-        phi, phi_dot = saturate_phi(phi, phi_dot, pp.max_yaw_rate_radps)
+        lim, lim_dot = yaw_rate_limit(v1, v1_dot, pp.max_yaw_rate_radps, pp.max_curvature_per_m)
+        phi, phi_dot = saturate_phi(phi, phi_dot, lim, lim_dot)
         om_dot = backstepping_yaw_acceleration(phi, phi_dot, om, pp.k_theta_per_s)
         q = self._friction_feedforward(v1, om, v1_dot, om_dot)
         f1, f2 = inverse_dynamics(v1, om, v1_dot, om_dot, cm, q, yaw_torque_nm)

@@ -91,6 +91,8 @@ class CartPusherParams:
     max_yaw_rate_radps: float = _f(_FP.max_yaw_rate_radps, 'phi_max, bound of the virtual yaw '
                                    'rate [rad/s]', 1e-3, 10.0)
     max_force_n: float = _f(_FP.max_force_n, 'bound on |F^d| [N]', 0.1, 1000.0)
+    max_curvature_per_m: float = _f(_FP.max_curvature_per_m, 'kappa_max: phi bounded by '
+                                    'kappa_max |v1| at low speed [1/m]', 1e-3, 1e3)
     # --- the EKF (§6.3.3) ------------------------------------------------------------------------
     laser_xy_in_base_m: tuple = field(_EK.laser_xy_in_base_m, 'laser origin in base_link [m]',
                                       read_only=True)
@@ -114,6 +116,11 @@ class CartPusherParams:
                                   0.0, 0.99)
     max_substep_s: float = _f(_EK.max_substep_s, 'Euler sub-step of the prediction [s]',
                               1e-5, 0.1)
+    laser_heading_bias_std_rad: float = _f(_EK.laser_heading_bias_std_rad,
+                                           "stationary sigma of the laser's face-orientation "
+                                           'error b (quantisation pattern) [rad]', 1e-5, 1.0)
+    laser_heading_bias_time_s: float = _f(_EK.laser_heading_bias_time_s,
+                                          'correlation time of b [s]', 1e-3, 1e4)
     initial_pose_std: tuple = field((0.05, 0.05, 0.1, 0.02, 0.02), 'P0 standard deviations of '
                                     '(x_c, y_c, theta_c, v1, omega) [m, m, rad, m/s, rad/s]; the '
                                     'mean comes from the grasped handle and the tool axis',
@@ -141,8 +148,13 @@ class CartPusherParams:
                                 'dropout is bridged by kinematics and the F/T)', 1e-3, 60.0)
     wrist_ft_timeout_s: float = _f(0.05, 'stale /wrist_ft after this long (sim) [s]', 1e-3, 60.0)
     odom_timeout_s: float = _f(0.05, 'stale /odom after this long (sim) [s]', 1e-3, 60.0)
-    state_publish_every: int = field(1, 'publish /cart_pusher/state every N ticks',
-                                     range=(1, 1000))
+    output_every_n: int = field(2, '/cart/estimate, /motion_reference, /wrench_target, the '
+                                'base targets and /cart_pusher/state on every n-th tick (the one '
+                                'before each multiple of n; 2: the tick before each /odom stamp, '
+                                "the platform's force tick); /ee_target every tick",
+                                read_only=True, range=(1, 1000))
+    ft_poll_wait_s: float = _f(0.005, 'lockstep: wall time a tick polls for its /wrist_ft sample '
+                               'before it waits for other inputs [s]', 0.0, 1.0)
 
     def __post_init__(self):
         check_fields(type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)})

@@ -235,3 +235,45 @@ def test_tracking_law_and_singular_map():
     p = np.concatenate([P.QR, [0.0, 0.0, 0.0]])                     # straight up: γ_b = 0 ... singular
     with pytest.raises(UnifiedModelSingular):
         mm.linearising_torque(mm.state(p, np.zeros(9)), np.zeros(9))
+
+
+def test_task_rows_from_the_arm_pass_equal_the_9dof_state():
+    """The task rows built from the fixed-base arm's pass (task_rows_from_arm) equal the 9-DOF
+    model's x, ẋ, J_x and J̇_x ṗ, and the torque of linearising_torque_from_rows (block solve,
+    one Newton–Euler pass) equals M J_x⁻¹(u − J̇_x ṗ) + h, to 1e-9, with a moving base."""
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    from mm_common.mobile_manipulator import oat_rate_matrix_inverse, task_rows_from_arm
+    mm = MobileManipulator(_params(payload_mass_kg=0.3, payload_com_m=0.082))
+    kin = ArmKinematics(PM.DEFAULT_TOOL_OFFSET_M, True, 0.3, 0.082)
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        p, dp = _random_p(rng), rng.normal(size=9)
+        u = rng.normal(size=9)
+        st = mm.state(p, dp)
+        k = kin.compute(p[:6], dp[:6])
+        rows = task_rows_from_arm(k.p, k.R, k.J, k.dJdq, k.twist, p[6:], dp[6:])
+        np.testing.assert_allclose(rows.x, st.x[:6], atol=1e-12)
+        np.testing.assert_allclose(rows.dx, st.dx[:6], atol=1e-12)
+        np.testing.assert_allclose(rows.J, st.J_x[:6], atol=1e-12)
+        np.testing.assert_allclose(rows.dJdp, st.dJx_dp[:6], atol=1e-11)
+        np.testing.assert_allclose(rows.tool_position, st.tool_position, atol=1e-12)
+        tau, ddp = mm.linearising_torque_from_rows(rows, p[:6], dp[:6], p[6:], dp[6:], u)
+        np.testing.assert_allclose(tau, mm.linearising_torque(st, u), atol=1e-9)
+        np.testing.assert_allclose(st.J_x @ ddp + st.dJx_dp, u, atol=1e-9)
+        np.testing.assert_allclose(mm.inverse_dynamics(p, dp, ddp), st.M @ ddp + st.h, atol=1e-9)
+        oat = oat_from_matrix(st.tool_rotation)
+        np.testing.assert_allclose(oat_rate_matrix_inverse(oat) @ oat_rate_matrix(oat),
+                                   np.eye(3), atol=1e-12)
+
+
+def test_task_rows_singular_at_cos_a_zero():
+    """A tool x axis vertical (cos A = 0) makes the task rows' solve raise UnifiedModelSingular."""
+    from mm_common.mobile_manipulator import TaskRows
+    rows = TaskRows(np.zeros(6), np.zeros(6), np.hstack([np.eye(6), np.zeros((6, 3))]), np.zeros(6),
+                    np.zeros(3), np.eye(3), 0.0)
+    with pytest.raises(UnifiedModelSingular):
+        rows.joint_accelerations(np.zeros(9))
+    rows = TaskRows(np.zeros(6), np.zeros(6), np.zeros((6, 9)), np.zeros(6), np.zeros(3),
+                    np.eye(3), 1.0)
+    with pytest.raises(UnifiedModelSingular):
+        rows.joint_accelerations(np.ones(9))

@@ -131,6 +131,7 @@ class ArmControllerNode(Node):
         if self._unified:
             self._odoms: dict[int, BaseMotion] = {}
             self._base_targets = StampedInputs(('pose', 'twist'), keep=_TARGETS_KEPT)
+            self._base_target, self._base_key = None, None
             self._odom_ns = int(round(p0.lockstep_odom_period_s * 1e9))
             self._unified_pub = NamedStatePublisher(self, '~/unified_state', UNIFIED_CHANNELS)
             self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos)
@@ -205,8 +206,15 @@ class ArmControllerNode(Node):
             self._try_pending()
 
     def _base_target_at(self, stamp_ns: int | None) -> BaseTarget | None:
+        """BaseTarget of the parts stamped ``stamp_ns``, rebuilt only when the stamp changes."""
         if stamp_ns is None:
             return None
+        if stamp_ns == self._base_key:
+            return self._base_target
+        self._base_target, self._base_key = self._build_base_target(stamp_ns), stamp_ns
+        return self._base_target
+
+    def _build_base_target(self, stamp_ns: int) -> BaseTarget | None:
         pm = self._base_targets.get('pose', stamp_ns)
         tw = self._base_targets.get('twist', stamp_ns)
         if pm is None or tw is None:

@@ -142,6 +142,12 @@ class ArmController:
         """m8 of (4.18) of §4.3.3 after the last tick (0 for variants that never switch)."""
         return self.law.m8
 
+    @property
+    def kinematics(self) -> ArmTick:
+        """The kinematics pass of the last tick with a valid joint state (overwritten by the
+        next tick: copy what must be kept)."""
+        return self._tick
+
     def set_params(self, params: ArmControllerParams) -> None:
         """Swap the parameter snapshot (tool offset is read-only). A new variant starts its law
         from rest; the same variant keeps its law's state."""

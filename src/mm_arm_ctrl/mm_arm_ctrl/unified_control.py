@@ -35,13 +35,14 @@ import numpy as np
 
 from mm_common import puma560 as PM
 from mm_common.frames import rot_z, wrap_angle
-from mm_common.mobile_manipulator import (MobileManipulator, MobileManipulatorParams,
+from mm_common.mobile_manipulator import (MobileManipulator, MobileManipulatorParams, TaskRows,
                                           UnifiedModelSingular, oat_from_matrix,
-                                          oat_rate_matrix, oat_rate_matrix_derivative,
-                                          tracking_law)
+                                          oat_rate_matrix_derivative, oat_rate_matrix_inverse,
+                                          task_rows_from_arm, tracking_law)
 
 from . import switching
-from .controller import ArmController, ControllerStatus, TaskTarget, extrapolate_target
+from .controller import (STATE_CHANNELS, ArmController, ControllerStatus, TaskTarget,
+                         extrapolate_target)
 from .hybrid_control import clamp_torque
 from .params import ArmControllerParams
 
@@ -50,6 +51,7 @@ UNIFIED_CHANNELS = ('law', 'e_x_m', 'e_y_m', 'e_z_m', 'e_rot_rad', 'u_xb', 'u_yb
                     'base_x_m', 'base_y_m', 'base_yaw_rad', 'pd_x', 'pd_y', 'pd_z', 'p_x', 'p_y',
                     'p_z', 'tau_max_ratio')
 LAW_UNIFIED, LAW_HYBRID, LAW_HOLD = 0.0, 1.0, 2.0
+_I_MS1 = STATE_CHANNELS.index('m_s1')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,28 +90,46 @@ def arm_base_pose(base_pose, mount_xyz=PM.MOUNT_XYZ_IN_BASE,
 def target_in_arm_base(p_d, R_d, v_d, a_d, base_pose, base_twist, t: float) -> TaskTarget:
     """The world EE target (p_d (3,), R_d, v_d (6,), a_d (6,)) as seen from the moving arm base.
 
-    Position and orientation exact; twist relative to the arm base (v − v_o − ω_b × (p − o),
-    ω − ω_b, rotated into it); acceleration R_abᵀ a_d (the base's own acceleration terms are
-    left out: the hybrid's feedback absorbs them).
+    Position and orientation exact; twist relative to the arm base (v − v_o − ω_b × (p − o) =
+    v − (ẋ_b, ẏ_b, 0) − ω_b × (p − b), b the base centre; ω − ω_b), rotated into it;
+    acceleration R_abᵀ a_d (the base's own acceleration terms are left out: the hybrid's
+    feedback absorbs them).
     """
-    o, R = arm_base_pose(base_pose)
-    wb = np.array([0.0, 0.0, float(base_twist[2])])
-    r_o = o - np.array([base_pose[0], base_pose[1], 0.0])
-    v_o = np.array([base_twist[0], base_twist[1], 0.0]) + np.cross(wb, r_o)
-    Rt = R.T
-    p = Rt @ (np.asarray(p_d, float) - o)
-    v_lin = Rt @ (v_d[:3] - v_o - np.cross(wb, p_d - o))
-    v_ang = Rt @ (v_d[3:] - wb)
-    a = np.concatenate([Rt @ a_d[:3], Rt @ a_d[3:]])
-    return TaskTarget(t, p, Rt @ R_d, np.concatenate([v_lin, v_ang]), a)
+    # (scalar arithmetic on floats: numpy's per-call cost dominates on 3-vectors)
+    x, y, th = float(base_pose[0]), float(base_pose[1]), float(base_pose[2])
+    vx, vy, w = float(base_twist[0]), float(base_twist[1]), float(base_twist[2])
+    c, s = math.cos(th), math.sin(th)
+    mx, my, mz = PM.MOUNT_XYZ_IN_BASE
+    ca, sa = math.cos(th + PM.MOUNT_YAW_IN_BASE), math.sin(th + PM.MOUNT_YAW_IN_BASE)
+    px, py, pz = (float(v) for v in p_d)
+    v0, v1, v2, w0, w1, w2 = v_d.tolist()
+    rx, ry = px - x, py - y
+    dx, dy, dz = rx - (c * mx - s * my), ry - (s * mx + c * my), pz - mz    # p − o
+    lx, ly = v0 - vx + w * ry, v1 - vy - w * rx
+    a0, a1, a2, b0, b1, b2 = a_d.tolist()
+    Rt = np.array([[ca, sa, 0.0], [-sa, ca, 0.0], [0.0, 0.0, 1.0]])
+    return TaskTarget(t, np.array([ca * dx + sa * dy, -sa * dx + ca * dy, dz]), Rt @ R_d,
+                      np.array([ca * lx + sa * ly, -sa * lx + ca * ly, v2,
+                                ca * w0 + sa * w1, -sa * w0 + ca * w1, w2 - w]),
+                      np.array([ca * a0 + sa * a1, -sa * a0 + ca * a1, a2,
+                                ca * b0 + sa * b1, -sa * b0 + ca * b1, b2]))
 
 
-def oat_reference(R_d, w_d, dw_d) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(O, A, T), their rates E⁻¹ω and accelerations E⁻¹(ω̇ − Ė (Ȯ, Ȧ, Ṫ)) of a reference."""
+def oat_reference(R_d, w_d: np.ndarray, dw_d: np.ndarray, min_cos_a: float = 1e-8
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(O, A, T), their rates E⁻¹ω and accelerations E⁻¹(ω̇ − Ė (Ȯ, Ȧ, Ṫ)) of a reference.
+
+    Raises:
+        UnifiedModelSingular: |cos A| of the reference below ``min_cos_a``.
+    """
     oat = oat_from_matrix(R_d)
-    E = oat_rate_matrix(oat)
-    doat = np.linalg.solve(E, w_d)
-    ddoat = np.linalg.solve(E, dw_d - oat_rate_matrix_derivative(oat, doat) @ doat)
+    if not abs(math.cos(float(oat[1]))) >= min_cos_a:
+        raise UnifiedModelSingular('the reference orientation has cos A = 0')
+    if not any(w_d.tolist()) and not any(dw_d.tolist()):      # a fixed orientation
+        return oat, np.zeros(3), np.zeros(3)
+    E_inv = oat_rate_matrix_inverse(oat)
+    doat = E_inv @ w_d
+    ddoat = E_inv @ (dw_d - oat_rate_matrix_derivative(oat, doat) @ doat)
     return oat, doat, ddoat
 
 
@@ -132,17 +152,21 @@ class UnifiedArmController:
         self.state = np.zeros(len(UNIFIED_CHANNELS))
         self.law = LAW_HOLD
         self.singular_ticks = 0
+        self._gains_for = None
+        self._gains = None
 
     def set_params(self, params: ArmControllerParams) -> None:
         self.params = params
         self.core.set_params(params)
 
     def gains(self) -> tuple[np.ndarray, np.ndarray]:
-        """(K_p, K_v) diagonals (9,) of (5.4) of §5.3.1."""
+        """(K_p, K_v) diagonals (9,) of (5.4) of §5.3.1 (rebuilt when the parameters change)."""
         p = self.params
-        kp = np.concatenate([p.kp_task, [p.base_kp_per_s2] * 2, [p.base_yaw_kp_per_s2]])
-        kv = np.concatenate([p.kv_task, [p.base_kv_per_s] * 2, [p.base_yaw_kv_per_s]])
-        return kp, kv
+        if self._gains_for is not p:
+            kp = np.concatenate([p.kp_task, [p.base_kp_per_s2] * 2, [p.base_yaw_kp_per_s2]])
+            kv = np.concatenate([p.kv_task, [p.base_kv_per_s] * 2, [p.base_yaw_kv_per_s]])
+            self._gains, self._gains_for = (kp, kv), p
+        return self._gains
 
     def tick(self, t: float, q, dq, base: BaseMotion | None, target: TaskTarget | None,
              base_target: BaseTarget | None, target_fresh: bool = True) -> np.ndarray:
@@ -150,11 +174,13 @@ class UnifiedArmController:
 
         No base motion yet, or no / stale / invalid EE target: the Ch. 4 controller's hold.
         No base target: the base rows hold the measured base (x_b^d = x_b, ẋ_b^d = 0).
+        The hybrid's kinematics pass serves the unified law too (:func:`task_rows_from_arm`),
+        and the unified law is computed only where it is commanded (Ω0).
         """
         q = np.asarray(q, float)
         dq = np.asarray(dq, float)
         if base is None or target is None or not target_fresh or not target.finite() or \
-                not (np.all(np.isfinite(base.pose)) and np.all(np.isfinite(base.twist))):
+                not math.isfinite(float(base.pose.sum() + base.twist.sum())):
             self.law = LAW_HOLD
             tau = self.core.tick(t, q, dq, None if base is None or target is None else target,
                                  target_fresh and base is not None)
@@ -168,25 +194,28 @@ class UnifiedArmController:
             self.law = LAW_HOLD
             self.state[0] = self.law
             return tau_h
-        gam = PM.singular_conditions(q)
-        in_omega0 = switching.m_s1(gam, self.params.betas) == 0.0
-        try:
-            tau_u, info = self._unified(t, q, dq, pose_b, twist_b, p_d, R_d, v_d, a_d, base_target)
-        except (UnifiedModelSingular, np.linalg.LinAlgError):
-            self.singular_ticks += 1
-            tau_u, info = None, None
-        if in_omega0 and tau_u is not None:
-            self.law, tau = LAW_UNIFIED, tau_u
-        else:
-            self.law, tau = LAW_HYBRID, tau_h
-        self._fill(pose_b, p_d, info, tau)
+        k = self.core.kinematics
+        mp = self.model.params
+        rows = task_rows_from_arm(k.p, k.R, k.J, k.dJdq, k.twist, pose_b, twist_b,
+                                  mp.mount_xyz_in_base_m, mp.mount_yaw_in_base_rad)
+        u = None
+        if self.core.state[_I_MS1] == 0.0:          # Ω0: m_s1 = 0 of (4.3) of §4.3.2
+            try:
+                tau, u = self._unified(t, q, dq, pose_b, twist_b, rows, p_d, R_d, v_d, a_d,
+                                       base_target)
+            except UnifiedModelSingular:
+                self.singular_ticks += 1
+        if u is None:
+            tau = tau_h
+        self.law = LAW_UNIFIED if u is not None else LAW_HYBRID
+        self._fill(pose_b, p_d, rows, u, tau)
         return tau
 
-    def _unified(self, t, q, dq, pose_b, twist_b, p_d, R_d, v_d, a_d, base_target):
-        p9 = np.concatenate([q, pose_b])
-        dp9 = np.concatenate([dq, twist_b])
-        st = self.model.state(p9, dp9)
-        oat, doat, ddoat = oat_reference(R_d, v_d[3:], a_d[3:])
+    def _unified(self, t, q, dq, pose_b, twist_b, rows: TaskRows, p_d, R_d, v_d, a_d,
+                 base_target):
+        """(τ_1 with friction compensation, clamped (6,); u (9,)) of (5.1), (5.4) of §5.3.1."""
+        min_cos_a = 1.0 / self.model.params.max_condition_number
+        oat, doat, ddoat = oat_reference(R_d, v_d[3:], a_d[3:], min_cos_a)
         if base_target is not None:
             xb_d, dxb_d = base_target.at(t)
             xb_d = xb_d.copy()
@@ -197,28 +226,26 @@ class UnifiedArmController:
         dx_d = np.concatenate([v_d[:3], doat, dxb_d])
         ddx_d = np.concatenate([a_d[:3], ddoat, np.zeros(3)])
         kp, kv = self.gains()
-        u = tracking_law(x_d, dx_d, ddx_d, st.x, st.dx, kp, kv)
-        tau9 = self.model.linearising_torque(st, u)
-        dq_des = np.linalg.solve(st.J_x, dx_d)[:6]
+        u = tracking_law(x_d, dx_d, ddx_d, np.concatenate([rows.x, pose_b]),
+                         np.concatenate([rows.dx, twist_b]), kp, kv)
+        # p̈ = J_x⁻¹(u − J̇_x ṗ) and the joint velocity the reference asks for, J_x⁻¹ ẋ_d (the
+        # Coulomb sign), from one factorisation; τ = M p̈ + h by one Newton–Euler pass
+        sol = rows.solve(np.column_stack([u[:6] - rows.dJdp, dx_d[:6]]),
+                         np.column_stack([u[6:], dx_d[6:]]), min_cos_a)
+        tau9 = self.model.inverse_dynamics(np.concatenate([q, pose_b]),
+                                           np.concatenate([dq, twist_b]), sol[:, 0])
         p = self.params
-        dq_sign = dq if p.friction_sign_from == 'measured' else dq_des
+        dq_sign = dq if p.friction_sign_from == 'measured' else sol[:6, 1]
         tau, _sat = clamp_torque(self.core.friction_compensation(tau9[:6], dq, dq_sign),
                                  self.core.limits)
-        return tau, (st, u)
+        return tau, u
 
-    def _fill(self, pose_b, p_d, info, tau) -> None:
+    def _fill(self, pose_b, p_d, rows: TaskRows, u, tau) -> None:
         s = self.state
         s[0] = self.law
-        if info is not None:
-            st, u = info
-            e = p_d - st.tool_position
-            s[1:4] = e
-            s[5:8] = u[6:9]
-            s[14:17] = st.tool_position
-        else:
-            s[1:4] = math.nan
-            s[5:8] = math.nan
-            s[14:17] = math.nan
+        s[1:4] = p_d - rows.tool_position
+        s[5:8] = u[6:9] if u is not None else math.nan
+        s[14:17] = rows.tool_position
         s[4] = float(self.core.state[10])      # task_rot_err_rad of the hybrid's view
         s[8:11] = pose_b
         s[11:14] = p_d

@@ -61,6 +61,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import eigenpy
 import numpy as np
 import pinocchio as pin
 
@@ -163,6 +164,17 @@ def oat_rate_matrix(oat) -> np.ndarray:
     o, a = float(oat[0]), float(oat[1])
     co, so, ca, sa = math.cos(o), math.sin(o), math.cos(a), math.sin(a)
     return np.array([[0.0, -so, co * ca], [0.0, co, so * ca], [1.0, 0.0, -sa]])
+
+
+def oat_rate_matrix_inverse(oat) -> np.ndarray:
+    """E⁻¹(O, A), (Ȯ, Ȧ, Ṫ) = E⁻¹ ω, in closed form; shape (3, 3).
+
+    From ω_x = −s_O Ȧ + c_O c_A Ṫ, ω_y = c_O Ȧ + s_O c_A Ṫ, ω_z = Ȯ − s_A Ṫ. Undefined at
+    cos A = 0 (the caller checks).
+    """
+    o, a = float(oat[0]), float(oat[1])
+    co, so, ca, sa = math.cos(o), math.sin(o), math.cos(a), math.sin(a)
+    return np.array([[sa * co / ca, sa * so / ca, 1.0], [-so, co, 0.0], [co / ca, so / ca, 0.0]])
 
 
 def oat_rate_matrix_derivative(oat, doat) -> np.ndarray:
@@ -369,6 +381,43 @@ class MobileManipulator:
         return linearising_torque(st.M, st.J_x, st.dJx_dp, st.h, u,
                                   self.params.max_condition_number)
 
+    def inverse_dynamics(self, p: np.ndarray, dp: np.ndarray, ddp: np.ndarray) -> np.ndarray:
+        """M(p) p̈ + h(p, ṗ) by one recursive Newton–Euler pass, in p order (9,).
+
+        The same τ as ``st.M @ ddp + st.h`` of :meth:`state` without forming M and h
+        (τ_1 (6,) [N m], then f_x, f_y [N] in Σ and τ_θ [N m]).
+        """
+        v = pin.rnea(self.model, self.data, np.asarray(p, float)[_V_FROM_P],
+                     np.asarray(dp, float)[_V_FROM_P], np.asarray(ddp, float)[_V_FROM_P])
+        return v[_P_FROM_V]
+
+    def linearising_torque_from_rows(self, rows: 'TaskRows', q: np.ndarray, dq: np.ndarray,
+                                     base_pose, base_twist, u: np.ndarray
+                                     ) -> tuple[np.ndarray, np.ndarray]:
+        """τ = M J_x⁻¹ (u − J̇_x ṗ) + h, (5.1) of §5.3.1, from :func:`task_rows_from_arm`.
+
+        J_x's base rows are [0 I_3] and their J̇_x ṗ is 0, so p̈_b = u_b and the arm rows solve
+        the 6 × 6 block: p̈_arm = J_A⁻¹ (u_task − J̇ṗ_task − J_B u_b) (J_A, J_B the arm and base
+        columns of the task rows). M p̈ + h is then one Newton–Euler pass
+        (:meth:`inverse_dynamics`); the result equals :meth:`linearising_torque` of
+        :meth:`state` (tests/mm_common/test_mobile_manipulator.py).
+
+        Returns:
+            (τ (9,) in p order, p̈ (9,)).
+
+        Raises:
+            UnifiedModelSingular: |cos A| < 1 / ``max_condition_number`` (the angles' rate
+                matrix E is singular) or the arm block has no finite solution (arm singular).
+                The caller applies this only in Ω0, where |det J_A| = a2 |γ_b γ_i γ_w| / |cos A|
+                is bounded away from 0 by the β thresholds.
+        """
+        ddp = rows.joint_accelerations(u, 1.0 / self.params.max_condition_number)
+        pv = np.concatenate([np.asarray(base_pose, float), q])
+        vv = np.concatenate([np.asarray(base_twist, float), dq])
+        av = np.concatenate([ddp[BASE], ddp[ARM]])
+        tau = pin.rnea(self.model, self.data, pv, vv, av)
+        return tau[_P_FROM_V], ddp
+
 
 def linearising_torque(M: np.ndarray, J_x: np.ndarray, dJx_dp: np.ndarray, h: np.ndarray,
                        u: np.ndarray, max_condition_number: float = 1e8) -> np.ndarray:
@@ -416,3 +465,119 @@ def tracking_law(x_d: np.ndarray, dx_d: np.ndarray, ddx_d: np.ndarray, x: np.nda
     """
     return (np.asarray(ddx_d, float) + np.asarray(kv, float) * (np.asarray(dx_d, float) - dx)
             + np.asarray(kp, float) * tracking_error(x_d, x))
+
+
+# ---------------------------------------------------------------------------------------------
+# The task rows of x from the fixed-base arm's kinematics (one arm pass serves both laws)
+# ---------------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class TaskRows:
+    """The six task rows of x, ẋ, J_x and J̇_x ṗ (the base rows are x_b, ṗ_b, [0 I_3], 0).
+
+    Attributes:
+        x (6,): (p_x, p_y, p_z, O, A, T) [m, rad]; dx (6,): their rates.
+        J (6, 9): ∂(task rows)/∂p, p = (q1..q6, x_b, y_b, θ_b); dJdp (6,): J̇_x ṗ task rows.
+        tool_position (3,) [m], tool_rotation (3, 3): in Σ; cos_a: cos A (det E = −cos A).
+    """
+
+    x: np.ndarray
+    dx: np.ndarray
+    J: np.ndarray
+    dJdp: np.ndarray
+    tool_position: np.ndarray
+    tool_rotation: np.ndarray
+    cos_a: float
+
+    def joint_accelerations(self, u: np.ndarray, min_cos_a: float = 1e-8) -> np.ndarray:
+        """p̈ = J_x⁻¹ (u − J̇_x ṗ) (9,) for u (9,); see
+        :meth:`MobileManipulator.linearising_torque_from_rows`."""
+        return self.solve(np.asarray(u, float)[:6] - self.dJdp, np.asarray(u, float)[6:],
+                          min_cos_a)
+
+    def solve(self, task: np.ndarray, base: np.ndarray, min_cos_a: float = 1e-8) -> np.ndarray:
+        """ṗ (or p̈) with task rows J ṗ = ``task`` and base rows ṗ_b = ``base``.
+
+        ``task`` (6,) and ``base`` (3,) give (9,); (6, k) and (3, k) give (9, k) from one
+        factorisation.
+
+        Raises:
+            UnifiedModelSingular: |cos A| < ``min_cos_a`` or no finite solution.
+        """
+        if not abs(self.cos_a) >= min_cos_a:
+            raise UnifiedModelSingular(f'cos A = {self.cos_a:.3g}: the O, A, T rates are singular')
+        base = np.asarray(base, float)
+        rhs = np.asarray(task, float) - self.J[:, BASE] @ base
+        arm = eigenpy.PartialPivLU(self.J[:, ARM]).solve(rhs)
+        if not math.isfinite(float(arm.sum())):
+            raise UnifiedModelSingular('the arm block of J_x is singular')
+        return np.concatenate([arm, base])
+
+
+def task_rows_from_arm(p_arm: np.ndarray, R_arm: np.ndarray, J_arm: np.ndarray,
+                       dJdq_arm: np.ndarray, twist_arm: np.ndarray, base_pose, base_twist,
+                       mount_xyz_in_base_m=PM.MOUNT_XYZ_IN_BASE,
+                       mount_yaw_rad: float = PM.MOUNT_YAW_IN_BASE) -> TaskRows:
+    """The task rows of the unified model from one pass of the fixed-base arm.
+
+    With the arm's tool pose (p, R) in ``arm_base``, its Jacobian J (6, 6) and classical
+    acceleration J̇q̇ (6,) (both LOCAL_WORLD_ALIGNED in ``arm_base``) and twist J q̇ (6,), and the
+    base pose (x_b, y_b, θ_b) and world twist (ẋ_b, ẏ_b, ω) (ω along z), with
+    R_ab = R_z(θ_b + ψ_m), o_ab = (x_b, y_b, 0) + R_z(θ_b) mount and r = p_w − (x_b, y_b, ·):
+
+        p_w = o_ab + R_ab p                                          (5.1)–(5.2) of §5.2.1
+        v_w = (ẋ_b, ẏ_b, 0) + ω e_z × r + R_ab v,   ω_w = ω e_z + R_ab ω_arm
+        a_w = R_ab a + 2 ω e_z × R_ab v + ω e_z × (ω e_z × r),   α_w = R_ab α + ω e_z × R_ab ω_arm
+
+    (a_w, α_w: the tool's classical acceleration at p̈ = 0). The arm columns of J_x are R_ab J,
+    the base columns (e_x, 0), (e_y, 0), (e_z × r, e_z): J_h of (5.3) of §5.2.1 for the position
+    rows, E⁻¹ applied to the angular rows (docs/mm_coordinator.md#oat). Equal to the 9-DOF
+    model's :meth:`MobileManipulator.state` (tests/mm_common/test_mobile_manipulator.py).
+    """
+    # (scalar arithmetic on floats: numpy's per-call cost dominates on 3-vectors)
+    x_b, y_b, th = float(base_pose[0]), float(base_pose[1]), float(base_pose[2])
+    vx, vy, w = float(base_twist[0]), float(base_twist[1]), float(base_twist[2])
+    c, s = math.cos(th), math.sin(th)
+    mx, my, mz = mount_xyz_in_base_m
+    ca_, sa_ = math.cos(th + mount_yaw_rad), math.sin(th + mount_yaw_rad)
+    R_ab = np.array([[ca_, -sa_, 0.0], [sa_, ca_, 0.0], [0.0, 0.0, 1.0]])
+    # one product rotates p, v, ω, a, α of the arm into Σ (rows)
+    (px, py, pz), (v0, v1, v2), (w0, w1, w2), (a0, a1, a2), (l0, l1, l2) = (
+        np.concatenate([p_arm, twist_arm, dJdq_arm]).reshape(5, 3) @ R_ab.T).tolist()
+    px += x_b + c * mx - s * my
+    py += y_b + s * mx + c * my
+    pz += mz
+    rx, ry = px - x_b, py - y_b
+    R = R_ab @ R_arm
+    J = np.zeros((6, 9))
+    J[:, ARM] = (R_ab @ J_arm.reshape(2, 3, 6)).reshape(6, 6)
+    J[0, 6] = J[1, 7] = J[5, 8] = 1.0
+    J[0, 8], J[1, 8] = -ry, rx
+    vw = (v0 + vx - w * ry, v1 + vy + w * rx, v2)
+    om = (w0, w1, w2 + w)
+    aw = (a0 - w * w * rx - 2.0 * w * v1, a1 - w * w * ry + 2.0 * w * v0, a2)
+    al = (l0 - w * w1, l1 + w * w0, l2)
+    (r00, r01, _), (r10, r11, _), (r20, r21, r22) = R.tolist()
+    o, a = math.atan2(r10, r00), math.atan2(-r20, math.hypot(r00, r10))
+    t_ = math.atan2(r21, r22)
+    co, so, ca, sa = math.cos(o), math.sin(o), math.cos(a), math.sin(a)
+    if abs(ca) > 0.0:
+        E_inv = np.array([[sa * co / ca, sa * so / ca, 1.0], [-so, co, 0.0],
+                          [co / ca, so / ca, 0.0]])
+    else:
+        E_inv = np.full((3, 3), math.nan)
+    J[3:] = E_inv @ J[3:]
+    (e00, e01, e02), (e10, e11, e12), (e20, e21, e22) = E_inv.tolist()
+    do = e00 * om[0] + e01 * om[1] + e02 * om[2]
+    da = e10 * om[0] + e11 * om[1] + e12 * om[2]
+    dt = e20 * om[0] + e21 * om[1] + e22 * om[2]
+    # α − Ė (Ȯ, Ȧ, Ṫ), Ė = Ȯ ∂E/∂O + Ȧ ∂E/∂A (oat_rate_matrix_derivative)
+    b0 = al[0] - (do * (-co * da - so * ca * dt) - da * co * sa * dt)
+    b1 = al[1] - (do * (-so * da + co * ca * dt) - da * so * sa * dt)
+    b2 = al[2] + da * ca * dt
+    p = np.array([px, py, pz])
+    return TaskRows(
+        x=np.array([px, py, pz, o, a, t_]), dx=np.array([*vw, do, da, dt]), J=J,
+        dJdp=np.array([*aw, e00 * b0 + e01 * b1 + e02 * b2, e10 * b0 + e11 * b1 + e12 * b2,
+                       e20 * b0 + e21 * b1 + e22 * b2]),
+        tool_position=p, tool_rotation=R, cos_a=ca)

@@ -62,6 +62,7 @@ class JoyState:
     def apply(self, record: bytes) -> bool:
         """Apply one 8-byte record; True when the state changed (or was initialised)."""
         _t, value, kind, number = JS_EVENT.unpack(record)
+        init = bool(kind & JS_INIT)
         kind &= ~JS_INIT
         if kind == JS_AXIS:
             while len(self.axes) <= number:
@@ -69,12 +70,14 @@ class JoyState:
             new = self.scale(value)
             changed = new != self.axes[number]
             self.axes[number] = new
-            return changed or True
+            return changed or init
         if kind == JS_BUTTON:
             while len(self.buttons) <= number:
                 self.buttons.append(0)
-            self.buttons[number] = 1 if value else 0
-            return True
+            new = 1 if value else 0
+            changed = new != self.buttons[number]
+            self.buttons[number] = new
+            return changed or init
         return False
 
 

@@ -95,3 +95,24 @@ def test_float64_array_parser_reads_rclpy_bytes_with_a_layout():
     assert parse_float64_array(serialize_message(Float64MultiArray())).size == 0
     with pytest.raises(CdrError):
         parse_float64_array(raw[:40])
+
+
+def test_leading_stamp_reads_either_byte_order_and_none_when_short():
+    """leading_stamp_ns: the opening builtin_interfaces/Time of any CDR encapsulation (the
+    recorder's and the runner's reading), None for data too short; header_stamp_ns stays strict."""
+    import struct
+
+    import pytest
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from mm_common.ros.cdr import CdrError, header_stamp_ns, leading_stamp_ns
+    c = Clock()
+    c.clock.sec, c.clock.nanosec = 12, 345
+    le = serialize_message(c)
+    assert leading_stamp_ns(le) == header_stamp_ns(le) == 12_000_000_345
+    be = b'\x00\x00\x00\x00' + struct.pack('>iI', 12, 345)
+    assert leading_stamp_ns(be) == 12_000_000_345
+    with pytest.raises(CdrError):
+        header_stamp_ns(be)
+    assert leading_stamp_ns(b'\x00\x01\x00') is None

@@ -31,7 +31,6 @@ import importlib
 import json
 import os
 import re
-import struct
 import sys
 import time
 
@@ -40,6 +39,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from mm_common.errors import InvalidParameter
 from mm_common.ros.params import declare_parameters, field, float_field
+from mm_common.ros.cdr import leading_stamp_ns
 from mm_common.ros.polled import PolledSubscription
 
 from .mcap_recorder import McapRecorder, qos_profile_dict
@@ -77,12 +77,9 @@ def message_class(type_name: str):
 
 
 def clock_ns_from_cdr(data: bytes) -> int | None:
-    """Sim time [ns] from a serialized rosgraph_msgs/Clock (CDR: 4-byte header, sec, nanosec)."""
-    if len(data) < 12:
-        return None
-    endian = '<' if data[1] & 1 else '>'
-    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
-    return sec * 1_000_000_000 + nsec
+    """Sim time [ns] from a serialized rosgraph_msgs/Clock (None when too short):
+    :func:`mm_common.ros.cdr.leading_stamp_ns`."""
+    return leading_stamp_ns(data)
 
 
 def has_header(cls) -> bool:

@@ -99,7 +99,8 @@ class FixedLayout:
 
 
 def header_stamp_ns(data) -> int:
-    """The header stamp [ns] of a serialized message whose first field is a std_msgs/Header.
+    """The header stamp [ns] of a serialized message whose first field is a std_msgs/Header
+    (what this project's nodes publish: little-endian CDR).
 
     Raises:
         CdrError: too short or not little-endian CDR.
@@ -107,6 +108,19 @@ def header_stamp_ns(data) -> int:
     if len(data) < 12 or data[0] != 0 or data[1] != 1:
         raise CdrError('not a little-endian CDR message')
     sec, nsec = struct.unpack_from('<iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def leading_stamp_ns(data) -> int | None:
+    """The builtin_interfaces/Time a serialized message starts with [ns]: a std_msgs/Header's
+    stamp, a rosgraph_msgs/Clock's clock. Any peer's encoding (the byte order from the
+    encapsulation's low bit); None for data too short to hold one. For observers (the recorder,
+    the runner) that must take whatever a graph sends; a controller uses :func:`header_stamp_ns`.
+    """
+    if len(data) < 12:
+        return None
+    endian = '<' if data[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(endian + 'iI', data, 4)
     return sec * 1_000_000_000 + nsec
 
 

@@ -5,7 +5,8 @@ description: >-
   2.675 m (axle midpoint, odom). cart_pusher estimates the cart (laser + F/T + arm kinematics),
   projects it onto the path for s, plans the handle force (§6.3.2) and publishes /motion_reference;
   the platform's force mode drives the base by the force error (6.2); the arm holds the handle pose
-  in arm_base (Ch. 4 hybrid controller).
+  in arm_base (Ch. 4 hybrid controller). A scripted 1 s laser dropout (4-5 s) checks that the EKF
+  keeps estimating from the arm's kinematics and the F/T sensor.
 duration_s: 13.0
 ci_duration_s: 6.0
 nodes: [sim_bridge, arm_controller, cart_pusher, platform_controller]
@@ -24,6 +25,9 @@ settings:
   ekf_position_rms_limit_m: 0.02
   ekf_heading_rms_limit_rad: 0.05236   # 3 deg
   nees_inside_fraction: 0.9
+  dropout_start_s: 4.0        # scripted laser dropout (every beam without a return) ...
+  dropout_end_s: 5.0          # ... for 1 s
+  dropout_error_limit_m: 0.03 # EKF position error during the dropout
 parameters:
   sim_bridge:
     lockstep_inputs: [arm_effort, cmd_vel, ee_target]
@@ -32,6 +36,7 @@ parameters:
     grasp_at_start: true
     initial_base_pose: [0.0, "${base_y_m}", 1.5707963268]
     initial_cart_pose: ["${cart_x_m}", "${cart_y_m}", 1.5707963268]
+    events: "[{t: ${dropout_start_s}, action: laser_dropout}, {t: ${dropout_end_s}, action: laser_restore}]"
   arm_controller:
     state_publish_every: 10
   cart_pusher:

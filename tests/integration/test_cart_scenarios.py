@@ -1,5 +1,12 @@
-"""The cart scenarios through mm-scenario (shortened ci_duration_s, lockstep, each node its own
-process): their checks pass, also for a cart the scenario was not tuned on."""
+"""The cart scenarios through mm-scenario (--ci: cart_straight's 6 s, lockstep, each node its own
+process): their checks pass, also for a cart the scenario was not tuned on.
+
+The untuned cart is 60 kg in the simulator while cart_pusher keeps its 45 kg: the planner and the
+EKF are not told (the unknown mass enters as a force-tracking and process-model error, which the
+force loop and the filter's noise must absorb). The longer scenarios (cart_straight_blocked,
+cart_corner, cart_sine; 19-26 s of simulation) are run full length by ``mm-scenario run`` and
+``make paper``; their measured checks are in docs/mm_cart_pushing.md.
+"""
 import json
 
 import pytest
@@ -10,9 +17,10 @@ from bringup_helpers import run_scenario_metrics
 @pytest.mark.parametrize('args', [
     ['cart_straight'],
     ['cart_straight', '--set', 'sim_bridge.cart_mass_kg=60.0'],
-], ids=['cart_straight', 'cart_straight_mass60'])
+], ids=['cart_straight', 'cart_straight_mass60_untold'])
 def test_cart_scenario_checks_pass(tmp_path, args):
-    """Exit 0 and every check ok: lateral error, breakaway, force RMS, EKF RMS and pose NEES."""
-    p, m = run_scenario_metrics(tmp_path, args, 300)
+    """Exit 0 and every check ok: lateral error, breakaway, force RMS, EKF RMS and pose NEES,
+    the laser dropout (no scan update, estimates keep coming, position error bounded)."""
+    p, m = run_scenario_metrics(tmp_path, args, 400)
     assert m is not None, p.stdout + p.stderr
     assert p.returncode == 0 and m['ok'], json.dumps(m.get('checks'), indent=1)

@@ -19,7 +19,7 @@ from mm_common.param_fields import field, float_field
 LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel', 'ee_target')
 MODES = ('lockstep', 'realtime')
 EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch', 'block_base',
-                 'release_base', 'joy')
+                 'release_base', 'joy', 'laser_dropout', 'laser_restore')
 OBSTACLE_POOL = 8   # mocap boxes in the scene (model.SceneParams.n_obstacles)
 
 
@@ -161,7 +161,8 @@ class SimBridgeParams:
                                   '(default: handle at the default tool point)', read_only=True)
     grasp_at_start: bool = _v(False, 'engage the gripper-handle weld at t = 0', read_only=True)
     events: str = _v('[]', 'YAML list of {t: sim s, action: place_obstacle|remove_obstacle|grasp|'
-                     'set_slip_patch|block_base|release_base|joy, ...}', read_only=True)
+                     'set_slip_patch|block_base|release_base|joy|laser_dropout|laser_restore, ...}',
+                     read_only=True)
     joy_rate_hz: float = _f(50.0, '/joy rate [Hz] of the scripted joystick (published only when '
                             'events has joy entries: the newest axes and buttons, stamped with '
                             'the step)', 1.0, 1000.0, read_only=True)

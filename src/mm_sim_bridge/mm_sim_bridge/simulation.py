@@ -188,6 +188,7 @@ class Simulation:
         self.slip_patch = None             # (x0, y0, x1, y1, mu)
         self.grasp_engaged = False
         self.base_blocked = False
+        self.laser_dropped = False          # laser_dropout .. laser_restore: no returns
         self.joy: tuple[list, list] | None = None   # scripted joystick (axes, buttons)
         self.has_joy_script = any(e['action'] == 'joy' for e in parse_events(p.events))
         if self.has_base_dofs:
@@ -460,6 +461,8 @@ class Simulation:
             self.set_base_blocked(a == 'block_base')
         elif a == 'joy':
             self.joy = (list(ev['axes']), list(ev['buttons']))
+        elif a in ('laser_dropout', 'laser_restore'):
+            self.laser_dropped = a == 'laser_dropout'
         self.event_log.append((self.time, a))
 
     def place_obstacle(self, name: str, x: float, y: float, yaw: float, size, frame: str = 'world'):
@@ -637,8 +640,11 @@ class Simulation:
         return r
 
     def scan(self) -> np.ndarray:
-        """Measured ranges [m]: noise, quantisation to ``scan_resolution_m``, REP 117 limits."""
+        """Measured ranges [m]: noise, quantisation to ``scan_resolution_m``, REP 117 limits.
+        During a ``laser_dropout`` event every beam reads +inf (no return; the scans keep coming)."""
         p = self.params
+        if self.laser_dropped:
+            return np.full(len(self.scan_angles), np.inf)
         r = self.scan_true()
         hit = np.isfinite(r)
         if p.scan_noise_std_m > 0:

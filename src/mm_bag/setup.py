@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'mm-bag = mm_bag.cli:main',
+            'bag_player = mm_bag.bag_player_node:main',
         ],
     },
 )

@@ -205,13 +205,16 @@ def test_params_file_and_record(cfg):
     assert json.loads(rec['resolved'])['definition']['name'] == 'demo'
 
 
-def test_repo_scenarios_are_valid():
-    """Every scenario in the repository's config/ loads and resolves."""
+def test_repo_scenarios_are_valid(tmp_path):
+    """Every scenario in the repository's config/ loads and resolves (a replay scenario with
+    a source run written for it)."""
     from mm_bringup.scenario import config_dir
+    from replay_samples import replay_sets
     for name in scenario_names(config_dir()):
         sc = load_scenario(name)
         for variant in list(sc.get('variants') or {}) or [None]:
-            resolve(sc, variant)        # strict: every parameter is one the node declares
+            # strict: every parameter is one the node declares
+            resolve(sc, variant, replay_sets(sc, tmp_path))
 
 
 def test_differences_between_variants_of_one_invocation():

@@ -8,6 +8,12 @@ current bag time, ``play_next`` (while paused) hands out the next message and mo
 ``playback_duration`` ends playback at ``begin + duration`` (bag time); ``loop`` starts over from
 ``begin`` after the last message. The ROS node (:mod:`.player_node`) only publishes what the core
 hands out and publishes :meth:`PlayerCore.bag_now_ns` on /clock.
+
+``reply_after`` (lockstep playback, as the lockstep bridge waits for /cmd_vel after /odom): after
+handing out a message of one of these topics, bag time stays where it is until
+:meth:`PlayerCore.reply` is called (the node calls it on a message of its reply topic) or
+``reply_timeout`` clock seconds passed (counted in :attr:`PlayerCore.reply_timeouts`); then it
+runs on from there at ``rate``.
 """
 from __future__ import annotations
 
@@ -44,6 +50,8 @@ class PlayOptions:
     clock_hz: float | None = None            # publish /clock at this rate [Hz, wall]
     start_paused: bool = False
     qos_overrides: dict[str, dict] = field(default_factory=dict)
+    reply_after: list[str] = field(default_factory=list)   # recorded topics: wait for a reply
+    reply_timeout: float = 0.5               # [s, wall] longest wait for one reply
 
     def __post_init__(self):
         if not (isinstance(self.rate, (int, float)) and math.isfinite(self.rate)
@@ -67,6 +75,9 @@ class PlayOptions:
         self.remap = {normalize_topic(k): normalize_topic(v) for k, v in self.remap.items()}
         if self.topics is not None:
             self.topics = [normalize_topic(t) for t in self.topics]
+        self.reply_after = [normalize_topic(t) for t in self.reply_after]
+        if not self.reply_timeout > 0:
+            raise OptionError(f'reply timeout must be > 0 s, got {self.reply_timeout}')
 
 
 def normalize_topic(name: str) -> str:
@@ -291,6 +302,10 @@ class PlayerCore:
         self.stopped = False
         self._anchor_wall: float | None = None
         self._anchor_bag = self.begin_ns
+        self._reply_after = frozenset(self.opts.reply_after)
+        self.awaiting: float | None = None   # clock time the wait for a reply began
+        self.replies = 0                     # waits a reply ended
+        self.reply_timeouts = 0              # waits the timeout ended
 
     # --- time ------------------------------------------------------------------------------
     def start(self) -> None:
@@ -301,7 +316,8 @@ class PlayerCore:
                 self._anchor_bag = self.begin_ns
 
     def _bag_now(self) -> int:
-        if self._anchor_wall is None or self.paused or self.finished:
+        if self._anchor_wall is None or self.paused or self.finished or \
+                self.awaiting is not None:
             return self._anchor_bag
         dt = max(0.0, self.clock.now() - self._anchor_wall)
         return self._anchor_bag + int(round(dt * self.rate * 1e9))
@@ -371,6 +387,31 @@ class PlayerCore:
             self.stopped = True
             self.cond.notify_all()
 
+    def reply(self) -> bool:
+        """The reply to the last ``reply_after`` message arrived: bag time runs on from it.
+        False (nothing changes) when no reply is awaited."""
+        with self.cond:
+            if self.awaiting is None:
+                return False
+            self._end_wait()
+            self.replies += 1
+            self.cond.notify_all()
+            return True
+
+    def _end_wait(self) -> None:
+        self.awaiting = None
+        self._anchor_wall = max(self.clock.now(), self._anchor_wall or 0.0)
+
+    def _check_wait(self) -> bool:
+        """True while a reply is awaited (ends a wait that timed out)."""
+        if self.awaiting is None:
+            return False
+        if self.clock.now() - self.awaiting < self.opts.reply_timeout:
+            return True
+        self._end_wait()
+        self.reply_timeouts += 1
+        return False
+
     # --- scheduling ------------------------------------------------------------------------
     def _at_end(self) -> None:
         if self.cursor < len(self.items):
@@ -389,16 +430,23 @@ class PlayerCore:
         """The messages due now (in order); moves past them."""
         with self.cond:
             if self.paused or self.finished or self.stopped or self._anchor_wall is None \
-                    or self.clock.now() < self._anchor_wall:
+                    or self._check_wait() or self.clock.now() < self._anchor_wall:
                 return []
             now = self._bag_now()
             out = []
             while self.cursor < len(self.items) and self.items[self.cursor].log_time <= now:
-                out.append(self.items[self.cursor])
+                item = self.items[self.cursor]
+                out.append(item)
                 self.cursor += 1
+                if item.source in self._reply_after:
+                    self._anchor_bag = now      # bag time (never back) waits for the reply
+                    self.awaiting = self.clock.now()
                 if self.cursor == len(self.items):
+                    self.awaiting = None
                     self._at_end()
                     break              # done, or looped: the start is due on the next poll
+                if self.awaiting is not None:
+                    break
             self.published += len(out)
             return out
 
@@ -411,8 +459,10 @@ class PlayerCore:
     def _time_to_next(self) -> float | None:
         if self.paused or self.finished or self.stopped or self._anchor_wall is None:
             return None
-        nxt = self.items[self.cursor].log_time
         now = self.clock.now()
+        if self.awaiting is not None:        # until the reply (notified) or the timeout
+            return max(0.0, self.awaiting + self.opts.reply_timeout - now)
+        nxt = self.items[self.cursor].log_time
         pending = max(0.0, self._anchor_wall - now)
         return pending + max(0.0, (nxt - self._bag_now()) / (self.rate * 1e9))
 
@@ -440,7 +490,8 @@ class PlayerCore:
             return {'paused': self.paused, 'finished': self.finished, 'rate': self.rate,
                     'bag_time_ns': now, 'elapsed_s': (now - self.begin_ns) / 1e9,
                     'duration_s': (self.end_ns - self.begin_ns) / 1e9,
-                    'published': self.published, 'total': len(self.items), 'loops': self.loops}
+                    'published': self.published, 'total': len(self.items), 'loops': self.loops,
+                    'replies': self.replies, 'reply_timeouts': self.reply_timeouts}
 
 
 def status_line(st: dict) -> str:

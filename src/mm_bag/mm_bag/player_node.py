@@ -16,15 +16,20 @@ QoS of :func:`mm_bag.player.playback_qos`; it publishes the recorded CDR bytes a
 Controls: services ``~/pause``, ``~/resume``, ``~/toggle_paused``, ``~/play_next``,
 ``~/is_paused`` (std_srvs/srv/Trigger) and the parameter ``rate`` (double, > 0; ``ros2 param set
 /mm_bag_player rate 2.0``).
+
+With ``node=`` the player puts its publishers, services, timer and ``rate`` parameter on a node
+the caller owns (the ``bag_player`` executable, :mod:`mm_bag.bag_player_node`) and spins nothing
+itself: ``start(spin=False)``, the caller's executor spins the node and destroys it.
 """
 from __future__ import annotations
 
 import threading
+import time
 from typing import Callable
 
 from .bag import Bag
 from .export import message_class
-from .player import PlayerCore, PlayItem, PlayOptions, playback_qos
+from .player import OptionError, PlayerCore, PlayItem, PlayOptions, playback_qos
 
 NODE_NAME = 'mm_bag_player'
 
@@ -61,13 +66,19 @@ class BagPlayer:
         node_name: the node's name.
         log: where notes go (unknown types, QoS choices); default: the node's logger.
         clock: the core's clock (tests).
+        node: an existing node to play from (``context`` and ``node_name`` are then not
+            used); the caller spins and destroys it. A ``rate`` parameter it already declares
+            is used as the rate (``options.rate`` otherwise).
+        match_wait_s: before the first message of a topic, wait up to this long [s, wall]
+            until its publisher has matched every subscription the graph shows for the topic
+            (a subscriber discovered but not yet matched would miss the message); 0: no wait.
 
     Topics whose type is not installed are reported and skipped (:attr:`skipped`).
     """
 
     def __init__(self, bag, options: PlayOptions | None = None, context=None,
                  node_name: str = NODE_NAME, log: Callable[[str], None] | None = None,
-                 clock=None):
+                 clock=None, node=None, match_wait_s: float = 0.0):
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -75,7 +86,8 @@ class BagPlayer:
 
         self.bag = bag if isinstance(bag, Bag) else Bag(bag)
         self.options = options or PlayOptions()
-        self.node = Node(node_name, context=context)
+        self._own_node = node is None
+        self.node = Node(node_name, context=context) if node is None else node
         self._log = log or (lambda text: self.node.get_logger().info(text))
         self.skipped: dict[str, str] = {}
         self.qos: dict[str, tuple[dict, str]] = {}
@@ -109,8 +121,13 @@ class BagPlayer:
             self._clock_pub = self.node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
             self._clock_timer = self.node.create_timer(1.0 / opts.clock_hz, self.publish_clock)
 
-        self.node.declare_parameter('rate', float(opts.rate), ParameterDescriptor(
-            description='playback rate (bag time per wall time), > 0'))
+        if self.node.has_parameter('rate'):
+            rate = self.node.get_parameter('rate').value
+            if not self.core.set_rate(rate):
+                raise OptionError(f'rate must be a positive number, got {rate!r}')
+        else:
+            self.node.declare_parameter('rate', float(opts.rate), ParameterDescriptor(
+                description='playback rate (bag time per wall time), > 0'))
 
         def on_params(params):
             for p in params:
@@ -144,10 +161,23 @@ class BagPlayer:
         self.error: BaseException | None = None
         self.done = threading.Event()
         self._closing = threading.Event()
+        self._match_wait_s = float(match_wait_s)
+        self._matched: set[str] = set()
 
     # --- publishing ------------------------------------------------------------------------
     def publish(self, item: PlayItem) -> None:
-        self.publishers[item.topic].publish(item.data)
+        pub = self.publishers[item.topic]
+        if item.topic not in self._matched:
+            self._wait_matched(item.topic, pub)
+        pub.publish(item.data)
+
+    def _wait_matched(self, topic: str, pub) -> None:
+        t_end = time.monotonic() + self._match_wait_s
+        while self._match_wait_s > 0 and time.monotonic() < t_end \
+                and pub.get_subscription_count() < self.node.count_subscribers(topic) \
+                and not self._closing.is_set():
+            time.sleep(0.005)
+        self._matched.add(topic)
 
     def publish_clock(self) -> None:
         if self._clock_pub is None:
@@ -227,7 +257,8 @@ class BagPlayer:
             self.done.set()
 
     def close(self) -> None:
-        """Stop and destroy the node (the caller shuts its context down)."""
+        """Stop, and destroy the node unless it was given (the caller shuts its context
+        down)."""
         self.stop()
         self._closing.set()
         if self._spin_thread is not None:
@@ -235,7 +266,8 @@ class BagPlayer:
         if self._executor is not None:
             self._executor.shutdown(timeout_sec=1.0)
             self._executor = None
-        self.node.destroy_node()
+        if self._own_node:
+            self.node.destroy_node()
 
     def __enter__(self):
         return self

@@ -6,7 +6,7 @@ A scenario's ``nodes`` list names entries of :data:`NODES`. A scenario may add i
 ```yaml
 custom_nodes:
   fake_bridge: {command: [python3, /abs/path/fake_bridge_node.py], class: "mod:Class",
-                clock_source: true}
+                clock_source: true}      # optional: start_service (default /sim_bridge/start)
 ```
 """
 from __future__ import annotations
@@ -29,8 +29,11 @@ class NodeSpec:
         executable: console script installed to ``<prefix>/lib/<package>/<executable>``.
         node_class: ``module:Class`` for composition (``compose``).
         command: explicit argv prefix (custom nodes); overrides package/executable.
-        clock_source: the node publishes /clock and offers ``/sim_bridge/start``.
-        use_sim_time: the node runs on /clock (everything but the bridge).
+        clock_source: the node publishes /clock and waits for a call of ``start_service``.
+        use_sim_time: the node runs on /clock (everything but the clock source).
+        start_service: the clock source's std_srvs/Trigger service the runner calls once the
+            graph is up (the bridge's ``/sim_bridge/start``, the bag player's
+            ``/bag_player/resume``).
     """
 
     name: str
@@ -40,6 +43,7 @@ class NodeSpec:
     command: tuple[str, ...] = ()
     clock_source: bool = False
     use_sim_time: bool = True
+    start_service: str = '/sim_bridge/start'
 
 
 NODES: dict[str, NodeSpec] = {
@@ -55,6 +59,10 @@ NODES: dict[str, NodeSpec] = {
                             'mm_coordinator.coordinator_node:CoordinatorNode'),
     'cart_pusher': NodeSpec('cart_pusher', 'mm_cart_pushing', 'cart_pusher',
                             'mm_cart_pushing.cart_pusher_node:CartPusherNode'),
+    # plays a recording (its /clock from bag time); starts paused, the runner resumes it
+    'bag_player': NodeSpec('bag_player', 'mm_bag', 'bag_player',
+                           'mm_bag.bag_player_node:BagPlayerNode', clock_source=True,
+                           use_sim_time=False, start_service='/bag_player/resume'),
 }
 
 #: The recorder runs in every scenario, always as its own process (never composed).
@@ -76,7 +84,9 @@ def node_specs(scenario: dict) -> dict[str, NodeSpec]:
                                 command=tuple(str(c) for c in d['command']),
                                 clock_source=bool(d.get('clock_source', False)),
                                 use_sim_time=bool(d.get('use_sim_time',
-                                                        not d.get('clock_source', False))))
+                                                        not d.get('clock_source', False))),
+                                start_service=str(d.get('start_service',
+                                                        NodeSpec.start_service)))
     known = {**NODES, **custom}
     out = {}
     for name in scenario.get('nodes', []):

@@ -412,7 +412,8 @@ class _Session:
             # every reader yet; a lockstep input whose trigger message went to an unmatched
             # reader costs a deadline miss at step 0 (seen under load). Give matching time.
             self._spin_for(START_SETTLE_S)
-            self.watcher.start_sim(self.executor, self.startup_timeout_s)
+            self.watcher.start_sim(self.executor, self.startup_timeout_s,
+                                   self.specs[self.clock_source].start_service)
 
     def _spin_for(self, seconds: float) -> None:
         t_end = time.monotonic() + seconds
@@ -680,23 +681,27 @@ class _Watcher:
                                 f'{", ".join(missing)}; logs in {self.out_dir / "logs"}')
             time.sleep(0.1)
 
-    def start_sim(self, executor, timeout_s: float) -> None:
-        """Call /sim_bridge/start (std_srvs/Trigger) once."""
+    def start_sim(self, executor, timeout_s: float,
+                  service: str = '/sim_bridge/start') -> None:
+        """Call the clock source's start service (std_srvs/Trigger) once: the bridge's
+        ``/sim_bridge/start``, the bag player's ``/bag_player/resume``
+        (:attr:`mm_bringup.graph.NodeSpec.start_service`)."""
         from std_srvs.srv import Trigger
-        cli = self.node.create_client(Trigger, '/sim_bridge/start')
+        cli = self.node.create_client(Trigger, service)
         t0 = time.monotonic()
         while not cli.service_is_ready():
             self._check_alive()
             executor.spin_once(timeout_sec=0.1)
             if time.monotonic() - t0 > timeout_s:
-                raise RunFailed('service /sim_bridge/start did not appear within '
-                                f'{timeout_s:.0f} s (is the bridge started with autostart false?)')
+                raise RunFailed(f'service {service} did not appear within {timeout_s:.0f} s '
+                                '(is the clock source started with autostart false, or '
+                                'paused?)')
         fut = cli.call_async(Trigger.Request())
         while not fut.done():
             self._check_alive()
             executor.spin_once(timeout_sec=0.1)
             if time.monotonic() - t0 > timeout_s:
-                raise RunFailed('/sim_bridge/start did not answer')
+                raise RunFailed(f'{service} did not answer')
         res = fut.result()
         if not res.success:
-            raise RunFailed(f'/sim_bridge/start refused: {res.message}')
+            raise RunFailed(f'{service} refused: {res.message}')

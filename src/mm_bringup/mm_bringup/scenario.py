@@ -13,6 +13,10 @@ then ``${setting}`` references are replaced by the scenario settings (after ``--
 target_period_steps=N``) gives the three node parameters of the lockstep target period
 (:mod:`.lockstep_target`; a ``--set`` of one of them wins, and a run whose three disagree is
 refused). The config directory is ``$MM_CONFIG_DIR``, else the repository's ``config/``.
+
+A replay scenario's ``parameters_from_source: [node, ...]`` replaces step 1 for those nodes by the
+parameters they ran with in the recorded run its setting ``source`` names
+(:mod:`.source_run`), and refuses a duration longer than the source's.
 """
 from __future__ import annotations
 
@@ -27,7 +31,7 @@ from typing import Any
 
 import yaml
 
-from . import lockstep_target
+from . import lockstep_target, source_run
 from .errors import ScenarioError
 from .graph import declared_defaults, declared_parameters, node_specs
 
@@ -36,7 +40,7 @@ SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
     'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s', 'cpu_affinity',
-    'thread_priority', lockstep_target.KEY, 'baseline_variant',
+    'thread_priority', lockstep_target.KEY, 'baseline_variant', source_run.KEY,
 }
 #: ``cpu_affinity`` / ``thread_priority`` names besides the scenario's nodes: the composition
 #: process of --compose, the recorder and the mm-scenario process itself.
@@ -116,6 +120,7 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         if node not in specs:
             raise ScenarioError(f'{where}: parameters for {node!r}, not in nodes {list(specs)}')
     _check_variant_keys(sc, variants, where)
+    _check_source_key(sc, specs, where)
     if lockstep_target.KEY in sc:
         lockstep_target.period_steps(sc[lockstep_target.KEY], f'{where}: {lockstep_target.KEY}')
     for kind in PROCESS_SETTINGS.values():
@@ -148,6 +153,23 @@ def _check_variant_keys(sc: dict, variants: dict, where: str) -> None:
     if base is not None and base not in compared:
         raise ScenarioError(f'{where}: baseline_variant {base!r} is not among the compared '
                             f'variants {compared}')
+
+
+def _check_source_key(sc: dict, specs: dict, where: str) -> None:
+    """``parameters_from_source`` lists nodes of the scenario, and the scenario has the setting
+    ``source`` that names the recorded run."""
+    nodes = sc.get(source_run.KEY)
+    if nodes is None:
+        return
+    if not isinstance(nodes, list) or not nodes:
+        raise ScenarioError(f'{where}: {source_run.KEY} must be a non-empty list of nodes')
+    unknown = [n for n in nodes if n not in specs]
+    if unknown:
+        raise ScenarioError(f'{where}: {source_run.KEY} names {unknown}, not in nodes '
+                            f'{list(specs)}')
+    if source_run.SOURCE_SETTING not in (sc.get('settings') or {}):
+        raise ScenarioError(f'{where}: {source_run.KEY} needs the setting '
+                            f'{source_run.SOURCE_SETTING!r} (the recorded run)')
 
 
 @dataclass(frozen=True)
@@ -440,18 +462,23 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
 
     Raises:
         ScenarioError: unknown variant, node, parameter or setting (the message lists valid
-            ones), or nodes that disagree on the lockstep target period
-            (:func:`mm_bringup.lockstep_target.check_agreement`).
+            ones), nodes that disagree on the lockstep target period
+            (:func:`mm_bringup.lockstep_target.check_agreement`), or for a replay scenario a
+            source run that is missing, lacks one of its ``parameters_from_source`` nodes, or
+            is shorter than the duration.
     """
     sc = copy.deepcopy(sc)
     specs = node_specs(sc)
     variant = _chosen_variant(sc, variant)
     settings = dict(sc.get('settings') or {})
+    source = _source(sc, settings, sets or [])
     run_values = {'duration_s': float(sc['duration_s']), 'seed': int(sc.get('seed', 0)),
                   'wall_timeout_s': float(sc.get('wall_timeout_s', 0.0)),
                   'stall_timeout_s': float(sc.get('stall_timeout_s', 30.0)),
                   lockstep_target.KEY: sc.get(lockstep_target.KEY)}
     defaults = {n: node_defaults(n, cfg) for n in specs}
+    if source is not None:
+        defaults.update({n: source.node_params(n) for n in sc[source_run.KEY]})
     params = _merged_params(sc, specs, defaults, variant)
     explicit = _apply_sets(sc, sets or [], specs, defaults, params, settings, run_values,
                            strict_params)
@@ -460,6 +487,9 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
     if seed is not None:
         run_values['seed'] = seed
     _positive(run_values['duration_s'], 'duration_s')
+    if source is not None:
+        settings[source_run.SOURCE_SETTING] = str(source.path)
+        _check_source_duration(sc['name'], float(run_values['duration_s']), source)
     settings = substitute(settings, settings, 'settings')   # settings may refer to each other
     params = {n: substitute(p, settings, n) for n, p in params.items()}
     if strict_params:
@@ -478,6 +508,28 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                        nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
                        smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
                        definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
+
+
+def _source(sc: dict, settings: dict, sets: list[tuple[str, Any]]
+            ) -> source_run.SourceRun | None:
+    """The recorded run of a replay scenario (None for any other): the setting ``source``
+    after ``--set source=...``."""
+    if source_run.KEY not in sc:
+        return None
+    value = settings.get(source_run.SOURCE_SETTING)
+    for key, v in sets:
+        if key == source_run.SOURCE_SETTING:
+            value = v
+    return source_run.load_source_run('' if value is None else str(value))
+
+
+def _check_source_duration(name: str, duration_s: float, source: source_run.SourceRun) -> None:
+    """A replay cannot run longer than its recording: the bag time, hence /clock, stops at the
+    source's last message."""
+    if duration_s > source.duration_s + 1e-9:
+        raise ScenarioError(f'{name}: duration {duration_s:g} s exceeds the source run\'s '
+                            f'recorded {source.duration_s:g} s ({source.path}); give --duration '
+                            f'{source.duration_s:g} or less')
 
 
 def _chosen_variant(sc: dict, variant: str | None) -> str | None:
@@ -552,13 +604,17 @@ def _lockstep_target(name: str, steps: Any, params: dict, typed: dict,
 
 def _runner_params(specs: dict, params: dict, run_values: dict, explicit: set[str]) -> None:
     """What the runner sets itself: ``use_sim_time``; the clock source's ``autostart``,
-    ``seed`` and ``max_sim_time_s`` (unless given with ``--set``)."""
+    ``seed`` and ``max_sim_time_s`` (unless given with ``--set``), each only where the node
+    declares it or declares nothing the registry knows (a custom node); the bag player has none
+    of them (it starts paused, the runner resumes it)."""
     for n, spec in specs.items():
         params[n]['use_sim_time'] = bool(spec.use_sim_time)
         if not spec.clock_source:
             continue
-        params[n]['autostart'] = False
-        if f'{n}.seed' not in explicit:
+        declared = declared_parameters(spec)
+        if not declared or 'autostart' in declared:
+            params[n]['autostart'] = False
+        if f'{n}.seed' not in explicit and (not declared or 'seed' in declared):
             params[n]['seed'] = int(run_values['seed'])
         if f'{n}.max_sim_time_s' not in explicit and (
                 'max_sim_time_s' in params[n] or

@@ -40,3 +40,14 @@ arm_controller:
     lockstep_target_period_s: 0.0    # lockstep: the coordinator's target period; each tick uses the newest target stamped strictly before its /joint_states, waiting for it (0: realtime, targets as they come) [s]
     lockstep_target_wait_s: 0.2    # lockstep: wall time a tick waits for its target before going on with the latest it has [s]
     state_publish_every: 1    # publish /arm_controller/state every N ticks
+    mode: "arm_base"    # 'arm_base' (Ch. 4: targets in arm_base, base ignored) or 'unified' (Ch. 5: targets in odom, torques from the unified model with the measured base (/odom) and /base_target; the hybrid is the net near singularities)
+    base_mass_kg: 160.0    # unified: base mass incl. pedestal of the 9-DOF model [kg] (the simulator's base_mass_kg)
+    base_yaw_inertia_kgm2: 7.2    # unified: base yaw inertia about its centre [kg m^2] (the simulator's 0.5 m r^2)
+    base_kp_per_s2: 4.0    # unified: K_p of the base rows x_b, y_b of (5.4) [1/s^2] (same as the platform)
+    base_kv_per_s: 4.0    # unified: K_v of the base rows x_b, y_b [1/s]
+    base_yaw_kp_per_s2: 4.0    # unified: K_p of the base row theta_b [1/s^2]
+    base_yaw_kv_per_s: 4.0    # unified: K_v of the base row theta_b [1/s]
+    lockstep_odom_period_s: 0.0    # unified, lockstep: /odom period of sim time; a tick at t uses the newest /odom stamped before t and not before the last multiple of the period before t, waiting for it (0: the newest as it comes) [s]
+    odom_timeout_s: 0.1    # unified: /odom older than this (sim time) means hold position [s]
+    max_command_age_s: 0.01    # realtime: when the last command was applied more than this after the state it answered (measured from the applied-effort echo), the loop is late: safe hold (gravity + damping) until it keeps up again [s]
+    hold_damping_nms_per_rad: 5.0    # joint damping of the safe hold [N m s/rad]

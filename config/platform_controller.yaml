@@ -37,3 +37,13 @@ platform_controller:
     pure_pursuit_min_radius_m: 0.25
     odom_timeout_s: 0.5
     scan_timeout_s: 0.5
+    mode: "path"    # 'path' (Ch. 2-3: track path_type with variant) or 'unified' (Ch. 5: realise the base rows of the unified law from /base_target, see docs/mm_platform_ctrl.md)
+    base_kp_per_s2: 4.0    # unified: K_p of x_b, y_b in (5.4) [1/s^2] (same as the arm)
+    base_kv_per_s: 4.0    # unified: K_v of x_b, y_b [1/s]
+    base_yaw_kp_per_s2: 4.0    # unified: K_p of theta_b [1/s^2]
+    base_yaw_kv_per_s: 4.0    # unified: K_v of theta_b [1/s]
+    max_velocity_lead_mps: 0.2    # unified: the integrated velocity reference stays within this of the measured velocity per axis (anti-windup) [m/s]
+    max_yaw_rate_lead_radps: 0.5    # unified: the same for the yaw rate [rad/s]
+    lockstep_target_period_s: 0.0    # unified, lockstep: the coordinator's base target period; a tick at t uses the newest target stamped before t and not before the last multiple of the period before t, waiting for it (0: the newest as it comes) [s]
+    lockstep_target_wait_s: 0.2    # unified, lockstep: wall time a tick waits for its target [s]
+    base_target_timeout_s: 0.2    # unified: /base_target older than this (sim time) means brake to rest [s]

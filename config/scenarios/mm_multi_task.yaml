@@ -7,7 +7,8 @@ description: >-
   stays dexterous; the arm's torques come from the unified model (the hybrid is the net). arm_only
   holds the base (r = 0, base welded): the far goals are out of reach and s freezes.
 duration_s: 75.0
-ci_duration_s: 27.0
+# CI: the first goal is due (nominal 12.5 s, x 1.25 + hold + 1 s = 17.6 s); make paper runs all four
+ci_duration_s: 18.0
 nodes: [sim_bridge, coordinator, arm_controller, platform_controller]
 default_variant: unified
 compare_variants: [arm_only, unified]

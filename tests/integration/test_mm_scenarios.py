@@ -13,8 +13,10 @@ from bringup_helpers import run_scenario_metrics
 
 @pytest.mark.parametrize('args', [
     ['mm_multi_task', '--ci'],
-    ['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[-1.2, 1.6, 0.8, 1.5, 2.5, 0.7]'],
-    ['mm_multi_task', '--ci', '--variant', 'arm_only', '--set', 'duration_s=14'],
+    # a diagonal first goal 1.8 m away at another height (due within the CI duration), then one
+    # behind the start
+    ['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[1.9, 1.2, 0.8, -0.6, 1.0, 0.75]'],
+    ['mm_multi_task', '--ci', '--variant', 'arm_only'],
 ], ids=['unified', 'untuned_goals', 'arm_only'])
 def test_mm_multi_task_checks_pass(tmp_path, args):
     """The scenario's checks pass (exit 0, every check ok)."""

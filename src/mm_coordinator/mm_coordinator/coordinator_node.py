@@ -19,7 +19,12 @@ reference (published in ``odom`` on /ee_target, /ee_target/twist, /ee_target/acc
 target (5.6) of §5.3.2 (/base_target PoseStamped and /base_target/twist TwistStamped, ``odom``),
 /motion_reference (Vector3Stamped x = s, y = ṡ, z = s̈) and /coordinator/state
 (:data:`WORLD_STATE_CHANNELS`). Without a valid /odom newer than ``odom_timeout_s`` nothing is
-published (the controllers hold on their stale targets) and the status says so.
+published (the controllers hold on their stale targets) and the status says so. In lockstep the
+world tasks read /joint_states through a :class:`~mm_common.ros.polled.PolledSubscription` (the
+executor is not woken 1000 times a second for the 100 due samples): each /odom of a due step
+takes the newest joint state, and a 0.5 ms wall timer, running only until that step's joint
+state has arrived, takes it if it came after the /odom. The bridge publishes the next joint
+state only after this node's /ee_target of the due step, so no due sample is skipped.
 """
 from __future__ import annotations
 
@@ -42,6 +47,7 @@ from mm_common.ros.conversions import ns_to_stamp, quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
+from mm_common.ros.polled import PolledSubscription
 
 from .motion_reference import MotionReferenceParams
 from .params import WORLD_TASKS, CoordinatorParams
@@ -120,11 +126,20 @@ class CoordinatorNode(Node):
         self._twist.header.frame_id = p.frame_id
         self._accel = AccelStamped()
         self._accel.header.frame_id = p.frame_id
-        # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed in full.
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 topics.control_qos(), raw=True)
         self._parser = JointStateParser()
         self._world = p.task in WORLD_TASKS
+        self._js_reader: PolledSubscription | None = None
+        if self._world and p.lockstep_odom_period_s > 0.0:
+            # Lockstep world task: the joint state of a due step is taken when that step's
+            # /odom arrives (both are published by the bridge in the same step, which then
+            # waits for this node's /ee_target), so the executor never wakes for the 1 kHz
+            # stream (module docstring).
+            self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES,
+                                                 topics.control_qos(), raw=True)
+        else:
+            # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed in full.
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                     topics.control_qos(), raw=True)
         if self._world:
             self._init_world(p)
 
@@ -154,9 +169,15 @@ class CoordinatorNode(Node):
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos)
         if p.task == 'teleop':
             self.create_subscription(Joy, topics.JOY, self._on_joy, qos)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._odom_ns or self._joy_ns:
-            self.create_timer(0.02, self._check_pending,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(0.02, self._check_pending, clock=steady)
+        self._due_ns = -1        # stamp of the newest /odom: its joint state is due
+        self._js_stamp_ns = -1   # stamp of the newest joint state taken
+        if self._js_reader is not None:
+            # runs only while a due joint state has not arrived yet (cancelled otherwise)
+            self._js_retry = self.create_timer(0.0005, self._poll_joint_states, clock=steady)
+            self._js_retry.cancel()
 
     @staticmethod
     def _keep(d: dict, key: int, value) -> None:
@@ -171,8 +192,27 @@ class CoordinatorNode(Node):
         vx, vy = tw.linear.x, tw.linear.y
         pose = np.array([po.x, po.y, yaw])
         world_twist = np.array([c * vx - s_ * vy, s_ * vx + c * vy, tw.angular.z])
-        self._keep(self._odoms, stamp_to_ns(msg.header.stamp), (pose, world_twist))
+        t_ns = stamp_to_ns(msg.header.stamp)
+        self._keep(self._odoms, t_ns, (pose, world_twist))
+        if self._js_reader is not None:
+            self._due_ns = max(self._due_ns, t_ns)
+            self._poll_joint_states()
         self._try_pending()
+
+    def _poll_joint_states(self) -> None:
+        """Lockstep world task: take the newest joint state; until the one stamped with the
+        newest /odom is there, poll again every 0.5 ms (wall)."""
+        data = self._js_reader.take_newest()
+        if data is not None:
+            self._world_js(data)
+            try:
+                self._js_stamp_ns = header_stamp_ns(data)
+            except CdrError:
+                pass
+        if self._js_stamp_ns >= self._due_ns:
+            self._js_retry.cancel()
+        elif self._js_retry.is_canceled():
+            self._js_retry.reset()
 
     def _on_joy(self, msg: Joy) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
@@ -327,6 +367,11 @@ class CoordinatorNode(Node):
             self._diag.publish(self._status, {'s': smp.s, 'r': out.r, 'case': out.case.name,
                                               'manipulability_ratio': out.ratio,
                                               'input_waits_expired': self._waits_expired})
+
+    def destroy_node(self):
+        if self._js_reader is not None:
+            self._js_reader.destroy()
+        return super().destroy_node()
 
     # ------------------------------------------------------------------ path tasks (Ch. 4)
     def _start(self, data) -> bool:

@@ -6,20 +6,22 @@ from pathlib import Path
 
 def write_source_run(d: Path, run, mcap: bool = True) -> Path:
     """``d/run.mcap`` with the ``mm_run`` record of ``run`` (a ResolvedRun); with ``mcap``
-    False, ``d/run_info.json`` and ``d/params/<node>.yaml`` instead. Returns ``d``."""
+    False, a run.mcap without it and ``d/run_info.json`` and ``d/params/<node>.yaml``
+    instead. Returns ``d``."""
     import json
+
+    from mcap.writer import Writer
 
     from mm_bringup.scenario import params_file_text, run_record
     d.mkdir(parents=True, exist_ok=True)
-    if mcap:
-        from mcap.writer import Writer
-        with open(d / 'run.mcap', 'wb') as f:
-            w = Writer(f)
-            w.start(profile='ros2', library='tests')
+    with open(d / 'run.mcap', 'wb') as f:
+        w = Writer(f)
+        w.start(profile='ros2', library='tests')
+        if mcap:
             w.add_metadata('mm_run', run_record(run))
-            w.finish()
+        w.finish()
+    if mcap:
         return d
-    (d / 'run.mcap').write_bytes(b'')
     (d / 'run_info.json').write_text(json.dumps(run_record(run)))
     (d / 'params').mkdir(exist_ok=True)
     for n in run.nodes:

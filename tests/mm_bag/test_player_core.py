@@ -208,3 +208,44 @@ def test_qos_overrides_file(tmp_path):
         f.write_text(bad)
         with pytest.raises(OptionError, match=what):
             load_qos_overrides(f)
+
+
+def test_reply_after_holds_bag_time_until_the_reply_or_the_timeout():
+    """Lockstep playback: after a /odom message bag time stays put until reply() (a second
+    reply changes nothing) or reply_timeout clock seconds (counted); then it runs on from
+    where it stopped, never backwards."""
+    msgs = [BagMessage(0, '/odom', b'o0'), BagMessage(10_000_000, '/scan', b's0'),
+            BagMessage(10_000_000, '/odom', b'o1'), BagMessage(20_000_000, '/odom', b'o2')]
+    clock = FakeClock()
+    core = PlayerCore(msgs, PlayOptions(reply_after=['odom'], reply_timeout=0.5), clock)
+    core.start()
+    assert [i.data for i in core.poll()] == [b'o0']
+    clock.advance(0.1)
+    assert core.poll() == [] and core.bag_now_ns() == 0         # waiting for the reply
+    assert core.reply() and not core.reply()
+    assert core.replies == 1 and core.awaiting is None
+    clock.advance(0.01)
+    assert [i.data for i in core.poll()] == [b's0', b'o1']       # stops after the /odom
+    t_wait = core.bag_now_ns()
+    clock.advance(0.4)
+    assert core.poll() == [] and core.bag_now_ns() == t_wait
+    clock.advance(0.2)                                            # 0.6 s > reply_timeout
+    assert core.poll() == [] and core.reply_timeouts == 1
+    assert core.bag_now_ns() == t_wait
+    clock.advance(0.01)
+    assert [i.data for i in core.poll()] == [b'o2'] and core.finished
+    assert core.status()['reply_timeouts'] == 1
+
+
+def test_reply_after_runs_at_the_reply_pace():
+    """A reply given at once (in publish) plays everything at the recorded timing (the last
+    message ends playback, nothing waits after it); the timeout must be positive."""
+    msgs = [BagMessage(k * 10_000_000, '/odom', b'%d' % k) for k in range(5)]
+    clock = FakeClock()
+    core = PlayerCore(msgs, PlayOptions(reply_after=['/odom']), clock)
+    out = []
+    core.run(lambda item: (out.append(round(clock.now(), 6)), core.reply()))
+    assert out == pytest.approx([0.0, 0.01, 0.02, 0.03, 0.04])
+    assert core.replies == 4 and core.reply_timeouts == 0
+    with pytest.raises(OptionError, match='reply timeout'):
+        PlayOptions(reply_timeout=0.0)

@@ -320,7 +320,9 @@ class PlayerCore:
                 self.awaiting is not None:
             return self._anchor_bag
         dt = max(0.0, self.clock.now() - self._anchor_wall)
-        return self._anchor_bag + int(round(dt * self.rate * 1e9))
+        now = self._anchor_bag + int(round(dt * self.rate * 1e9))
+        # without loop, bag time never passes the end (so /clock never steps back there)
+        return now if self.opts.loop else min(now, self.end_ns)
 
     def bag_now_ns(self) -> int:
         """The current bag time [ns] (what /clock publishes)."""

@@ -15,7 +15,8 @@ Settings read:
 
 Checks: ``reproduced_share`` and ``max_abs_diff_<channel>`` for each channel of ``tolerance``.
 Metrics: the counts, the stamps the replay missed or added, per channel the max and p99 abs
-difference and the stamp of the max. Plot ``replay_v_omega.png``: recorded and replayed v and ω.
+difference and the stamp of the max, the source's smallest speed-law scale (below 1: the laser
+speed law acted, so /scan took part). Plot ``replay_v_omega.png``: recorded and replayed v and ω.
 """
 from __future__ import annotations
 
@@ -105,9 +106,17 @@ def evaluate_replay_platform(run: RunData) -> Evaluation:
         'source': s['source'], 'n_source': res['n_source'], 'n_replay': res['n_replay'],
         'n_matched': res['n_matched'], 'missed_stamps_s': [k * 1e-9 for k in res['missed']][:50],
         'n_missed': len(res['missed']), 'n_extra': len(res['extra']),
-        'channels': res['channels'], 'topics_played': _played(run)})
+        'channels': res['channels'], 'topics_played': _played(run),
+        # below 1: the source's laser speed law acted, so /scan mattered in this replay
+        'source_speed_scale_min': _min(ch_src.get('speed_scale'))})
     _plot(run, res, names)
     return ev
+
+
+def _min(v) -> float | None:
+    v = np.asarray(v if v is not None else [], dtype=float)
+    v = v[np.isfinite(v)]
+    return float(v.min()) if v.size else None
 
 
 def _played(run: RunData) -> dict[str, int]:

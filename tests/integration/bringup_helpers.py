@@ -88,10 +88,12 @@ def run_scenario(args, cfg=None, timeout=180, **kw) -> subprocess.CompletedProce
 
 
 def run_scenario_metrics(tmp_path, args, timeout=400):
-    """``mm-scenario run ARGS --out tmp/run --ci --no-progress``: the process and its
-    metrics.json (None when the run wrote none)."""
+    """``mm-scenario run ARGS --out tmp/run --ci --no-progress --no-plots``: the process and its
+    metrics.json (None when the run wrote none). No plots: the tests read the checks; the
+    runner and smoke tests check that plots are drawn."""
     out = tmp_path / 'run'
-    p = run_scenario(['run', *args, '--out', str(out), '--ci', '--no-progress'], timeout=timeout)
+    p = run_scenario(['run', *args, '--out', str(out), '--ci', '--no-progress', '--no-plots'],
+                     timeout=timeout)
     mpath = out / 'metrics.json'
     return p, (json.loads(mpath.read_text()) if mpath.exists() else None)
 

@@ -153,13 +153,14 @@ def incomplete_recording(recording: dict) -> str | None:
 
 
 def evaluate(run: ResolvedRun, result: RunResult, baseline: Baseline | None = None,
-             recording: Recording | None = None) -> tuple[Evaluation, list[str]]:
+             recording: Recording | None = None,
+             plots: bool = True) -> tuple[Evaluation, list[str]]:
     """Run the scenario's evaluation on the recording (``baseline``: the run it compares
-    against, from the same invocation); (evaluation, errors)."""
+    against, from the same invocation; ``plots``: draw them); (evaluation, errors)."""
     errors: list[str] = []
     mcap_path = result.out_dir / 'run.mcap'
-    plots = result.out_dir / 'plots'
-    plots.mkdir(parents=True, exist_ok=True)
+    draw, plots_dir = plots, result.out_dir / 'plots'
+    plots_dir.mkdir(parents=True, exist_ok=True)
     if recording is None:
         try:
             recording = Recording(mcap_path)
@@ -168,7 +169,8 @@ def evaluate(run: ResolvedRun, result: RunResult, baseline: Baseline | None = No
         except Exception as exc:  # noqa: BLE001 - a damaged file is the run's failure
             return Evaluation(), [f'cannot read {mcap_path}: {type(exc).__name__}: {exc}']
     try:
-        plot_clock(recording, plots)
+        if draw:
+            plot_clock(recording, plots_dir)
     except Exception as exc:  # noqa: BLE001 - a plot must not hide the checks
         errors.append(f'clock plot: {type(exc).__name__}: {exc}')
     if not run.evaluate:
@@ -180,8 +182,9 @@ def evaluate(run: ResolvedRun, result: RunResult, baseline: Baseline | None = No
     except (ImportError, AttributeError) as exc:
         return Evaluation(), errors + [f'cannot load evaluate {run.evaluate}: {exc}']
     try:
-        data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots,
-                       scenario=run.to_json(), baseline=baseline, recording=recording)
+        data = RunData(mcap_path, run.settings, run.params, run.variant or '', plots_dir,
+                       scenario=run.to_json(), baseline=baseline, recording=recording,
+                       draw_plots=draw)
         ev = fn(data)
         if not isinstance(ev, Evaluation):
             raise TypeError(f'{run.evaluate} returned {type(ev).__name__}, not Evaluation')
@@ -243,10 +246,11 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
     }
 
 
-def write_metrics(run: ResolvedRun, result: RunResult,
-                  baseline: Baseline | None = None) -> dict[str, Any]:
-    """Evaluate (against ``baseline`` when given) and write ``DIR/metrics.json``; return the
-    metrics. The recording is read once for all of it (:class:`Recording`)."""
+def write_metrics(run: ResolvedRun, result: RunResult, baseline: Baseline | None = None,
+                  plots: bool = True) -> dict[str, Any]:
+    """Evaluate (against ``baseline`` when given; with plots unless ``plots`` is False) and
+    write ``DIR/metrics.json``; return the metrics. The recording is read once for all of it
+    (:class:`Recording`)."""
     recording = None
     try:
         recording = Recording(result.out_dir / 'run.mcap')
@@ -256,7 +260,7 @@ def write_metrics(run: ResolvedRun, result: RunResult,
         ev, errors = Evaluation(), ['not evaluated: the simulation never started']
         (result.out_dir / 'plots').mkdir(parents=True, exist_ok=True)
     else:
-        ev, errors = evaluate(run, result, baseline, recording)
+        ev, errors = evaluate(run, result, baseline, recording, plots)
     metrics = build_metrics(run, result, ev, errors, recording)
     (result.out_dir / 'metrics.json').write_text(json.dumps(metrics, indent=2, default=str))
     return metrics

@@ -58,6 +58,8 @@ def _parser() -> argparse.ArgumentParser:
                    help='all nodes in one process on one EventsExecutor')
     r.add_argument('--seed', type=int, help='random seed for the simulation')
     r.add_argument('--no-progress', action='store_true', help='no progress output')
+    r.add_argument('--no-plots', action='store_true',
+                   help='checks and metrics only, no plots/ (the tests\' runs)')
     r.add_argument('--from', dest='from_file', type=Path,
                    help='repeat the run recorded in this run.mcap (or run directory)')
     _add_process_flags(r)
@@ -138,7 +140,7 @@ def run_one(run: ResolvedRun, out: Path, compose: bool, progress: bool,
     result = runner.run(run, out, compose=compose, progress=progress,
                         cpu_affinity=plan.get('cpu_affinity'),
                         thread_priority=plan.get('thread_priority'))
-    m = metrics.write_metrics(run, result, baseline)
+    m = metrics.write_metrics(run, result, baseline, plots=_DRAW_PLOTS)
     _report(m, out)
     return m
 
@@ -189,7 +191,13 @@ def _process_plan(nodes, compose: bool, scenario_maps: dict, overrides: dict,
     return plan
 
 
+#: False with ``run --no-plots``: evaluations compute their checks and metrics and draw nothing.
+_DRAW_PLOTS = True
+
+
 def cmd_run(a) -> int:
+    global _DRAW_PLOTS
+    _DRAW_PLOTS = not a.no_plots
     overrides = _process_overrides(a)
     if a.from_file is not None:
         run = resolved_from_file(a.from_file)

@@ -1,8 +1,9 @@
 """What an evaluation function receives and returns.
 
 An evaluation function ``evaluate(run: RunData) -> Evaluation`` reads the recorded run (the MCAP
-the recorder wrote, read once by :class:`Recording`), computes its checks and metrics and draws plots
-into ``run.plots_dir``. It never reads a hard-coded result: every number comes from the recording.
+the recorder wrote, read once by :class:`Recording`), computes its checks and metrics and draws
+plots into ``run.plots_dir`` unless ``run.draw_plots`` is False. It never reads a hard-coded
+result: every number comes from the recording.
 """
 from __future__ import annotations
 
@@ -167,12 +168,16 @@ class RunData:
         baseline: the run of the scenario's baseline variant in the same invocation, when
             there is one (:class:`Baseline`).
         recording: the :class:`Recording` of ``mcap_path`` when the caller already has it.
+        draw_plots: False when the run asked for no plots (``mm-scenario run --no-plots``): an
+            evaluation then computes its checks and metrics and skips its drawing.
     """
 
     def __init__(self, mcap_path: Path, settings: dict, params: dict, variant: str,
                  plots_dir: Path, scenario: dict | None = None, topics=None, lazy: bool = False,
-                 baseline: Baseline | None = None, recording: Recording | None = None):
+                 baseline: Baseline | None = None, recording: Recording | None = None,
+                 draw_plots: bool = True):
         del lazy
+        self.draw_plots = bool(draw_plots)
         self.mcap_path = Path(mcap_path)
         self.baseline = baseline
         self.settings = settings

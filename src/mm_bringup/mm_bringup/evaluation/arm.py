@@ -351,6 +351,8 @@ def _compare_with_dls(run: RunData, ev: Evaluation, limit_m: float) -> None:
 
 def _plots(run, tj, gam, te, pe, tt, pt, pd, ts, ch, tc, tau, lim, alphas, betas, delta,
            variant) -> None:
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

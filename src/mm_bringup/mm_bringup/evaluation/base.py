@@ -88,6 +88,8 @@ def _unwrap_angle(x, y, centre):
 
 # ----------------------------------------------------------------------------- plots
 def _plot(run: RunData, path, gt, ref, title: str, marks=(), name='base'):
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -70,6 +70,8 @@ def _interp(t_to, t, y):
 
 
 def _plots(run, tt, xt, yt, tht, te, xe, st, ch, path):
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -124,6 +124,8 @@ def _played(run: RunData) -> dict[str, int]:
 
 
 def _plot(run: RunData, res: dict, names) -> None:
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

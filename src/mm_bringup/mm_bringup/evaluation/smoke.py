@@ -49,7 +49,7 @@ def evaluate_smoke(run: RunData) -> Evaluation:
     ev.metrics['topic_rates_hz'] = {k: (None if np.isnan(v) else round(float(v), 3))
                                     for k, v in rates.items()}
     ev.metrics['topics_recorded'] = len(run.topics)
-    if rates:
+    if rates and getattr(run, 'draw_plots', True):
         import matplotlib
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt

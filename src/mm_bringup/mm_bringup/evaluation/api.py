@@ -211,6 +211,24 @@ class RunData:
             self._messages[topic] = out
         return list(self._messages[topic])
 
+    def node_params(self, node: str, cls):
+        """``cls`` (the node's frozen params dataclass) from the run's resolved parameters of
+        ``node``: keys the dataclass does not have are dropped, a YAML integer given for a float
+        (also inside a float tuple) becomes a float, lists become tuples."""
+        import dataclasses
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        kw = {}
+        for k, v in dict(self.params.get(node, {})).items():
+            if k not in fields:
+                continue
+            d = fields[k].default
+            if isinstance(d, tuple):
+                v = tuple(float(x) if d and isinstance(d[0], float) else x for x in v)
+            elif isinstance(d, float) and isinstance(v, (int, float)) and not isinstance(v, bool):
+                v = float(v)
+            kw[k] = v
+        return cls(**kw)
+
     def named(self, topic: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """A named-vector topic (sensor_msgs/JointState used as channels) as (t, {name: values})."""
         msgs = self.messages(topic)

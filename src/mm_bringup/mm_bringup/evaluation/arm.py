@@ -57,18 +57,8 @@ def final_error_limit_m(settings: dict) -> float:
 
 
 def _arm_params(run: RunData):
-    import dataclasses
     from mm_arm_ctrl.params import ArmControllerParams
-    raw = dict(run.params.get('arm_controller', {}))
-    fields = {f.name: f for f in dataclasses.fields(ArmControllerParams)}
-    kw = {}
-    for k, v in raw.items():
-        if k in fields:
-            d = fields[k].default
-            if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
-                v = float(v)
-            kw[k] = tuple(v) if isinstance(d, tuple) else v
-    return ArmControllerParams(**kw)
+    return run.node_params('arm_controller', ArmControllerParams)
 
 
 def _quat_angle(qa: np.ndarray, qb: np.ndarray) -> np.ndarray:

@@ -8,7 +8,6 @@ speeds from /cmd_vel; the laser distance d and the speed-law scale from /platfor
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -26,21 +25,9 @@ CMD = '/cmd_vel'
 
 # ----------------------------------------------------------------------------- data access
 def controller_params(run: RunData):
-    """The run's PlatformControllerParams (resolved node parameters, unknown keys dropped)."""
+    """The run's PlatformControllerParams (:meth:`RunData.node_params`)."""
     from mm_platform_ctrl.params import PlatformControllerParams
-    raw = dict(run.params.get('platform_controller', {}))
-    names = {f.name: f for f in dataclasses.fields(PlatformControllerParams)}
-    kw = {}
-    for k, v in raw.items():
-        if k not in names:
-            continue
-        d = names[k].default
-        if isinstance(d, tuple):
-            v = tuple(float(x) for x in v)
-        elif isinstance(d, float) and isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = float(v)
-        kw[k] = v
-    return PlatformControllerParams(**kw)
+    return run.node_params('platform_controller', PlatformControllerParams)
 
 
 def ground_truth(run: RunData):

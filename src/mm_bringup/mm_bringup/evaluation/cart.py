@@ -11,7 +11,6 @@ part (x_c, y_c, theta_c) and its 3 x 3 covariance: the 95 % chi^2 bound for 3 de
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -27,21 +26,9 @@ STATE = '/cart_pusher/state'
 
 
 def pusher_params(run: RunData):
-    """The run's CartPusherParams (resolved node parameters, unknown keys dropped)."""
+    """The run's CartPusherParams (:meth:`RunData.node_params`)."""
     from mm_cart_pushing.params import CartPusherParams
-    raw = dict(run.params.get('cart_pusher', {}))
-    names = {f.name: f for f in dataclasses.fields(CartPusherParams)}
-    kw = {}
-    for k, v in raw.items():
-        if k not in names:
-            continue
-        d = names[k].default
-        if isinstance(d, tuple):
-            v = tuple(float(x) if isinstance(d[0], float) else x for x in v)
-        elif isinstance(d, float) and isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = float(v)
-        kw[k] = v
-    return CartPusherParams(**kw)
+    return run.node_params('cart_pusher', CartPusherParams)
 
 
 def _truth(run: RunData):

@@ -15,7 +15,8 @@ from bag_samples import N, T0, write_ours
 
 def test_defaults_and_parameter_checks():
     """Defaults: every topic, /clock at 100 Hz, paused, rate 1, no lockstep; a bad regex,
-    non-name topics and half a lockstep configuration are refused naming the parameters."""
+    non-name topics, a reply topic without the topics it answers or answering a topic that is
+    not played are refused naming the parameters."""
     p = BagPlayerParams()
     assert (p.source, p.topics, p.clock_rate_hz, p.start_paused, p.rate, p.reply_topic) == \
         ('', (), 100.0, True, 1.0, '')
@@ -23,7 +24,7 @@ def test_defaults_and_parameter_checks():
         BagPlayerParams(exclude_regex='((')
     with pytest.raises(InvalidParameter, match='topics must be topic names'):
         BagPlayerParams(topics=('/odom', ''))
-    with pytest.raises(InvalidParameter, match='reply_topic and reply_after_topics'):
+    with pytest.raises(InvalidParameter, match='needs reply_after_topics'):
         BagPlayerParams(reply_topic='/cmd_vel')
     with pytest.raises(InvalidParameter, match=r"reply_after_topics \['/joy'\] are not among"):
         BagPlayerParams(topics=('/odom',), reply_topic='/cmd_vel', reply_after_topics=('/joy',))
@@ -38,6 +39,9 @@ def test_play_options_of_the_parameters():
     assert (o.topics, o.exclude, o.clock_hz, o.reply_after, o.rate, o.start_paused) == \
         (['/odom', '/scan'], '^/x', None, ['/odom'], 2.0, True)
     assert play_options(BagPlayerParams()).topics is None
+    # reply_topic empty: lockstep off, whatever reply_after_topics says (--set can empty a
+    # string, not a list)
+    assert play_options(BagPlayerParams(reply_after_topics=('/odom',))).reply_after == []
 
 
 def _refusal(args):
@@ -127,3 +131,16 @@ def test_node_plays_after_resume_in_lockstep(tmp_path, ctx, shm_janitor):
         assert not node.player._play_thread.is_alive()
         ex.shutdown(timeout_sec=1.0)
         probe.destroy_node()
+
+
+def test_docs_list_every_parameter_with_its_default():
+    """docs/mm_bag.md's bag_player table has a row per BagPlayerParams field with its default
+    (the README's generated tables do not cover mm_bag)."""
+    import dataclasses
+    from pathlib import Path
+    doc = (Path(__file__).resolve().parents[2] / 'docs' / 'mm_bag.md').read_text()
+    for f in dataclasses.fields(BagPlayerParams):
+        d = f.default
+        shown = ("''" if d == '' else f'{d:g}' if isinstance(d, float) else
+                 str(list(d)) if isinstance(d, tuple) else str(d))
+        assert f'| `{f.name}` | `{shown}` |' in doc, f.name

@@ -34,7 +34,8 @@ def play_options(p: BagPlayerParams) -> PlayOptions:
     return PlayOptions(rate=p.rate, topics=list(p.topics) or None,
                        exclude=p.exclude_regex or None,
                        clock_hz=p.clock_rate_hz if p.clock_rate_hz > 0 else None,
-                       start_paused=p.start_paused, reply_after=list(p.reply_after_topics),
+                       start_paused=p.start_paused,
+                       reply_after=list(p.reply_after_topics) if p.reply_topic else [],
                        reply_timeout=p.reply_timeout_s)
 
 
@@ -55,8 +56,9 @@ def open_source(p: BagPlayerParams, who: str = NAME) -> Bag:
     if not bag.messages:
         raise InvalidParameter(f'{who}: parameter source = {p.source!r}: the recording holds '
                                'no message')
-    for name, wanted in (('topics', p.topics), ('reply_after_topics', p.reply_after_topics),
-                         ('reply_topic', (p.reply_topic,) if p.reply_topic else ())):
+    lockstep = (('reply_after_topics', p.reply_after_topics), ('reply_topic', (p.reply_topic,))
+                ) if p.reply_topic else ()
+    for name, wanted in (('topics', p.topics), *lockstep):
         missing = [t for t in wanted if ('/' + t.lstrip('/')) not in bag.topics]
         if missing:
             raise InvalidParameter(f'{who}: parameter {name}: {", ".join(missing)} not in '

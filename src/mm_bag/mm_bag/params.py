@@ -33,7 +33,7 @@ class BagPlayerParams:
     reply_topic: str = field('', 'lockstep playback: after each message of reply_after_topics, '
                              'bag time waits for one message on this topic (the answer of the '
                              'node under test, e.g. /cmd_vel; its type as recorded). Empty: '
-                             'recorded timing only', read_only=True)
+                             'recorded timing only (reply_after_topics unused)', read_only=True)
     reply_after_topics: tuple = field((), 'lockstep playback: the played topics whose messages '
                                       'are answered on reply_topic (e.g. /odom)', read_only=True)
     reply_timeout_s: float = float_field(0.5, 'lockstep playback: longest wait for one reply '
@@ -45,11 +45,10 @@ class BagPlayerParams:
             v = getattr(self, name)
             if any(not isinstance(t, str) or not t.strip('/ ') for t in v):
                 raise InvalidParameter(f'{name} must be topic names, got {list(v)!r}')
-        if bool(self.reply_topic) != bool(self.reply_after_topics):
-            raise InvalidParameter('reply_topic and reply_after_topics go together (lockstep '
-                                   f'playback), got reply_topic={self.reply_topic!r}, '
-                                   f'reply_after_topics={list(self.reply_after_topics)!r}')
-        if self.topics and self.reply_after_topics:
+        if self.reply_topic and not self.reply_after_topics:
+            raise InvalidParameter(f'reply_topic {self.reply_topic!r} needs reply_after_topics '
+                                   '(the played topics it answers)')
+        if self.topics and self.reply_topic:
             played = {'/' + t.lstrip('/') for t in self.topics}
             unplayed = [t for t in self.reply_after_topics if '/' + t.lstrip('/') not in played]
             if unplayed:

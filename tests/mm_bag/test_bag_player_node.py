@@ -144,3 +144,27 @@ def test_docs_list_every_parameter_with_its_default():
         shown = ("''" if d == '' else f'{d:g}' if isinstance(d, float) else
                  str(list(d)) if isinstance(d, tuple) else str(d))
         assert f'| `{f.name}` | `{shown}` |' in doc, f.name
+
+
+@pytest.mark.node
+def test_the_executable_plays_and_exits_0_on_sigint(our_bag, shm_janitor):
+    """Started unpaused on a bag, it plays (the log's last line counts what it played) and
+    exits 0 within 15 s of SIGINT, like every node executable."""
+    import signal
+    pytest.importorskip('rclpy')
+    from mm_bringup.graph import NODES, executable_path
+    p = subprocess.Popen(executable_path(NODES['bag_player']) + [
+        '--ros-args', '-p', f'source:={our_bag}', '-p', 'start_paused:=false'],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        time.sleep(4.0)
+        assert p.poll() is None, p.stdout.read()
+        shm_janitor.observe([p.pid])
+        os.killpg(p.pid, signal.SIGINT)
+        out, _ = p.communicate(timeout=15)
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+    assert p.returncode == 0, out
+    assert 'played ' in out and 'of ' in out, out

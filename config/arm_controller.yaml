@@ -51,3 +51,6 @@ arm_controller:
     odom_timeout_s: 0.1    # unified: /odom older than this (sim time) means hold position [s]
     max_command_age_s: 0.01    # realtime: when the last command was applied more than this after the state it answered (measured from the applied-effort echo), the loop is late: safe hold (gravity + damping) until it keeps up again [s]
     hold_damping_nms_per_rad: 5.0    # joint damping of the safe hold [N m s/rad]
+    use_measured_base_accel: true    # unified: the arm torques take the base acceleration measured from successive /odom twists (true: the EE tracks whatever the base does, e.g. blocked) or the base rows of u as (5.1) of §5.3.1 prints them (false: exact only if the base realises u_b)
+    base_accel_limit_mps2: 2.0    # unified: the measured base acceleration is clipped to this per axis (an impact, e.g. the base blocked, is seen one /odom period late) [m/s^2]
+    base_yaw_accel_limit_radps2: 4.0    # unified: the same for the measured base yaw acceleration [rad/s^2]

@@ -142,3 +142,33 @@ def test_no_base_target_holds_the_measured_base():
     assert ctl.law == LAW_UNIFIED
     kp, kv = ctl.gains()
     np.testing.assert_allclose(ctl.state[5:8], -kv[6:] * tw, atol=1e-12)
+
+
+@pytest.mark.parametrize('use_measured', [True, False])
+def test_measured_base_acceleration_replaces_u_b_in_the_torque(use_measured):
+    """With use_measured_base_accel the base rows of p̈ are the measured base acceleration (the
+    EE rows still solve ẍ = u for it); without, u_b as (5.1) of §5.3.1 prints it."""
+    import dataclasses
+    params = dataclasses.replace(PARAMS, use_measured_base_accel=use_measured,
+                                 use_friction_compensation=False)
+    t, q, dq = 1.0, Q0, np.array([0.05, -0.02, 0.03, 0.0, 0.01, 0.02])
+    pose, tw, acc = np.array([0.1, 0.2, 0.3]), np.array([0.1, 0.0, 0.05]), np.array([-0.8, 0.3, 0.5])
+    tg = _world_target(q, pose, t)
+    bt = BaseTarget(t, pose + np.array([0.05, 0.0, 0.0]), np.zeros(3))
+    ctl = _controller(params)
+    tau = ctl.tick(t, q, dq, BaseMotion(t, pose, tw, acc), tg, bt)
+    assert ctl.law == LAW_UNIFIED
+    mm = MobileManipulator(MobileManipulatorParams(160.0, 7.2, payload_mass_kg=0.3,
+                                                   payload_com_m=0.082))
+    st = mm.state(np.concatenate([q, pose]), np.concatenate([dq, tw]))
+    from mm_common.mobile_manipulator import oat_from_matrix
+    x_d = np.concatenate([tg.p, oat_from_matrix(DOWN), bt.pose])
+    dx_d = np.concatenate([tg.v[:3], np.zeros(3), bt.twist])
+    kp, kv = ctl.gains()
+    u = tracking_law(x_d, dx_d, np.zeros(9), st.x, st.dx, kp, kv)
+    ddp_b = acc if use_measured else u[6:]
+    J_A, J_B = st.J_x[:6, :6], st.J_x[:6, 6:]
+    ddq = np.linalg.solve(J_A, u[:6] - st.dJx_dp[:6] - J_B @ ddp_b)
+    expected = (st.M @ np.concatenate([ddq, ddp_b]) + st.h)[:6]
+    np.testing.assert_allclose(tau, np.clip(expected, -ctl.core.limits, ctl.core.limits),
+                               atol=1e-9)

@@ -53,9 +53,11 @@ def test_release_decelerates_with_the_bound_not_a_step():
         assert np.linalg.norm(a) <= (0.5 if pressed else 0.25) + 1e-9
     vs = np.array(vs)
     assert vs[99] == pytest.approx(0.2)                  # reached 0.2 m/s after 0.4 s at 0.5 m/s^2
-    assert vs[100] == pytest.approx(0.2 - 0.25 * dt)     # first released tick: one bounded step
+    # the release read at a tick plans the coming period: one bounded step per period after it
+    assert vs[100] == pytest.approx(0.2)
+    assert vs[101] == pytest.approx(0.2 - 0.25 * dt)
     assert np.all(np.diff(vs[100:]) <= 1e-12)
-    assert vs[100 + 80] == pytest.approx(0.0, abs=1e-12)  # 0.2 / 0.25 = 0.8 s to rest
+    assert vs[101 + 80] == pytest.approx(0.0, abs=1e-12)  # 0.2 / 0.25 = 0.8 s to rest
     # distance: accel 0.04 m + cruise 0.12 m + decel 0.08 m (trapezoidal integration is exact here)
     assert tgt.position[0] == pytest.approx(0.04 + 0.2 * 0.6 + 0.08, abs=1e-9)
 
@@ -66,12 +68,15 @@ def test_stale_joy_counts_as_release():
                        joy_timeout_s=0.2, max_accel_mps2=10.0, max_decel_mps2=1.0)
     tgt = TeleopTarget(prm, np.zeros(3), 0.0)
     joy = JoyInput(0.0, (1.0,), (1,))
-    tgt.update(0.1, joy)
+    for t in (0.01, 0.02, 0.03):                          # the first tick plans, then 0.1 m/s
+        tgt.update(t, joy)
     assert tgt.velocity[0] == pytest.approx(0.1) and not tgt.stale
     tgt.update(0.2, joy)                                  # age 0.2 s: still fresh
-    assert tgt.velocity[0] == pytest.approx(0.1)
-    tgt.update(0.21, joy)                                 # age 0.21 s: stale
-    assert tgt.stale and tgt.velocity[0] == pytest.approx(0.1 - 1.0 * 0.01)
+    assert tgt.velocity[0] == pytest.approx(0.1) and not tgt.stale
+    tgt.update(0.21, joy)                                 # age 0.21 s: stale, braking planned
+    assert tgt.stale and tgt.acceleration[0] == pytest.approx(-1.0)
+    tgt.update(0.22, None)
+    assert tgt.velocity[0] == pytest.approx(0.1 - 1.0 * 0.01)
     tgt.update(0.5, None)
     assert tgt.velocity[0] == 0.0
 
@@ -111,3 +116,21 @@ def test_params_and_ros_names():
         TeleopParams(scale_linear=(0.1, 0.1))
     with pytest.raises(InvalidParameter):
         TeleopParams(max_decel_mps2=0.0)
+
+
+def test_feed_forward_extrapolation_reaches_the_next_sample_and_stops_at_rest():
+    """ẍ_d is the coming period's acceleration: extrapolating a sample at constant acceleration
+    over the period gives the next sample's position and velocity, also across a release, and
+    never reverses the velocity at the stop."""
+    prm = TeleopParams(enable_button=0, axis_linear=(0, -1, -1), scale_linear=(0.25, 0, 0),
+                       max_accel_mps2=2.0, max_decel_mps2=4.0)
+    tgt = TeleopTarget(prm, np.zeros(3), 0.0)
+    h = 0.01
+    samples = [tgt.update(k * h, JoyInput(k * h, (1.0,), (1 if k < 50 else 0,)))
+               for k in range(1, 80)]
+    for (p0, v0, a0), (p1, v1, _) in zip(samples[1:-1], samples[2:]):
+        np.testing.assert_allclose(p0 + v0 * h + 0.5 * a0 * h * h, p1, atol=1e-12)
+        np.testing.assert_allclose(v0 + a0 * h, v1, atol=1e-12)
+        for tau in np.linspace(0.0, h, 5):
+            assert (v0 + a0 * tau)[0] >= -1e-12
+    assert samples[-1][1][0] == 0.0 and samples[-1][2][0] == 0.0

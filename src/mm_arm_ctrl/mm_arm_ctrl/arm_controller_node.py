@@ -80,6 +80,7 @@ _I_M7, _I_M8, _I_REGION, _I_STATUS = (STATE_CHANNELS.index(n) for n in ('m7', 'm
 _TARGETS_KEPT = 32       # target stamps kept (0.16 s at 200 Hz)
 _NO_LIMIT_NS = 1 << 62
 _STEP_NS = 1_000_000     # the bridge's step: /joint_states' effort is the torque of the step before
+_ACCEL_MAX_GAP_S = 0.05  # /odom twists further apart give no base acceleration
 
 
 _STATUS_MAP = {
@@ -186,9 +187,20 @@ class ArmControllerNode(Node):
         yaw = quat_to_yaw(msg.pose.pose.orientation)
         c, s_ = math.cos(yaw), math.sin(yaw)
         t_ns = stamp_to_ns(msg.header.stamp)
-        self._odoms[t_ns] = BaseMotion(t_ns / 1e9, np.array([po.x, po.y, yaw]), np.array(
-            [c * tw.linear.x - s_ * tw.linear.y, s_ * tw.linear.x + c * tw.linear.y,
-             tw.angular.z]))
+        twist = np.array([c * tw.linear.x - s_ * tw.linear.y, s_ * tw.linear.x + c * tw.linear.y,
+                          tw.angular.z])
+        # the base acceleration from the twist of the previous /odom (by stamp, so lockstep runs
+        # are deterministic); none after a gap
+        older = [k for k in self._odoms if k < t_ns]
+        accel = None
+        if older:
+            prev = self._odoms[max(older)]
+            gap = t_ns / 1e9 - prev.stamp_s
+            if 0.0 < gap <= _ACCEL_MAX_GAP_S:
+                p = self._params.value
+                lim = np.array([p.base_accel_limit_mps2] * 2 + [p.base_yaw_accel_limit_radps2])
+                accel = np.clip((twist - prev.twist) / gap, -lim, lim)
+        self._odoms[t_ns] = BaseMotion(t_ns / 1e9, np.array([po.x, po.y, yaw]), twist, accel)
         while len(self._odoms) > _TARGETS_KEPT:
             del self._odoms[next(iter(self._odoms))]
         if self._lockstep_ns:

@@ -59,6 +59,15 @@ class ArmControllerParams:
         'it (0: the newest as it comes) [s]', 0.0, 1.0, read_only=True)
     odom_timeout_s: float = float_field(0.1, 'unified: /odom older than this (sim time) means '
                                         'hold position [s]', 1e-3, 10.0)
+    use_measured_base_accel: bool = field(
+        True, 'unified: the arm torques take the base acceleration measured from successive '
+        '/odom twists (true: the EE tracks whatever the base does, e.g. blocked) or the base rows '
+        'of u as (5.1) of §5.3.1 prints them (false: exact only if the base realises u_b)')
+    base_accel_limit_mps2: float = float_field(
+        2.0, 'unified: the measured base acceleration is clipped to this per axis (an impact, '
+        'e.g. the base blocked, is seen one /odom period late) [m/s^2]', 0.0, 100.0)
+    base_yaw_accel_limit_radps2: float = float_field(
+        4.0, 'unified: the same for the measured base yaw acceleration [rad/s^2]', 0.0, 100.0)
     tool_offset_m: float = float_field(DEFAULT_TOOL_OFFSET_M,
                                        'tool point offset along the flange z axis [m]', 0.0, 0.5,
                                        read_only=True)

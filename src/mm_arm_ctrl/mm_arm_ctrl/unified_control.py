@@ -11,7 +11,10 @@ base target (pose and twist in ``odom``):
    Ch. 4 task gains K_Px, K_Vx on the EE rows and ``base_kp_per_s2``, ``base_kv_per_s`` on the
    base rows (the same gains as the platform's unified mode, which realises the base rows of
    u); τ = M J_x⁻¹(u − J̇_x ṗ) + h ((5.1) of §5.3.1); the arm's six rows τ_1 are commanded,
-   plus the nominal friction compensation, clamped to the PUMA limits.
+   plus the nominal friction compensation, clamped to the PUMA limits. With
+   ``use_measured_base_accel`` the base rows of p̈ are the measured base acceleration instead of
+   u_b (the velocity-commanded base realises u_b only approximately, and not at all when
+   blocked), so the EE rows still give ẍ = u for the base motion that happens.
 2. **Hybrid safety net.** The EE target is also expressed in ``arm_base`` with the measured base
    motion (pose p_rel = R_abᵀ(p − o_ab), twist relative to the moving arm base, acceleration
    R_abᵀ ẍ_d without the base's acceleration terms) and the Ch. 4 controller
@@ -56,15 +59,21 @@ _I_MS1 = STATE_CHANNELS.index('m_s1')
 
 @dataclasses.dataclass(frozen=True)
 class BaseMotion:
-    """Measured base pose (x_b, y_b, θ_b) and its world twist (ẋ_b, ẏ_b, θ̇_b) at ``stamp_s``."""
+    """Measured base pose (x_b, y_b, θ_b), world twist (ẋ_b, ẏ_b, θ̇_b) and acceleration at
+    ``stamp_s`` (the acceleration from the last two /odom twists; None: 0)."""
 
     stamp_s: float
     pose: np.ndarray
     twist: np.ndarray
+    accel: np.ndarray | None = None
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pose and twist extrapolated to t [s] at constant twist."""
-        return self.pose + self.twist * (t - self.stamp_s), self.twist
+        """Pose and twist extrapolated to t [s] at constant acceleration."""
+        dt = t - self.stamp_s
+        if self.accel is None:
+            return self.pose + self.twist * dt, self.twist
+        return (self.pose + (self.twist + 0.5 * dt * self.accel) * dt,
+                self.twist + self.accel * dt)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -202,7 +211,7 @@ class UnifiedArmController:
         if self.core.state[_I_MS1] == 0.0:          # Ω0: m_s1 = 0 of (4.3) of §4.3.2
             try:
                 tau, u = self._unified(t, q, dq, pose_b, twist_b, rows, p_d, R_d, v_d, a_d,
-                                       base_target)
+                                       base_target, base.accel)
             except UnifiedModelSingular:
                 self.singular_ticks += 1
         if u is None:
@@ -212,8 +221,13 @@ class UnifiedArmController:
         return tau
 
     def _unified(self, t, q, dq, pose_b, twist_b, rows: TaskRows, p_d, R_d, v_d, a_d,
-                 base_target):
-        """(τ_1 with friction compensation, clamped (6,); u (9,)) of (5.1), (5.4) of §5.3.1."""
+                 base_target, base_accel=None):
+        """(τ_1 with friction compensation, clamped (6,); u (9,)) of (5.1), (5.4) of §5.3.1.
+
+        The base rows of p̈ are u_b as (5.1) prints them, or, with ``use_measured_base_accel``,
+        the measured base acceleration: the arm rows then give the EE ẍ = u_task for the base
+        motion that happens (a base that lags u_b, or is blocked), not the one asked for.
+        """
         min_cos_a = 1.0 / self.model.params.max_condition_number
         oat, doat, ddoat = oat_reference(R_d, v_d[3:], a_d[3:], min_cos_a)
         if base_target is not None:
@@ -230,11 +244,13 @@ class UnifiedArmController:
                          np.concatenate([rows.dx, twist_b]), kp, kv)
         # p̈ = J_x⁻¹(u − J̇_x ṗ) and the joint velocity the reference asks for, J_x⁻¹ ẋ_d (the
         # Coulomb sign), from one factorisation; τ = M p̈ + h by one Newton–Euler pass
+        p = self.params
+        ddp_b = (base_accel if p.use_measured_base_accel and base_accel is not None
+                 else u[6:])
         sol = rows.solve(np.column_stack([u[:6] - rows.dJdp, dx_d[:6]]),
-                         np.column_stack([u[6:], dx_d[6:]]), min_cos_a)
+                         np.column_stack([ddp_b, dx_d[6:]]), min_cos_a)
         tau9 = self.model.inverse_dynamics(np.concatenate([q, pose_b]),
                                            np.concatenate([dq, twist_b]), sol[:, 0])
-        p = self.params
         dq_sign = dq if p.friction_sign_from == 'measured' else sol[:6, 1]
         tau, _sat = clamp_torque(self.core.friction_compensation(tau9[:6], dq, dq_sign),
                                  self.core.limits)

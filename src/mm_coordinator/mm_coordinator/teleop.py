@@ -157,6 +157,8 @@ class TeleopTarget:
         self.velocity = np.zeros(3)
         self.acceleration = np.zeros(3)
         self.stamp_s = float(stamp_s)
+        self._period_s = 0.0
+        self._command = np.zeros(3)
         self.enabled = False
         self.turbo = False
         self.stale = True
@@ -182,9 +184,28 @@ class TeleopTarget:
             v, self.enabled, self.turbo = joy_to_velocity(joy, prm)
             if prm.frame == 'base':
                 v = rot_z(base_yaw_rad) @ v
-        v_new = rate_limit(self.velocity, v, dt, prm.max_accel_mps2, prm.max_decel_mps2)
-        self.acceleration = (v_new - self.velocity) / dt if dt > 0.0 else np.zeros(3)
-        self.position = self.position + 0.5 * (self.velocity + v_new) * dt
-        self.velocity = v_new
+        # The past period follows the plan made at the last tick (the acceleration published
+        # then); the command read now plans the coming period. ẍ_d is that plan's acceleration
+        # (this command and the last period assumed), so a receiver extrapolating a sample at
+        # constant acceleration reaches the next sample and never runs past rest.
+        h = self._period_s
+        v0 = self.velocity
+        if dt > 0.0 and h > 0.0:
+            if dt <= h:
+                v_new = v0 + self.acceleration * dt
+                self.position = self.position + 0.5 * (v0 + v_new) * dt
+            else:            # a longer gap: the plan, then on towards the last command
+                v1 = v0 + self.acceleration * h
+                v_new = rate_limit(v1, self._command, dt - h, prm.max_accel_mps2,
+                                   prm.max_decel_mps2)
+                self.position = (self.position + 0.5 * (v0 + v1) * h
+                                 + 0.5 * (v1 + v_new) * (dt - h))
+            self.velocity = v_new
+        if dt > 0.0:
+            self._period_s = h = dt
+        self._command = v
+        self.acceleration = ((rate_limit(self.velocity, v, h, prm.max_accel_mps2,
+                                         prm.max_decel_mps2) - self.velocity) / h
+                             if h > 0.0 else np.zeros(3))
         self.stamp_s = max(self.stamp_s, float(now_s))
         return self.position.copy(), self.velocity.copy(), self.acceleration.copy()

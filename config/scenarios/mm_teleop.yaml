@@ -1,0 +1,92 @@
+name: mm_teleop
+figure: "Fig. 5.7-5.8"
+description: >-
+  Joystick teleoperation of the EE in odom (a scripted /joy from the bridge's events, used by its
+  stamp, so the run is deterministic in lockstep): the dead-man (button 0) is pressed and released,
+  axis 1 drives world x, axis 0 world y, axis 4 world z (teleop_twist_joy's names). The coordinator's
+  teleop target is rate limited (max_accel_mps2, max_decel_mps2), the base follows by the r rule
+  (5.6), the arm's torques come from the unified model. Checks: the EE travels 2 m or more, follows
+  the commanded velocity, and after each release is at rest within 0.1 s having moved < 1 cm.
+duration_s: 30.0
+# CI: the first two presses and releases (2.4 m of travel)
+ci_duration_s: 13.5
+nodes: [sim_bridge, coordinator, arm_controller, platform_controller]
+default_variant: non_time
+compare_variants: [non_time]
+target_period_steps: 10
+settings:
+  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, -3.1415]
+  scale_mps: 0.25
+  max_decel_mps2: 4.0
+  alpha1: 0.4
+  alpha2: 0.8
+  # the base helps (r rule) before the speed law slows the operator (ratio_slow 0.15): a
+  # retracting arm lowers gamma_w first
+  gamma_min_b: 0.33
+  gamma_min_i: 0.25
+  gamma_min_w: 0.35
+  base_kp_per_s2: 8.0
+  base_kv_per_s: 4.0
+  # evaluation
+  ee_distance_min_m: 2.0         # EE path length in the world
+  settle_s: 0.5                  # velocity tracking judged from this long after each command change
+  velocity_error_limit_mps: 0.02 # RMS |v_EE - v_commanded| over those windows
+  rest_after_s: 0.1              # after a release the EE is at rest within this
+  rest_speed_mps: 0.02           # "at rest": EE speed below this (8 % of the 0.25 m/s command)
+  release_motion_limit_m: 0.01   # EE displacement from the release to the next press (or the end)
+  ratio_min: 0.09
+  transient_s: 2.0
+variants:
+  non_time: {}
+parameters:
+  sim_bridge:
+    lockstep_inputs: [arm_effort, cmd_vel, ee_target]
+    wrist_ft_rate_hz: 100.0
+    scan_rate_hz: 10.0
+    joy_rate_hz: 50.0
+    initial_arm_q: "${initial_arm_q}"
+    # axes [a0 (y), a1 (x), a2, a3, a4 (z)], buttons [dead-man]
+    events: >-
+      [{t: 0.5, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]},
+       {t: 1.0, action: joy, axes: [0.0, 1.0, 0.0, 0.0, 0.0], buttons: [1]},
+       {t: 5.0, action: joy, axes: [0.8, 0.6, 0.0, 0.0, 0.0], buttons: [1]},
+       {t: 8.0, action: joy, axes: [0.8, 0.6, 0.0, 0.0, 0.0], buttons: [0]},
+       {t: 9.5, action: joy, axes: [-1.0, 0.0, 0.0, 0.0, 0.0], buttons: [1]},
+       {t: 12.0, action: joy, axes: [-1.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]},
+       {t: 14.0, action: joy, axes: [0.0, -0.8, 0.0, 0.0, 0.4], buttons: [1]},
+       {t: 18.0, action: joy, axes: [0.6, -0.8, 0.0, 0.0, -0.4], buttons: [1]},
+       {t: 21.0, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [1]},
+       {t: 22.0, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]},
+       {t: 23.0, action: joy, axes: [0.0, 1.0, 0.0, 0.0, 0.0], buttons: [1]},
+       {t: 27.0, action: joy, axes: [0.0, 1.0, 0.0, 0.0, 0.0], buttons: [0]}]
+  coordinator:
+    task: teleop
+    enable_button: 0
+    axis_linear: [1, 0, 4]
+    scale_linear: ["${scale_mps}", "${scale_mps}", "${scale_mps}"]
+    teleop_frame: world
+    max_accel_mps2: 2.0
+    max_decel_mps2: "${max_decel_mps2}"
+    alpha1: "${alpha1}"
+    alpha2: "${alpha2}"
+    gamma_min_b: "${gamma_min_b}"
+    gamma_min_i: "${gamma_min_i}"
+    gamma_min_w: "${gamma_min_w}"
+    band_b: 0.04
+    band_i: 0.05
+    band_w: 0.05
+    lockstep_odom_period_s: 0.01
+    lockstep_joy_period_s: 0.02
+  arm_controller:
+    mode: unified
+    base_kp_per_s2: "${base_kp_per_s2}"
+    base_kv_per_s: "${base_kv_per_s}"
+    lockstep_odom_period_s: 0.01
+    state_publish_every: 10
+  platform_controller:
+    mode: unified
+    base_kp_per_s2: "${base_kp_per_s2}"
+    base_kv_per_s: "${base_kv_per_s}"
+    lockstep_target_period_s: 0.01
+    use_laser_speed_law: false
+evaluate: mm_bringup.evaluation.mm:evaluate_mm_teleop

@@ -201,6 +201,8 @@ def ee_in_base(pe: np.ndarray, te: np.ndarray, tb: np.ndarray, pb: np.ndarray, q
 def _plots(run, te, pe, tb, pb, qb, goals, tj, ratio, tref, ref, ratio_min) -> None:
     if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
         return
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -270,10 +272,7 @@ def _plots(run, te, pe, tb, pb, qb, goals, tj, ratio, tref, ref, ratio_min) -> N
 
 def _teleop_params(run: RunData):
     from mm_coordinator.params import CoordinatorParams
-    c = run.params.get('coordinator', {})
-    names = {f for f in CoordinatorParams.__dataclass_fields__}
-    return CoordinatorParams(**{k: (tuple(v) if isinstance(v, list) else v)
-                                for k, v in c.items() if k in names}).teleop()
+    return run.node_params('coordinator', CoordinatorParams).teleop()
 
 
 def joystick_commands(run: RunData):
@@ -379,6 +378,8 @@ def evaluate_mm_teleop(run: RunData) -> Evaluation:
 def _velocity_plot(run, tv, ve, tc, vc, en) -> None:
     if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
         return
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -469,6 +470,8 @@ def evaluate_mm_teleop_blocked(run: RunData) -> Evaluation:
 
 def _blocked_plot(run, te, pe, tb, pb, tj, ratio, tref, s_, times) -> None:
     """Fig. 5.9's layout: EE x, y; base x_b, y_b; manipulability; s, with the event times."""
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
     if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
         return
     import matplotlib

@@ -43,7 +43,6 @@ from mm_common.mobile_manipulator import (MobileManipulator, MobileManipulatorPa
                                           oat_rate_matrix_derivative, oat_rate_matrix_inverse,
                                           task_rows_from_arm, tracking_law)
 
-from . import switching
 from .controller import (STATE_CHANNELS, ArmController, ControllerStatus, TaskTarget,
                          extrapolate_target)
 from .hybrid_control import clamp_torque

@@ -199,7 +199,9 @@ class CartPusher:
                    'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated)})
         if sel is not None:
             ch.update({'beams': float(len(sel.indices)), 'window_lo': sel.window_rad[0],
-                       'window_hi': sel.window_rad[1], 'scan_used': 1.0})
+                       'window_hi': sel.window_rad[1],
+                       # an EKF update happened (CartEkf.update_scan skips below min_beams)
+                       'scan_used': float(len(sel.indices) >= ekf.params.min_beams)})
         return out
 
     def _start(self, p_h, R_ws, base_pose, T_tool) -> None:

@@ -12,7 +12,7 @@ ENV := . scripts/env.sh &&
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 PYTEST_ARGS ?=
 
-.PHONY: all venv build demo test test-unit paper bench clean
+.PHONY: all venv build demo test test-slow test-unit paper bench clean
 
 all: build
 
@@ -36,8 +36,12 @@ demo: build
 	$(ENV) mm-scenario run $(DEMO_SCENARIO) --out runs/demo \
 	  --set sim_bridge.render_dir=$(CURDIR)/runs/demo/frames --set sim_bridge.render_rate_hz=1.0
 
+# The CI suite: everything but the `slow` variations (make test-slow; make paper runs them too).
 test: build
-	$(ENV) python -m pytest tests $(PYTEST_ARGS)
+	$(ENV) python -m pytest tests -m "not slow" $(PYTEST_ARGS)
+
+test-slow: build
+	$(ENV) python -m pytest tests -m slow $(PYTEST_ARGS)
 
 test-unit: build
 	$(ENV) python -m pytest tests -m "not integration" $(PYTEST_ARGS)
@@ -47,6 +51,7 @@ test-unit: build
 paper: build
 	$(ENV) rc=0; mm-scenario paper --out runs/paper || rc=1; \
 	python scripts/arm_variation_sweep.py --out runs/paper/arm_variation_sweep.json || rc=1; \
+	python -m pytest tests -m slow -p no:cacheprovider || rc=1; \
 	exit $$rc
 
 bench: build

@@ -5,7 +5,9 @@ The untuned cart is 60 kg in the simulator while cart_pusher keeps its 45 kg: th
 EKF are not told (the unknown mass enters as a force-tracking and process-model error, which the
 force loop and the filter's noise must absorb). The longer scenarios (cart_straight_blocked,
 cart_corner, cart_sine; 19-26 s of simulation) are run full length by ``mm-scenario run`` and
-``make paper``; their measured checks are in docs/mm_cart_pushing.md.
+``make paper``; their measured checks are in docs/mm_cart_pushing.md. The untuned cart is marked
+``slow``: ``make test`` (the CI suite) skips it for time, ``make paper`` and ``make test-slow``
+run it.
 """
 import json
 
@@ -16,7 +18,8 @@ from bringup_helpers import run_scenario_metrics
 
 @pytest.mark.parametrize('args', [
     ['cart_straight'],
-    ['cart_straight', '--set', 'sim_bridge.cart_mass_kg=60.0'],
+    pytest.param(['cart_straight', '--set', 'sim_bridge.cart_mass_kg=60.0'],
+                 marks=pytest.mark.slow),
 ], ids=['cart_straight', 'cart_straight_mass60_untold'])
 def test_cart_scenario_checks_pass(tmp_path, args):
     """Exit 0 and every check ok: lateral error, breakaway, force RMS, EKF RMS and pose NEES,

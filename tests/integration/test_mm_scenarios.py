@@ -11,6 +11,9 @@ passes the same checks.
 mm_teleop_blocked: with blocking times earlier than the text's (so that the CI run holds both
 blocks), s freezes while the base is blocked, the ratio recovers after the release, torques stay
 within the limits; time_based (s = time) runs on while blocked.
+
+The untuned goal set, the untuned joystick script and the time_based twin are marked ``slow``:
+``make test`` (the CI suite) skips them for time, ``make paper`` and ``make test-slow`` run them.
 """
 import json
 
@@ -23,22 +26,25 @@ from bringup_helpers import run_scenario_metrics
     ['mm_multi_task', '--ci'],
     # a diagonal first goal 1.8 m away at another height (due within the CI duration), then one
     # behind the start
-    ['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[1.9, 1.2, 0.8, -0.6, 1.0, 0.75]'],
+    pytest.param(['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[1.9, 1.2, 0.8, -0.6, 1.0, 0.75]'],
+                 marks=pytest.mark.slow),
     ['mm_multi_task', '--ci', '--variant', 'arm_only', '--duration', '10'],
     ['mm_teleop', '--ci'],
     # another operator (a script the scenario was not tuned on): +y, then back along x and +y,
     # then forward and down, released twice (2.3 m)
-    ['mm_teleop', '--duration', '11.5', '--set',
-     'sim_bridge.events=[{t: 0.3, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]},'
-     ' {t: 0.6, action: joy, axes: [1.0, 0.0, 0.0, 0.0, 0.0], buttons: [1]},'
-     ' {t: 4.0, action: joy, axes: [0.5, -0.9, 0.0, 0.0, 0.0], buttons: [1]},'
-     ' {t: 7.5, action: joy, axes: [0.5, -0.9, 0.0, 0.0, 0.0], buttons: [0]},'
-     ' {t: 8.3, action: joy, axes: [0.0, 0.8, 0.0, 0.0, -0.6], buttons: [1]},'
-     ' {t: 10.5, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]}]'],
+    pytest.param(['mm_teleop', '--duration', '11.5', '--set',
+                  'sim_bridge.events=[{t: 0.3, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]},'
+                  ' {t: 0.6, action: joy, axes: [1.0, 0.0, 0.0, 0.0, 0.0], buttons: [1]},'
+                  ' {t: 4.0, action: joy, axes: [0.5, -0.9, 0.0, 0.0, 0.0], buttons: [1]},'
+                  ' {t: 7.5, action: joy, axes: [0.5, -0.9, 0.0, 0.0, 0.0], buttons: [0]},'
+                  ' {t: 8.3, action: joy, axes: [0.0, 0.8, 0.0, 0.0, -0.6], buttons: [1]},'
+                  ' {t: 10.5, action: joy, axes: [0.0, 0.0, 0.0, 0.0, 0.0], buttons: [0]}]'],
+                 marks=pytest.mark.slow),
     ['mm_teleop_blocked', '--duration', '15', '--set', 'block_start_s=3.0', '--set',
      'block_end_s=8.0', '--set', 'reblock_s=11.5'],
-    ['mm_teleop_blocked', '--duration', '15', '--variant', 'time_based', '--set',
-     'block_start_s=3.0', '--set', 'block_end_s=8.0', '--set', 'reblock_s=11.5'],
+    pytest.param(['mm_teleop_blocked', '--duration', '15', '--variant', 'time_based', '--set',
+                  'block_start_s=3.0', '--set', 'block_end_s=8.0', '--set', 'reblock_s=11.5'],
+                 marks=pytest.mark.slow),
 ], ids=['unified', 'untuned_goals', 'arm_only', 'teleop', 'teleop_untuned_script',
         'teleop_blocked', 'teleop_blocked_time_based'])
 def test_mm_scenario_checks_pass(tmp_path, args):

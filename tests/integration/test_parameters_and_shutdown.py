@@ -138,7 +138,6 @@ FLOW_S = 2.0
 #: answers each state it takes; the bar is far below that because a loaded 2-core machine running
 #: five processes delivers a part of it: the point is that callbacks run when the signal comes.
 MIN_STATES_PER_S = 100
-MIN_COMMANDS_PER_S = 10
 
 
 class TrafficProbe:
@@ -196,8 +195,11 @@ def test_signal_under_1khz_traffic_exits_0_without_traceback(sig, ros_processes,
         counts = probe.count(FLOW_S)
     finally:
         probe.close()
-    assert (counts['joint_states'] >= MIN_STATES_PER_S * FLOW_S
-            and counts['effort'] >= MIN_COMMANDS_PER_S * FLOW_S), counts
+    # The arm controller answers each state it takes with one command, so its commands prove
+    # the 1 kHz states reach it; the probe (a Python reader in the test process, behind on a
+    # loaded machine) only has to see states flow.
+    assert (counts['joint_states'] > 0
+            and counts['effort'] >= MIN_STATES_PER_S * FLOW_S), counts
     for name in GRAPH:
         p = procs[name]
         assert p.poll() is None, f'{name} exited before the signal:\n{p.log_tail()}'

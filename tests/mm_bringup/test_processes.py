@@ -14,6 +14,11 @@ IGNORES_ALL = ('import signal, time\n'
                'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'
                'signal.signal(signal.SIGTERM, signal.SIG_IGN)\n'
                'time.sleep(60)\n')
+# SIGINT as a terminal gives it, whatever the test run inherited (a shell's background job
+# starts with SIGINT ignored, and Python then installs no KeyboardInterrupt handler).
+POLITE = ('import signal, time\n'
+          'signal.signal(signal.SIGINT, signal.default_int_handler)\n'
+          'time.sleep(60)\n')
 SPAWNS_CHILD = ('import subprocess, sys, time\n'
                 'subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])\n'
                 'time.sleep(60)\n')
@@ -29,7 +34,7 @@ def _wait_log(group, name, text, timeout=10.0):
 def test_sigint_then_sigterm_then_sigkill(tmp_path):
     """A process ignoring SIGINT gets SIGTERM; one ignoring both gets SIGKILL; none survives."""
     g = ProcessGroup(tmp_path)
-    a = g.start('polite', [sys.executable, '-c', 'import time; time.sleep(60)'])
+    a = g.start('polite', [sys.executable, '-c', POLITE])
     b = g.start('no_int', [sys.executable, '-c', IGNORES_SIGINT])
     c = g.start('stubborn', [sys.executable, '-c', IGNORES_ALL])
     _wait_log(g, 'no_int', 'ready')

@@ -1,7 +1,9 @@
 """The ``platform_controller`` node: non-time-based base tracking (Ch. 2-3), thin ROS wrapper.
 
 Event-driven for the lockstep bridge: exactly one /cmd_vel per /odom message (computed in the /odom
-callback from the stored latest /scan). Subscribes /odom (nav_msgs/Odometry, odom -> base_link) and
+callback from the newest /scan stamped before that /odom: a scan of the same sim step is used from
+the next /odom on, so which scan a tick sees does not depend on the order the two messages arrive
+in, and a lockstep run or a replay of it is bit-identical). Subscribes /odom (nav_msgs/Odometry, odom -> base_link) and
 /scan (sensor_msgs/LaserScan); publishes /cmd_vel (geometry_msgs/Twist, base frame: linear.x = the
 virtual car's v, angular.z = its heading rate), /motion_reference (geometry_msgs/Vector3Stamped,
 x = s, y = ds/dt, z = d2s/dt2), /platform_controller/state (named vector, channels in
@@ -84,7 +86,7 @@ class PlatformControllerNode(Node):
                                               else STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
-        self._scan: LatestInput[LaserScan] = LatestInput()
+        self._scans = StampedInputs(('scan',), keep=8)   # a tick at t: the newest stamped < t
         self._odom: LatestInput[Odometry] = LatestInput()
         self._stale_stopped = False
         self._status = NodeStatus.WAITING_FOR_ODOM
@@ -244,14 +246,15 @@ class PlatformControllerNode(Node):
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
     def _on_scan(self, msg: LaserScan) -> None:
-        self._scan.set(stamp_to_ns(msg.header.stamp), msg, time.monotonic())
+        self._scans.add('scan', stamp_to_ns(msg.header.stamp), msg)
 
     def _obstacle_distance(self, t_ns: int, p: PlatformControllerParams) -> tuple[float, bool]:
         if not p.use_laser_speed_law:
             return math.inf, False
-        if self._scan.is_stale(t_ns, p.scan_timeout_s):
+        stamp = self._scans.newest_before('scan', t_ns)
+        if stamp is None or (t_ns - stamp) / 1e9 > p.scan_timeout_s:
             return float('nan'), True
-        m = self._scan.get().value
+        m = self._scans.get('scan', stamp)
         d = nearest_obstacle_ahead(m.ranges, m.angle_min, m.angle_increment, m.range_min,
                                    m.range_max, p.speed_law_corridor_half_width_m)
         return d, False

@@ -1,5 +1,7 @@
 """The arm_controller node in-process (tier 2): one command per /joint_states, the state vector,
-a target in the wrong frame or with NaNs gives a hold with an ERROR status, bad parameters refuse."""
+a target in the wrong frame or with NaNs is rejected and counted (the last valid one is used),
+a malformed joint state is counted and not answered, /estop holds until false and ~/rearm,
+stale inputs are named in /diagnostics, bad parameters refuse."""
 import time
 
 import numpy as np
@@ -133,24 +135,126 @@ def test_tracks_a_target_and_rejects_wrong_frame(ctx):
     assert _spin_until(ex, lambda: len(got['cmd']) == 2)
     tau = np.array(got['cmd'][-1].data)
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= P.TORQUE_LIMITS_NM)
-    assert node._status.name == 'BAD_TARGET'
+    # rejected: the target of 0.0 is still tracked (same torque as for it at the same state)
+    np.testing.assert_allclose(tau, tau_track, atol=1e-6)
+    assert node._status.name == 'TARGET_REJECTED'
+    assert node._health.rejected_count('ee_target', 'wrong_frame') == 1
     node._publish_diagnostics(force=True)
-    assert _spin_until(ex, lambda: any(s.values[0].value == 'BAD_TARGET'
-                                       for d in got['diag'] for s in d.status))
+    assert _spin_until(ex, lambda: any(
+        kv.key == 'rejected.ee_target.wrong_frame' and kv.value == '1'
+        for d in got['diag'] for s in d.status for kv in s.values))
     node.destroy_node()
 
 
-def test_malformed_joint_state_gives_a_finite_command(ctx):
-    """Missing joints or NaN positions: one finite command per message, BAD_JOINT_STATE."""
+def _diag_values(got):
+    """The arm controller's newest /diagnostics values as a dict."""
+    for d in reversed(got['diag']):
+        for s in d.status:
+            if s.name.endswith('arm_controller'):
+                return {kv.key: kv.value for kv in s.values}
+    return {}
+
+
+def test_malformed_joint_states_are_counted_and_not_answered(ctx):
+    """Missing joints, wrong sizes, NaN and huge values: no command, counted by reason; the next
+    valid state is answered as usual."""
     node, pubs, ex, got = _setup(ctx)
     pubs['js'].publish(_js(0.0, Q0))
     assert _spin_until(ex, lambda: len(got['cmd']) == 1)
-    pubs['js'].publish(_js(0.001, Q0[:5], names=topics.ARM_JOINT_NAMES[:5]))
+    bad = [_js(0.001, Q0[:5], names=topics.ARM_JOINT_NAMES[:5]), _js(0.002, [np.nan] * 6),
+           _js(0.003, [1e9] * 6), _js(0.004, Q0, names=['a', 'b', 'c', 'd', 'e', 'f'])]
+    m = _js(0.005, Q0)
+    m.velocity = [0.0] * 3
+    bad.append(m)
+    for i, b in enumerate(bad):         # one by one: the node's reader keeps the newest only
+        pubs['js'].publish(b)
+        assert _spin_until(ex, lambda: node._health.rejected_count('joint_states') == i + 1)
+    ex.spin_once(timeout_sec=0.1)
+    assert len(got['cmd']) == 1
+    h = node._health
+    assert [h.rejected_count('joint_states', r) for r in
+            ('wrong_names', 'non_finite', 'out_of_range', 'wrong_size')] == [2, 1, 1, 1]
+    pubs['js'].publish(_js(0.006, Q0))
     assert _spin_until(ex, lambda: len(got['cmd']) == 2)
-    pubs['js'].publish(_js(0.002, [np.nan] * 6))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 3)
     assert all(np.all(np.isfinite(c.data)) for c in got['cmd'])
-    assert node._status.name == 'BAD_JOINT_STATE'
+    node.destroy_node()
+
+
+def test_estop_holds_until_false_and_rearm(ctx):
+    """/estop true: the next command is the hold (the same as without a target) although a
+    target is tracked; a rearm before the false is refused; false + rearm: tracking again."""
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    node, pubs, ex, got = _setup(ctx)
+    probe = next(n for n in ex.get_nodes() if n.get_name() == 'probe')
+    estop = probe.create_publisher(Bool, topics.ESTOP, topics.latched_qos())
+    rearm = probe.create_client(Trigger, '/arm_controller/rearm')
+    kin = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082)
+    p, R = kin.tool_pose(Q0)
+    pubs['pose'].publish(_pose(0.0, p + np.array([0.01, 0, 0]), R))
+    _spin_until(ex, lambda: node._targets.newest_complete is not None or False, 0.5)
+    k = 0
+
+    def tick():
+        nonlocal k
+        k += 1
+        n = len(got['cmd'])
+        pubs['js'].publish(_js(0.001 * k, Q0))
+        assert _spin_until(ex, lambda: len(got['cmd']) == n + 1)
+        return np.array(got['cmd'][-1].data)
+
+    tracking = tick()
+    g = kin.gravity(Q0)
+    assert not np.allclose(tracking, g, atol=1e-3)
+    estop.publish(Bool(data=True))
+    assert _spin_until(ex, lambda: node._estop.engaged)
+    np.testing.assert_allclose(tick(), g, atol=1e-6)    # hold at the pose (at rest: gravity)
+    assert node._status.name == 'ESTOP'
+
+    def call():
+        fut = rearm.call_async(Trigger.Request())
+        assert _spin_until(ex, fut.done)
+        return fut.result()
+    assert rearm.wait_for_service(timeout_sec=5.0)
+    r = call()
+    assert not r.success and 'still true' in r.message
+    np.testing.assert_allclose(tick(), g, atol=1e-6)
+    estop.publish(Bool(data=False))
+    assert _spin_until(ex, lambda: node._estop.release_seen)
+    np.testing.assert_allclose(tick(), g, atol=1e-6)    # a false alone does not release
+    assert call().success
+    assert not np.allclose(tick(), g, atol=1e-3)        # tracking again
+    node._publish_diagnostics(force=True)
+    assert _spin_until(ex, lambda: _diag_values(got).get('estop_rearms') == '1')
+    assert _diag_values(got)['estop_refused_rearms'] == '1'
+    node.destroy_node()
+
+
+def test_stale_target_is_named_in_diagnostics_and_recovers(ctx):
+    """A target older than target_timeout_s: stale.ee_target True and the hold; a new target:
+    False again, tracking."""
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    node, pubs, ex, got = _setup(ctx, target_timeout_s=0.05)
+    kin = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082)
+    p, R = kin.tool_pose(Q0)
+    pubs['pose'].publish(_pose(0.0, p + np.array([0.01, 0, 0]), R))
+    time.sleep(0.05)
+    ex.spin_once(timeout_sec=0.05)
+    for i, t in enumerate((0.01, 0.2)):
+        pubs['js'].publish(_js(t, Q0))
+        assert _spin_until(ex, lambda: len(got['cmd']) == i + 1)
+    assert node._status.name == 'STALE_TARGET'
+    node._publish_diagnostics(force=True)
+    assert _spin_until(ex, lambda: _diag_values(got).get('stale.ee_target') == 'True')
+    assert 'ee_target' in _diag_values(got)['stale_inputs'].split(',')
+    pubs['pose'].publish(_pose(0.2, p + np.array([0.01, 0, 0]), R))
+    time.sleep(0.05)
+    ex.spin_once(timeout_sec=0.05)
+    pubs['js'].publish(_js(0.201, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 3)
+    assert not node._health.is_stale('ee_target')
+    assert node._status.name in ('OK', 'SATURATED')     # tracking (the 1 cm step saturates)
     node.destroy_node()
 
 

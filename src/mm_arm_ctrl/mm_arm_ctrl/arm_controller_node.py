@@ -12,9 +12,19 @@ tick uses the newest complete target stamped strictly before its joint state and
 (the joint state is kept and processed when the target arrives), so the result does not depend
 on arrival order; in realtime the latest target is used as it came. Outputs: the torque command, /arm_controller/state
 (named vector, channels :data:`mm_arm_ctrl.controller.STATE_CHANNELS`) and /diagnostics.
-No target yet, a stale target (older than ``target_timeout_s`` of sim time), a target in another
-frame or with NaNs: hold the position with gravity compensation and say so in the status.
-Malformed or non-finite joint states: the last gravity torque, ERROR status.
+No target yet, or a stale target (older than ``target_timeout_s`` of sim time): hold the position
+with gravity compensation and say so in the status.
+
+Fail safe (docs/fault_handling.md): every input is checked on arrival
+(:mod:`mm_common.ros.validation`); a rejected message is never stored or answered, only counted
+per input and reason in /diagnostics (``rejected.<input>.<reason>``) and logged once per burst,
+so the tick goes on with the last valid sample until that one is stale. A rejected /joint_states
+gets no command (the bridge keeps the previous one, then holds the arm itself after
+``arm_command_timeout_s``). ``stale.<input>`` in /diagnostics says which input is stale.
+/estop true (:class:`mm_common.ros.estop.Estop`): from the next tick on, every command is the
+hold (joint PD with gravity compensation at the pose of engagement) until /estop false and
+``/arm_controller/rearm``. Every command passes :class:`mm_common.ros.command_guard.CommandGuard`
+(finite, six values, within the torque limits) before it is published.
 
 Mode ``unified`` (Ch. 5, :mod:`mm_arm_ctrl.unified_control`): the EE target is in ``odom``; the
 node also takes /odom (base pose and twist, extrapolated to the tick) and /base_target with
@@ -43,7 +53,11 @@ from mm_common import topics
 from mm_common.input_buffer import StampedInputs
 from mm_common.ros.cdr import CdrError, FixedLayout, JointStateParser, JointStateView
 from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
+from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
+from mm_common.ros.estop import Estop
+from mm_common.ros.input_health import InputHealth
+from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
@@ -65,6 +79,10 @@ class NodeStatus(Status):
     STALE_TARGET = ('WARN', '/ee_target older than target_timeout_s: holding position')
     BAD_TARGET = ('ERROR', '/ee_target not finite or not in the expected frame (arm_base; odom in '
                   'mode unified): holding position')
+    TARGET_REJECTED = ('WARN', 'the newest /ee_target part was rejected (rejected.* in '
+                       '/diagnostics): the last valid target is used until it is stale')
+    ESTOP = ('WARN', '/estop engaged: holding position with gravity compensation until /estop '
+             'false and ~/rearm')
     WAITING_FOR_ODOM = ('WARN', 'mode unified: no /odom (or older than odom_timeout_s): holding '
                         'position')
     BAD_JOINT_STATE = ('ERROR', '/joint_states malformed or not finite: holding last gravity torque')
@@ -81,6 +99,9 @@ _TARGETS_KEPT = 32       # target stamps kept (0.16 s at 200 Hz)
 _NO_LIMIT_NS = 1 << 62
 _STEP_NS = 1_000_000     # the bridge's step: /joint_states' effort is the torque of the step before
 _ACCEL_MAX_GAP_S = 0.05  # /odom twists further apart give no base acceleration
+#: An /ee_target in arm_base farther than this from its origin is rejected as out of reach [m]
+#: (the PUMA 560 with its tool reaches < 1.6 m from the arm_base origin).
+TARGET_REACH_M = 2.0
 
 
 _STATUS_MAP = {
@@ -128,6 +149,20 @@ class ArmControllerNode(Node):
         self._stale_states = 0
         self._loop_late = False
         self._odom_missing = False
+        self._estop = Estop(self)
+        self._health = InputHealth(self.get_logger())
+        h = self._health
+        h.add('joint_states', topics.JOINT_STATES, 'no command sent (the bridge holds the arm)')
+        h.add('ee_target', topics.EE_TARGET, 'holding position with gravity compensation')
+        h.add('ee_target_twist', topics.EE_TARGET_TWIST, 'zero velocity feed-forward')
+        h.add('ee_target_accel', topics.EE_TARGET_ACCEL, 'zero acceleration feed-forward')
+        if p0.mode == 'unified':
+            h.add('odom', topics.ODOM, 'holding position')
+            h.add('base_target', topics.BASE_TARGET, 'base rows without a base target')
+        self._ff_missing = (True, True)
+        self._target_rejected = False
+        self._cmd_guard = CommandGuard(topics.ARM_EFFORT_CMD, self._core.limits,
+                                       self.get_logger())
         self.create_subscription(PoseStamped, topics.EE_TARGET, self._on_pose, qos)
         if self._unified:
             self._odoms: dict[int, BaseMotion] = {}
@@ -166,17 +201,29 @@ class ArmControllerNode(Node):
 
     # ------------------------------------------------------------------ targets
     def _on_pose(self, msg: PoseStamped) -> None:
-        self._on_target_part('pose', msg)
+        m = msg.pose
+        reach = TARGET_REACH_M if self._frame == topics.ARM_BASE_FRAME else None
+        bad = V.pose_problem(V.xyz(m.position), V.xyzw(m.orientation), msg.header.frame_id,
+                             self._frame, reach)
+        self._target_rejected = bad is not None
+        self._on_target_part('pose', msg, 'ee_target', bad)
 
     def _on_twist(self, msg: TwistStamped) -> None:
-        self._on_target_part('twist', msg)
+        t = msg.twist
+        self._on_target_part('twist', msg, 'ee_target_twist', V.twist_problem(
+            V.xyz(t.linear), V.xyz(t.angular), msg.header.frame_id, self._frame))
 
     def _on_accel(self, msg: AccelStamped) -> None:
-        self._on_target_part('accel', msg)
+        a = msg.accel
+        self._on_target_part('accel', msg, 'ee_target_accel', V.accel_problem(
+            V.xyz(a.linear), V.xyz(a.angular), msg.header.frame_id, self._frame))
 
-    def _on_target_part(self, part: str, msg) -> None:
-        """File one part (pose, twist or accel) of a target by its stamp; in lockstep, retry
-        the joint state waiting for a complete target."""
+    def _on_target_part(self, part: str, msg, name: str = '', bad: str | None = None) -> None:
+        """File one part (pose, twist or accel) of a target by its stamp (a rejected part is
+        only counted); in lockstep, retry the joint state waiting for a complete target."""
+        if bad is not None:
+            self._health.rejected(name, bad, f'frame {msg.header.frame_id!r}')
+            return
         self._targets.add(part, stamp_to_ns(msg.header.stamp), msg)
         if self._lockstep_ns:
             self._try_pending()
@@ -184,6 +231,12 @@ class ArmControllerNode(Node):
     # ------------------------------------------------------------------ unified mode inputs
     def _on_odom(self, msg: Odometry) -> None:
         po, tw = msg.pose.pose.position, msg.twist.twist
+        bad = (V.pose_problem(V.xyz(po), V.xyzw(msg.pose.pose.orientation), msg.header.frame_id,
+                              topics.WORLD_FRAME)
+               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        if bad is not None:
+            self._health.rejected('odom', bad)
+            return
         yaw = quat_to_yaw(msg.pose.pose.orientation)
         c, s_ = math.cos(yaw), math.sin(yaw)
         t_ns = stamp_to_ns(msg.header.stamp)
@@ -207,12 +260,19 @@ class ArmControllerNode(Node):
             self._try_pending()
 
     def _on_base_pose(self, msg: PoseStamped) -> None:
-        self._on_base_part('pose', msg)
+        m = msg.pose
+        self._on_base_part('pose', msg, V.pose_problem(
+            V.xyz(m.position), V.xyzw(m.orientation), msg.header.frame_id, topics.WORLD_FRAME))
 
     def _on_base_twist(self, msg: TwistStamped) -> None:
-        self._on_base_part('twist', msg)
+        t = msg.twist
+        self._on_base_part('twist', msg, V.twist_problem(
+            V.xyz(t.linear), V.xyz(t.angular), msg.header.frame_id, topics.WORLD_FRAME))
 
-    def _on_base_part(self, part: str, msg) -> None:
+    def _on_base_part(self, part: str, msg, bad: str | None = None) -> None:
+        if bad is not None:
+            self._health.rejected('base_target', bad, f'{part}, frame {msg.header.frame_id!r}')
+            return
         self._base_targets.add(part, stamp_to_ns(msg.header.stamp), msg)
         if self._lockstep_ns:
             self._try_pending()
@@ -266,6 +326,7 @@ class ArmControllerNode(Node):
             pose = self._targets.get('pose', stamp_ns)
             tw, ac = self._targets.get('twist', stamp_ns), self._targets.get('accel', stamp_ns)
             target = target_from_messages(pose, (tw,) if tw else (), (ac,) if ac else ())
+            self._ff_missing = (tw is None, ac is None)
             if pose.header.frame_id not in ('', self._frame):
                 target.p = np.full(3, np.nan)    # wrong frame: treated as an invalid target
             self._target, self._target_key = target, stamp_ns
@@ -320,8 +381,16 @@ class ArmControllerNode(Node):
     # ------------------------------------------------------------------ joint states
     def _on_joint_states(self, data) -> None:
         """A /joint_states sample: serialized bytes (the raw subscription) or a message."""
-        self._last_js_wall = time.monotonic()
         msg = self._view(data)
+        bad = 'unreadable' if msg is None else V.joint_state_problem(
+            msg.name, msg.position, msg.velocity, topics.ARM_JOINT_NAMES)
+        if bad is not None:
+            # Not stored, not answered: the drive keeps the previous command (a reply here would
+            # be taken as the reply to the bridge's own state in lockstep).
+            self._health.rejected('joint_states', bad)
+            return
+        self._last_js_wall = time.monotonic()
+        self._health.set_stale('joint_states', False)
         if self._lockstep_ns:
             if self._pending_js is not None:      # its target never came: go on without it
                 self._try_pending(expired=True)
@@ -331,16 +400,15 @@ class ArmControllerNode(Node):
         extra = self._unified_inputs(msg.stamp_ns, True)[1:] if self._unified else None
         self._process(msg, self._latest_target(), extra)
 
-    def _view(self, data) -> JointStateView:
-        """The sample as a :class:`JointStateView`; unreadable bytes give a view with no joints
-        one period after the last stamp (processed as a malformed state: hold, counted)."""
+    def _view(self, data) -> JointStateView | None:
+        """The sample as a :class:`JointStateView`; None for unreadable bytes."""
         if isinstance(data, JointState):
             return JointStateView(stamp_to_ns(data.header.stamp), tuple(data.name),
                                   data.position, data.velocity, data.effort)
         try:
             v = self._parser.parse(data)
         except CdrError:
-            v = JointStateView(self._last_stamp_ns + _STEP_NS, (), (), (), ())
+            return None
         self._last_stamp_ns = v.stamp_ns
         return v
 
@@ -374,24 +442,37 @@ class ArmControllerNode(Node):
         q, dq = self._state_arrays(msg)
         self._echo(msg, stamp_ns)
         stale = self._loop_late or self._late(stamp_ns, p.joint_state_timeout_s)
-        if stale:
+        h = self._health
+        fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
+        h.set_stale('ee_target', target is None or not fresh)
+        h.set_stale('ee_target_twist', target is None or self._ff_missing[0])
+        h.set_stale('ee_target_accel', target is None or self._ff_missing[1])
+        if self._estop.engaged:
+            tau = self._core.tick(t, q, dq, None)       # the hold at the pose of engagement
+        elif stale:
             self._stale_states += 1
             tau = self._safe_hold(q, dq)
         else:
-            fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
             if self._unified:
                 odom, bt = extra if extra is not None else (None, None)
                 if odom is not None and t - odom.stamp_s > p.odom_timeout_s:
                     odom = None
                 self._odom_missing = odom is None
+                h.set_stale('odom', odom is None)
+                h.set_stale('base_target', bt is None or t - bt.stamp_s > p.target_timeout_s)
                 tau = self._unified.tick(t, q, dq, odom, target, bt, fresh)
             else:
                 tau = self._core.tick(t, q, dq, target, fresh)
-        data = tau.tolist()
+        data = self._cmd_guard.check(tau, self._gravity_fallback).tolist()
         self._cmd_pub.publish(self._cmd_layout.pack(None, data))
         self._ages.sent(data, stamp_ns)
         dt = self._timer.stop()
         self._after_tick(msg, dt, stale)
+
+    def _gravity_fallback(self):
+        """The command guard's replacement for a bad command: gravity at the last good q."""
+        q = self._core._last_q
+        return None if q is None else self._core.kin.gravity(q)
 
     def _safe_hold(self, q, dq):
         """Gravity compensation with joint damping (:mod:`mm_arm_ctrl.safe_hold`): no stiffness
@@ -418,6 +499,11 @@ class ArmControllerNode(Node):
         self._status = NodeStatus.JOINT_STATES_LATE if stale else _STATUS_MAP[core_status]
         if self._unified and not stale and self._odom_missing:
             self._status = NodeStatus.WAITING_FOR_ODOM
+        if self._target_rejected and self._status in (NodeStatus.OK, NodeStatus.JOINT_LEVEL,
+                                                      NodeStatus.SATURATED):
+            self._status = NodeStatus.TARGET_REJECTED
+        if self._estop.engaged:
+            self._status = NodeStatus.ESTOP
         if core_status is ControllerStatus.INVALID_STATE:
             self._bad_joint_states += 1
         elif core_status is ControllerStatus.INVALID_TARGET:
@@ -445,6 +531,7 @@ class ArmControllerNode(Node):
             # No command is sent here: in lockstep an unsolicited command would be taken as the
             # reply to the next step. The bridge holds the arm itself when commands stop.
             self._status = NodeStatus.JOINT_STATES_STALE
+            self._health.set_stale('joint_states', True)
             self._publish_diagnostics(force=True)
 
     def _publish_diagnostics(self, force: bool = False) -> None:
@@ -462,6 +549,8 @@ class ArmControllerNode(Node):
             'bad_targets': self._bad_targets, 'saturated_ticks': self._saturated,
             'target_waits_expired': self._target_waits_expired,
             'stale_states': self._stale_states, **self._ages.summary_ms(),
+            **self._health.diagnostics(), **self._estop.diagnostics(),
+            **self._cmd_guard.diagnostics(),
         }, force=force)
 
 

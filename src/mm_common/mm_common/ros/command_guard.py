@@ -20,7 +20,8 @@ def guard_command(values, limits: Sequence[float], fallback=None) -> tuple[np.nd
     """(command, reason) for ``values`` against the symmetric ``limits`` (> 0, one per entry).
 
     ``reason`` is None for a command that passes unchanged, else ``wrong_size``,
-    ``non_finite`` (replaced by ``fallback``, or zeros) or ``clamped``. The returned command
+    ``non_finite`` (replaced by ``fallback``, or zeros; a callable ``fallback`` is called only
+    then) or ``clamped``. The returned command
     always has ``len(limits)`` finite entries within the limits.
     """
     lim = np.asarray(limits, dtype=float)
@@ -34,6 +35,8 @@ def guard_command(values, limits: Sequence[float], fallback=None) -> tuple[np.nd
     elif not np.all(np.isfinite(v)):
         reason = 'non_finite'
     if reason is not None:
+        if callable(fallback):
+            fallback = fallback()
         fb = np.zeros(lim.shape) if fallback is None else np.asarray(fallback, dtype=float)
         if fb.shape != lim.shape or not np.all(np.isfinite(fb)):
             fb = np.zeros(lim.shape)

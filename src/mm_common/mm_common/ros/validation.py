@@ -1,0 +1,112 @@
+"""Input checks at a node's subscription: the reason a message is rejected, or None.
+
+Each function is pure (message fields in, reason out) so that the nodes call it on arrival, count
+the reason (:class:`mm_common.ros.input_health.InputHealth`) and never store a rejected sample:
+the tick goes on with the last valid one until that one is stale (docs/fault_handling.md).
+
+Reasons: ``wrong_names`` (a joint missing), ``wrong_size`` (arrays of different lengths),
+``non_finite`` (NaN or Inf), ``zero_quaternion``, ``wrong_frame``, ``out_of_range`` (a value
+beyond the physical bound below), ``out_of_reach`` (a position target farther from the arm base
+than the arm reaches).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+#: |joint angle| above this is not a PUMA 560 joint state [rad] (its joints turn < 2 turns).
+MAX_JOINT_ANGLE_RAD = 4.0 * math.pi
+#: |joint velocity| above this is not a measurement [rad/s] (the PUMA's peak is ~ 4 rad/s).
+MAX_JOINT_VELOCITY_RPS = 100.0
+#: |position| of a pose in the world frame above this is not a target or an odometry [m].
+MAX_WORLD_POSITION_M = 1e4
+#: |linear velocity| / |angular velocity| bounds of a twist (target or odometry) [m/s, rad/s].
+MAX_LINEAR_VELOCITY_MPS = 20.0
+MAX_ANGULAR_VELOCITY_RADPS = 50.0
+#: |linear| / |angular| acceleration bounds of a feed-forward acceleration [m/s^2, rad/s^2].
+MAX_LINEAR_ACCEL_MPS2 = 200.0
+MAX_ANGULAR_ACCEL_RADPS2 = 500.0
+
+
+def _finite(values) -> bool:
+    try:
+        return all(math.isfinite(v) for v in values)
+    except TypeError:
+        return False
+
+
+def joint_state_problem(names: Sequence[str], position, velocity, expected: Sequence[str]
+                        ) -> str | None:
+    """Reason to reject a sensor_msgs/JointState of the joints ``expected``, or None."""
+    names = tuple(names)
+    if not set(expected) <= set(names):
+        return 'wrong_names'
+    if len(position) != len(names) or len(velocity) != len(names):
+        return 'wrong_size'
+    if not (_finite(position) and _finite(velocity)):
+        return 'non_finite'
+    if any(abs(v) > MAX_JOINT_ANGLE_RAD for v in position) or \
+            any(abs(v) > MAX_JOINT_VELOCITY_RPS for v in velocity):
+        return 'out_of_range'
+    return None
+
+
+def frame_problem(frame_id: str, expected: str) -> str | None:
+    """``wrong_frame`` unless ``frame_id`` is ``expected`` or empty (the documented default)."""
+    return None if frame_id in ('', expected) else 'wrong_frame'
+
+
+def pose_problem(position, orientation, frame_id: str, expected_frame: str,
+                 reach_m: float | None = None) -> str | None:
+    """Reason to reject a pose (position xyz, orientation xyzw) in ``expected_frame``;
+    ``reach_m``: positions farther than this from the frame's origin are ``out_of_reach``."""
+    bad = frame_problem(frame_id, expected_frame)
+    if bad:
+        return bad
+    if not (_finite(position) and _finite(orientation)):
+        return 'non_finite'
+    if sum(v * v for v in orientation) < 1e-12:
+        return 'zero_quaternion'
+    if any(abs(v) > MAX_WORLD_POSITION_M for v in position):
+        return 'out_of_range'
+    if reach_m is not None and math.sqrt(sum(v * v for v in position)) > reach_m:
+        return 'out_of_reach'
+    return None
+
+
+def twist_problem(linear, angular, frame_id: str | None = None, expected_frame: str = ''
+                  ) -> str | None:
+    """Reason to reject a twist (``frame_id`` None: not checked, e.g. an unstamped Twist)."""
+    if frame_id is not None:
+        bad = frame_problem(frame_id, expected_frame)
+        if bad:
+            return bad
+    if not (_finite(linear) and _finite(angular)):
+        return 'non_finite'
+    if any(abs(v) > MAX_LINEAR_VELOCITY_MPS for v in linear) or \
+            any(abs(v) > MAX_ANGULAR_VELOCITY_RADPS for v in angular):
+        return 'out_of_range'
+    return None
+
+
+def accel_problem(linear, angular, frame_id: str, expected_frame: str) -> str | None:
+    """Reason to reject a feed-forward acceleration."""
+    bad = frame_problem(frame_id, expected_frame)
+    if bad:
+        return bad
+    if not (_finite(linear) and _finite(angular)):
+        return 'non_finite'
+    if any(abs(v) > MAX_LINEAR_ACCEL_MPS2 for v in linear) or \
+            any(abs(v) > MAX_ANGULAR_ACCEL_RADPS2 for v in angular):
+        return 'out_of_range'
+    return None
+
+
+def xyz(v) -> tuple[float, float, float]:
+    """(x, y, z) of a geometry_msgs Vector3 / Point."""
+    return (v.x, v.y, v.z)
+
+
+def xyzw(q) -> tuple[float, float, float, float]:
+    """(x, y, z, w) of a geometry_msgs Quaternion."""
+    return (q.x, q.y, q.z, q.w)

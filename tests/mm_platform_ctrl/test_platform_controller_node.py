@@ -1,5 +1,6 @@
-"""The node in-process (tier 2): one /cmd_vel per /odom, NaN odom -> zero twist + ERROR, bad
-parameters refuse to start."""
+"""The node in-process (tier 2): one /cmd_vel per /odom, NaN odom -> zero twist + ERROR (counted
+per reason), /estop -> zero twist until false and ~/rearm, a stale /scan named in /diagnostics,
+bad parameters refuse to start."""
 import math
 import time
 
@@ -78,6 +79,88 @@ def test_nan_odom_gives_zero_twist_and_error(ctx):
     st = got['diag'][-1].status[0]
     assert st.level == DiagnosticStatus.ERROR
     assert dict((kv.key, kv.value) for kv in st.values)['status'] == 'ODOM_INVALID'
+    assert node._health.rejected_count('odom', 'non_finite') == 1
+    m = _odom(0.01, 0.0, 0.0, 0.0)
+    m.pose.pose.orientation.w = 0.0                       # zero quaternion
+    pub.publish(m)
+    _spin_until(ex, lambda: len(got['cmd']) == 2)
+    m = _odom(0.02, 0.0, 0.0, 0.0)
+    m.header.frame_id = 'map'
+    pub.publish(m)
+    _spin_until(ex, lambda: len(got['cmd']) == 3)
+    assert [node._health.rejected_count('odom', r) for r in ('zero_quaternion', 'wrong_frame')] \
+        == [1, 1]
+    assert all(c.linear.x == 0.0 and c.angular.z == 0.0 for c in got['cmd'])
+    node.destroy_node()
+    probe.destroy_node()
+
+
+def test_estop_zero_twist_until_false_and_rearm(ctx):
+    """/estop true: every /odom answered with a zero twist and s not advanced; rearm refused
+    before the false; after false + rearm the law moves the base again."""
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+    node, probe, pub, ex, got = _setup(ctx, use_laser_speed_law=False)
+    estop = probe.create_publisher(Bool, topics.ESTOP, topics.latched_qos())
+    rearm = probe.create_client(Trigger, '/platform_controller/rearm')
+    k = [0]
+
+    def tick():
+        n = len(got['cmd'])
+        k[0] += 1
+        pub.publish(_odom(0.01 * k[0], 0.0, 0.0, math.pi / 4))
+        _spin_until(ex, lambda: len(got['cmd']) > n)
+        return got['cmd'][-1]
+
+    assert tick().linear.x > 0.0
+    estop.publish(Bool(data=True))
+    _spin_until(ex, lambda: node._estop.engaged)
+    n_ref = len(got['ref'])
+    for _ in range(3):
+        c = tick()
+        assert (c.linear.x, c.linear.y, c.angular.z) == (0.0, 0.0, 0.0)
+    assert len(got['ref']) == n_ref and node._status.name == 'ESTOP'
+    assert rearm.wait_for_service(timeout_sec=5.0)
+
+    def call():
+        fut = rearm.call_async(Trigger.Request())
+        _spin_until(ex, fut.done)
+        return fut.result()
+    assert not call().success
+    estop.publish(Bool(data=False))
+    _spin_until(ex, lambda: node._estop.release_seen)
+    assert tick().linear.x == 0.0
+    assert call().success
+    assert tick().linear.x > 0.0
+    node.destroy_node()
+    probe.destroy_node()
+
+
+def test_stale_scan_is_named_and_recovers(ctx):
+    """The laser speed law without /scan: s frozen, stale.scan True; a scan: fresh again."""
+    from sensor_msgs.msg import LaserScan
+    node, probe, pub, ex, got = _setup(ctx, use_laser_speed_law=True)
+    scan_pub = probe.create_publisher(LaserScan, topics.SCAN, topics.sensor_qos(100))
+    pub.publish(_odom(0.01, 0.0, 0.0, math.pi / 4))
+    _spin_until(ex, lambda: len(got['cmd']) == 1)
+    assert node._health.is_stale('scan') and node._status.name == 'SCAN_STALE'
+    t0 = time.monotonic()
+    while scan_pub.get_subscription_count() == 0 and time.monotonic() - t0 < 10:
+        ex.spin_once(timeout_sec=0.05)
+    sc = LaserScan()
+    sc.header.stamp.nanosec = 15_000_000
+    sc.angle_min, sc.angle_increment, sc.range_min, sc.range_max = -1.0, 0.1, 0.05, 10.0
+    sc.ranges = [float('inf')] * 21
+    bad = LaserScan()
+    bad.angle_increment = float('nan')
+    scan_pub.publish(bad)
+    _spin_until(ex, lambda: node._health.rejected_count('scan') == 1)
+    scan_pub.publish(sc)
+    _spin_until(ex, lambda: node._scans.newest_before('scan', 1 << 62) is not None)
+    pub.publish(_odom(0.02, 0.0, 0.0, math.pi / 4))
+    _spin_until(ex, lambda: len(got['cmd']) == 2)
+    assert not node._health.is_stale('scan')
+    assert node._health.rejected_count('scan', 'non_finite') == 1
     node.destroy_node()
     probe.destroy_node()
 

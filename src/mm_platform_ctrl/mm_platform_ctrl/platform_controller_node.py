@@ -10,6 +10,17 @@ x = s, y = ds/dt, z = d2s/dt2), /platform_controller/state (named vector, channe
 :data:`mm_platform_ctrl.platform_controller.STATE_CHANNELS`) and /diagnostics.
 Bad input (NaN pose, stale /odom) gives a zero twist and an ERROR status; a stale /scan freezes s.
 
+Fail safe (docs/fault_handling.md): /odom that is not finite, has a zero quaternion, is in another
+frame than ``odom`` or is out of range is answered with a zero twist (one per /odom, as ever) and
+counted (``rejected.odom.<reason>``); a rejected /scan or target message is only counted and not
+stored, so the tick uses the last valid one until it is stale. ``stale.<input>`` in /diagnostics
+per input (odom, scan, base_target, force_inputs). /estop true
+(:class:`mm_common.ros.estop.Estop`): every following /odom is answered with a zero twist (the
+law is not advanced: s and its integrators are frozen) until /estop false and
+``/platform_controller/rearm``. Every /cmd_vel passes
+:class:`mm_common.ros.command_guard.CommandGuard` (finite, within max_linear_vel_mps and
+max_angular_vel_radps); the bridge's drive brings the base to rest at its acceleration limits.
+
 Mode ``unified`` (Ch. 5, :mod:`mm_platform_ctrl.unified_base`): one /cmd_vel (linear.x, linear.y,
 angular.z in base_link) per /odom from /base_target and /base_target/twist (``odom``): the base
 rows u_b of the unified law integrated into a velocity reference. In lockstep
@@ -32,7 +43,11 @@ from sensor_msgs.msg import LaserScan
 
 from mm_common import topics
 from mm_common.input_buffer import LatestInput, StampedInputs
+from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
+from mm_common.ros.estop import Estop
+from mm_common.ros.input_health import InputHealth
+from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
 from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns, stamp_to_s
 from mm_common.ros.params import ParameterSnapshot
@@ -64,6 +79,7 @@ class NodeStatus(Status):
     NO_BASE_TARGET = ('WARN', 'unified: no /base_target (or stale): braking to rest')
     FORCE = ('OK', 'force: base driven by the force error (6.2) toward /wrench_target')
     NO_FORCE_TARGET = ('WARN', 'force: no /wrench_target (or stale, or not finite): braking to rest')
+    ESTOP = ('WARN', '/estop engaged: commanding zero twist until /estop false and ~/rearm')
 
 
 class PlatformControllerNode(Node):
@@ -93,6 +109,19 @@ class PlatformControllerNode(Node):
         self._ticks = 0
         self._faults = 0
         self._last_channels: dict = {}
+        self._estop = Estop(self)
+        self._health = InputHealth(self.get_logger())
+        self._health.add('odom', topics.ODOM, 'commanded zero twist')
+        if self._force:
+            self._health.add('force_inputs', topics.WRENCH_TARGET, 'braking to rest')
+        elif self._unified:
+            self._health.add('base_target', topics.BASE_TARGET, 'braking to rest')
+        else:
+            self._health.add('scan', topics.SCAN, 's frozen')
+        self._cmd_guard = CommandGuard(topics.CMD_VEL, (p0.max_linear_vel_mps,
+                                                        p0.max_linear_vel_mps,
+                                                        p0.max_angular_vel_radps),
+                                       self.get_logger())
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.control_qos())
         self.create_timer(0.1, self._watchdog)
@@ -116,10 +145,22 @@ class PlatformControllerNode(Node):
 
     # ------------------------------------------------------------------ unified mode
     def _on_target_pose(self, msg: PoseStamped) -> None:
+        m = msg.pose
+        bad = V.pose_problem(V.xyz(m.position), V.xyzw(m.orientation), msg.header.frame_id,
+                             topics.WORLD_FRAME)
+        if bad is not None:
+            self._health.rejected('base_target', bad, f'pose, frame {msg.header.frame_id!r}')
+            return
         self._targets.add('pose', stamp_to_ns(msg.header.stamp), msg)
         self._try_pending()
 
     def _on_target_twist(self, msg: TwistStamped) -> None:
+        t = msg.twist
+        bad = V.twist_problem(V.xyz(t.linear), V.xyz(t.angular), msg.header.frame_id,
+                              topics.WORLD_FRAME)
+        if bad is not None:
+            self._health.rejected('base_target', bad, f'twist, frame {msg.header.frame_id!r}')
+            return
         self._targets.add('twist', stamp_to_ns(msg.header.stamp), msg)
         self._try_pending()
 
@@ -151,6 +192,9 @@ class PlatformControllerNode(Node):
     # ------------------------------------------------------------------ force mode (Ch. 6)
     def _force_input(self, name: str):
         def on_msg(msg) -> None:
+            if not _finite_message(msg):
+                self._health.rejected('force_inputs', 'non_finite', name)
+                return
             self._targets.add(name, stamp_to_ns(msg.header.stamp), msg)
             self._try_pending()
         return on_msg
@@ -176,16 +220,12 @@ class PlatformControllerNode(Node):
                     target['yaw'], target['yaw_rate']]
             if not all(math.isfinite(v) for v in vals):
                 target = None
-        if not all(math.isfinite(v) for v in (*pose, *body)):
-            self._publish_twist(0.0, 0.0)
-            self._faults += 1
-            self._set_status(NodeStatus.ODOM_INVALID)
+        self._health.set_stale('force_inputs', target is None)
+        if self._odom_rejected(msg) or self._estop_tick():
             self._timer.stop()
             return
         cmd, ch = self._core.tick(t_ns / 1e9, pose, body, target)
-        m = Twist()
-        m.linear.x, m.linear.y, m.angular.z = (float(v) for v in cmd)
-        self._cmd_pub.publish(m)
+        self._send(*cmd)
         self._state_pub.publish([ch[n] for n in FORCE_CHANNELS], msg.header.stamp)
         self._last_channels = ch
         self._ticks += 1
@@ -210,10 +250,7 @@ class PlatformControllerNode(Node):
         pos, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
         pose = (pos.x, pos.y, quat_to_yaw(q))
         body = (tw.linear.x, tw.linear.y, tw.angular.z)
-        if not all(math.isfinite(v) for v in (*pose, *body)):
-            self._publish_twist(0.0, 0.0)
-            self._faults += 1
-            self._set_status(NodeStatus.ODOM_INVALID)
+        if self._odom_rejected(msg) or self._estop_tick():
             self._timer.stop()
             return
         target = twist = None
@@ -225,10 +262,9 @@ class PlatformControllerNode(Node):
             target = (pm.pose.position.x + tv[0] * dt, pm.pose.position.y + tv[1] * dt,
                       quat_to_yaw(pm.pose.orientation) + tv[2] * dt)
             twist = tv
+        self._health.set_stale('base_target', target is None)
         cmd, ch = self._core.tick(t_ns / 1e9, pose, body, target, twist)
-        m = Twist()
-        m.linear.x, m.linear.y, m.angular.z = (float(v) for v in cmd)
-        self._cmd_pub.publish(m)
+        self._send(*cmd)
         self._state_pub.publish([ch[n] for n in UNIFIED_CHANNELS], msg.header.stamp)
         self._last_channels = ch
         self._ticks += 1
@@ -246,6 +282,11 @@ class PlatformControllerNode(Node):
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
     def _on_scan(self, msg: LaserScan) -> None:
+        if not all(math.isfinite(v) for v in (msg.angle_min, msg.angle_increment, msg.range_min,
+                                               msg.range_max)):
+            self._health.rejected('scan', 'non_finite', 'angles or range limits')
+            return
+        # NaN / inf ranges are valid readings (REP 117: invalid / no return)
         self._scans.add('scan', stamp_to_ns(msg.header.stamp), msg)
 
     def _obstacle_distance(self, t_ns: int, p: PlatformControllerParams) -> tuple[float, bool]:
@@ -260,15 +301,42 @@ class PlatformControllerNode(Node):
         return d, False
 
     def _publish_twist(self, v: float, w: float) -> None:
+        self._send(v, 0.0, w)
+
+    def _send(self, vx: float, vy: float, wz: float) -> None:
+        """Publish one /cmd_vel after the command guard (finite, within the limits)."""
+        vx, vy, wz = self._cmd_guard.check((vx, vy, wz)).tolist()
         msg = Twist()
-        msg.linear.x = float(v)
-        msg.angular.z = float(w)
+        msg.linear.x, msg.linear.y, msg.angular.z = vx, vy, wz
         self._cmd_pub.publish(msg)
+
+    def _odom_rejected(self, msg: Odometry) -> bool:
+        """Check an /odom; a rejected one is answered with a zero twist (ODOM_INVALID)."""
+        pp, tw = msg.pose.pose, msg.twist.twist
+        bad = (V.pose_problem(V.xyz(pp.position), V.xyzw(pp.orientation), msg.header.frame_id,
+                              topics.WORLD_FRAME)
+               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        if bad is None:
+            return False
+        self._health.rejected('odom', bad)
+        self._publish_twist(0.0, 0.0)
+        self._faults += 1
+        self._set_status(NodeStatus.ODOM_INVALID)
+        return True
+
+    def _estop_tick(self) -> bool:
+        """/estop engaged: answer with a zero twist, the law not advanced."""
+        if not self._estop.engaged:
+            return False
+        self._publish_twist(0.0, 0.0)
+        self._set_status(NodeStatus.ESTOP)
+        return True
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
         self._odom.set(t_ns, msg, time.monotonic())
         self._stale_stopped = False
+        self._health.set_stale('odom', False)
         if self._unified:
             self._on_odom_unified(msg)
             return
@@ -277,13 +345,11 @@ class PlatformControllerNode(Node):
         t = stamp_to_s(msg.header.stamp)
         pos, q = msg.pose.pose.position, msg.pose.pose.orientation
         pose = (pos.x, pos.y, quat_to_yaw(q))
-        if not all(math.isfinite(v) for v in (*pose, q.x, q.y, q.z, q.w)):
-            self._publish_twist(0.0, 0.0)
-            self._faults += 1
-            self._set_status(NodeStatus.ODOM_INVALID)
+        if self._odom_rejected(msg) or self._estop_tick():
             self._timer.stop()
             return
         d, scan_stale = self._obstacle_distance(t_ns, p)
+        self._health.set_stale('scan', scan_stale)
         try:
             res = self._core.tick(t, pose, d, msg.twist.twist.linear.x)
         except (ArithmeticError, ValueError) as exc:
@@ -332,7 +398,8 @@ class PlatformControllerNode(Node):
             's': ch.get('s', float('nan')), 'speed_scale': ch.get('speed_scale', float('nan')),
             'cross_track_m': ch.get('cross_track_m', float('nan')),
             'tick_p50_us': self._timer.percentile_us(50), 'tick_p99_us': self._timer.percentile_us(99),
-            'tick_max_us': 1e6 * self._timer.max_s}, force=force)
+            'tick_max_us': 1e6 * self._timer.max_s, **self._health.diagnostics(),
+            **self._estop.diagnostics(), **self._cmd_guard.diagnostics()}, force=force)
 
     def _watchdog(self) -> None:
         p = self._params.value
@@ -341,7 +408,22 @@ class PlatformControllerNode(Node):
         if self._odom.wall_age_s(time.monotonic()) > p.odom_timeout_s:
             self._publish_twist(0.0, 0.0)     # once per stale episode (lockstep: one extra at most)
             self._stale_stopped = True
+            self._health.set_stale('odom', True)
             self._set_status(NodeStatus.ODOM_STALE)
+
+
+def _finite_message(msg) -> bool:
+    """True when every float of a geometry message's wrench/pose/twist/accel is finite."""
+    vals = []
+    for field in ('wrench', 'pose', 'twist', 'accel'):
+        m = getattr(msg, field, None)
+        if m is None:
+            continue
+        for part in ('force', 'torque', 'position', 'orientation', 'linear', 'angular'):
+            v = getattr(m, part, None)
+            if v is not None:
+                vals += [v.x, v.y, v.z] + ([v.w] if hasattr(v, 'w') else [])
+    return all(math.isfinite(x) for x in vals)
 
 
 main = main_for(PlatformControllerNode)

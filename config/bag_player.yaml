@@ -10,3 +10,6 @@ bag_player:
     rate: 1.0
     reply_topic: ''
     reply_timeout_s: 0.5
+    reply_period_s: 0.0
+    follow_clock: false
+    follow_clock_lead_s: 0.0

@@ -249,3 +249,69 @@ def test_reply_after_runs_at_the_reply_pace():
     assert core.replies == 4 and core.reply_timeouts == 0
     with pytest.raises(OptionError, match='reply timeout'):
         PlayOptions(reply_timeout=0.0)
+
+
+def test_reply_wait_starts_after_the_whole_instant():
+    """The wait begins once every message of the reply_after message's log time is out,
+    whichever order the instant's topics were recorded in."""
+    msgs = [BagMessage(0, '/odom', b'o0'), BagMessage(0, '/scan', b's0'),
+            BagMessage(0, '/ft', b'f0'), BagMessage(10_000_000, '/odom', b'o1')]
+    clock = FakeClock()
+    core = PlayerCore(msgs, PlayOptions(reply_after=['/odom']), clock)
+    core.start()
+    clock.advance(0.02)
+    assert [i.data for i in core.poll()] == [b'o0', b's0', b'f0']
+    assert core.awaiting is not None and core.poll() == []
+    assert core.reply()
+    assert [i.data for i in core.poll()] == [b'o1'] and core.finished
+
+
+def test_reply_period_waits_only_on_its_grid():
+    """reply_period 5 ms on a 1 kHz stream: a wait after the samples stamped 0, 5, 10 ms only
+    (four of every five samples play at the recorded timing without a reply)."""
+    msgs = [BagMessage(k * 1_000_000, '/joint_states', b'%d' % k) for k in range(11)]
+    clock = FakeClock()
+    core = PlayerCore(msgs, PlayOptions(reply_after=['/joint_states'], reply_period=0.005,
+                                        reply_timeout=1.0), clock)
+    waits = []
+
+    def publish(item):
+        if core.awaiting is not None:
+            waits.append(int(item.data))
+            core.reply()
+    core.run(publish)
+    assert waits == [0, 5] and core.replies == 2 and core.reply_timeouts == 0
+    assert core.published == 11 and core.finished       # the last (10 ms) ends playback
+    for bad in (-0.001, float('nan')):
+        with pytest.raises(OptionError, match='reply period'):
+            PlayOptions(reply_period=bad)
+
+
+def test_follow_plays_up_to_the_external_clock_plus_the_lead():
+    """Follow mode: nothing plays before the first external time; then every message up to
+    external + lead, in order; an older external time changes nothing; bag time never passes
+    the end; pausing holds messages back and resuming releases those due."""
+    msgs = [BagMessage(k * 20_000_000, '/joy', b'%d' % k) for k in range(6)]   # 0..100 ms
+    clock = FakeClock()
+    core = PlayerCore(msgs, PlayOptions(follow_lead=0.03), clock)
+    core.start()
+    clock.advance(5.0)
+    assert core.poll() == [] and core.time_to_next() is None
+    assert core.follow(0)
+    assert [i.data for i in core.poll()] == [b'0', b'1']                # up to 30 ms
+    assert core.follow(10_000_000) and [i.data for i in core.poll()] == [b'2']
+    assert not core.follow(5_000_000) and core.bag_now_ns() == 40_000_000
+    core.pause()
+    assert core.follow(60_000_000) and core.poll() == []
+    core.resume()
+    assert core.time_to_next() == 0.0
+    assert [i.data for i in core.poll()] == [b'3', b'4']
+    assert core.follow(500_000_000) and [i.data for i in core.poll()] == [b'5']
+    assert core.finished and core.bag_now_ns() == 100_000_000
+    for bad, what in ((dict(follow_lead=-1.0), 'follow lead'),
+                      (dict(follow_lead=0.0, reply_after=['/joy']), 'exclude each other'),
+                      (dict(follow_lead=0.0, clock_hz=100.0), 'cannot publish'),
+                      (dict(follow_lead=0.0, loop=True), 'loop')):
+        with pytest.raises(OptionError, match=what):
+            PlayOptions(**bad)
+    assert not PlayerCore(msgs, PlayOptions(), clock).follow(0)        # not following

@@ -5,16 +5,24 @@ played topics with their recorded types and QoS, /clock from bag time at ``clock
 ``~/pause``, ``~/resume``, ``~/toggle_paused``, ``~/is_paused``, ``~/play_next`` services and the
 ``rate`` parameter), spun by :func:`mm_common.ros.node_main.main_for`'s executor. Parameters:
 :class:`mm_bag.params.BagPlayerParams`. It starts paused by default; the scenario runner calls
-``/bag_player/resume`` once every node is up (docs/mm_bag.md, "The bag_player node").
+``/bag_player/resume`` once every node is up (docs/mm_bag.md, "The bag_player node"). With
+``follow_clock`` it plays on the graph's /clock (a simulation's) instead of its own bag time.
+
+/diagnostics (1 Hz, wall): level WARN with message ``paused`` while paused (the /clock it
+publishes then stands still), ``waiting`` before it starts or the followed /clock arrives, OK
+``playing`` / ``awaiting_reply`` / ``finished``; values bag time, messages played and left,
+rate, replies and reply timeouts.
 
 A missing or unreadable ``source``, or ``topics`` the recording does not have, refuse the start
 (exit 2, one line naming the file and what is wrong).
 """
 from __future__ import annotations
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from mm_common.errors import InvalidParameter
+from mm_common.ros.diagnostics import DiagnosticsPublisher, Status
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import declare_parameters
 
@@ -36,7 +44,9 @@ def play_options(p: BagPlayerParams) -> PlayOptions:
                        clock_hz=p.clock_rate_hz if p.clock_rate_hz > 0 else None,
                        start_paused=p.start_paused,
                        reply_after=list(p.reply_after_topics) if p.reply_topic else [],
-                       reply_timeout=p.reply_timeout_s)
+                       reply_timeout=p.reply_timeout_s,
+                       reply_period=p.reply_period_s if p.reply_topic else 0.0,
+                       follow_lead=p.follow_clock_lead_s if p.follow_clock else None)
 
 
 def open_source(p: BagPlayerParams, who: str = NAME) -> Bag:
@@ -66,6 +76,14 @@ def open_source(p: BagPlayerParams, who: str = NAME) -> Bag:
     return bag
 
 
+class PlayerStatus(Status):
+    WAITING = ('WARN', 'waiting')
+    PAUSED = ('WARN', 'paused')
+    PLAYING = ('OK', 'playing')
+    AWAITING_REPLY = ('OK', 'awaiting_reply')
+    FINISHED = ('OK', 'finished')
+
+
 class BagPlayerNode(Node):
     """Plays ``source`` from a playback thread; the executor serves the controls."""
 
@@ -88,7 +106,19 @@ class BagPlayerNode(Node):
             f'{self.params.source}: {n} messages on {len(self.player.publishers)} topics, '
             f'{st["duration_s"]:.3f} s of bag time, rate {self.player.core.rate:g}'
             + (', paused (call ~/resume)' if self.player.core.paused else ''))
+        self._diag = DiagnosticsPublisher(self, 'mm_bag', rate_hz=1.0)
+        self.create_timer(1.0, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.player.start(spin=False)
+
+    def _publish_diagnostics(self) -> None:
+        st = self.player.core.status()
+        state = self.player.state()
+        self._diag.publish(PlayerStatus[state.upper()], {
+            'bag_time_s': st['bag_time_ns'] / 1e9, 'played': st['published'],
+            'left': st['total'] - st['published'], 'rate': st['rate'],
+            'replies': st['replies'], 'reply_timeouts': st['reply_timeouts'],
+            'following_clock': st['following']}, force=True)
 
     def _subscribe_reply(self, bag: Bag, topic: str) -> None:
         """Lockstep playback: each message on ``topic`` (its recorded type and QoS) lets

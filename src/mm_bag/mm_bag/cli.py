@@ -78,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='wait S wall seconds before playing')
     pl.add_argument('--clock', type=_positive, nargs='?', const=40.0, default=None,
                     metavar='HZ', help='publish /clock (bag time) at HZ (default 40 when given)')
+    pl.add_argument('--follow-clock', type=_nonneg, nargs='?', const=0.0, default=None,
+                    metavar='LEAD', help='play on the graph\'s /clock (a simulation\'s): a '
+                    'message goes out once /clock + LEAD seconds (default 0) reaches its '
+                    'log time')
     pl.add_argument('--qos-profile-overrides-path', metavar='FILE',
                     help='QoS per topic, rosbag2 YAML form')
     pl.add_argument('-p', '--start-paused', action='store_true', help='start paused')
@@ -142,7 +146,7 @@ def play_options(args):
                        playback_duration=(None if args.playback_duration < 0
                                           else args.playback_duration),
                        delay=args.delay, clock_hz=args.clock, start_paused=args.start_paused,
-                       qos_overrides=overrides)
+                       qos_overrides=overrides, follow_lead=args.follow_clock)
 
 
 class KeyboardControls:
@@ -229,7 +233,7 @@ def cmd_play(args, ros_args: list[str]) -> int:
     from mm_common.ros_env import apply_ros_env_defaults
     apply_ros_env_defaults()
     from .player import selected
-    skip_clock = opts.clock_hz is not None
+    skip_clock = opts.clock_hz is not None or opts.follow_lead is not None
     bag = _open(args.bag, topics=lambda t: selected(t, opts) and not (skip_clock
                                                                      and t == '/clock'))
     import signal
@@ -256,7 +260,8 @@ def cmd_play(args, ros_args: list[str]) -> int:
         core = player.core
         _err(f'playing {len(core.items)} messages on {len(player.publishers)} topics from '
              f'{args.bag} (rate {core.rate:g}{", loop" if opts.loop else ""}'
-             f'{f", /clock at {opts.clock_hz:g} Hz" if opts.clock_hz else ""})')
+             f'{f", /clock at {opts.clock_hz:g} Hz" if opts.clock_hz else ""}'
+             f'{f", following /clock + {opts.follow_lead:g} s" if opts.follow_lead is not None else ""})')
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, lambda *_: player.core.stop())
         player.start()

@@ -39,6 +39,18 @@ class BagPlayerParams:
     reply_timeout_s: float = float_field(0.5, 'lockstep playback: longest wait for one reply '
                                          '[s, wall]; then playback goes on (counted)',
                                          1e-3, 60.0, read_only=True)
+    reply_period_s: float = float_field(0.0, 'lockstep playback: > 0: only the '
+                                        'reply_after_topics messages whose log time is a multiple '
+                                        'of this [s] wait for a reply (a node ticking on every '
+                                        'n-th sample, e.g. 0.005 on a 1 kHz /joint_states); 0: '
+                                        'every one', 0.0, 60.0, read_only=True)
+    follow_clock: bool = field(False, 'follow the graph\'s /clock (a simulation\'s) instead of '
+                               'running bag time itself: a message plays once /clock + '
+                               'follow_clock_lead_s reaches its log time; needs clock_rate_hz 0 '
+                               'and no reply_topic', read_only=True)
+    follow_clock_lead_s: float = float_field(0.0, 'follow_clock: how far ahead of /clock '
+                                             'messages play [s of bag time]', 0.0, 60.0,
+                                             read_only=True)
 
     def __post_init__(self):
         for name in ('topics', 'reply_after_topics'):
@@ -54,13 +66,20 @@ class BagPlayerParams:
             if unplayed:
                 raise InvalidParameter(f'reply_after_topics {unplayed} are not among topics '
                                        f'{list(self.topics)}')
+        if self.follow_clock and self.clock_rate_hz > 0:
+            raise InvalidParameter('follow_clock needs clock_rate_hz 0 (the graph\'s /clock is '
+                                   f'followed, not published), got {self.clock_rate_hz:g}')
+        if self.follow_clock and self.reply_topic:
+            raise InvalidParameter('follow_clock and reply_topic (lockstep on bag time) exclude '
+                                   'each other')
         if self.exclude_regex:
             try:
                 re.compile(self.exclude_regex)
             except re.error as exc:
                 raise InvalidParameter(f'exclude_regex {self.exclude_regex!r} is not a regular '
                                        f'expression: {exc}') from exc
-        for name in ('clock_rate_hz', 'rate', 'reply_timeout_s'):
+        for name in ('clock_rate_hz', 'rate', 'reply_timeout_s', 'reply_period_s',
+                     'follow_clock_lead_s'):
             v = getattr(self, name)
             if not math.isfinite(v):
                 raise InvalidParameter(f'{name} must be finite, got {v}')

@@ -10,10 +10,18 @@ current bag time, ``play_next`` (while paused) hands out the next message and mo
 hands out and publishes :meth:`PlayerCore.bag_now_ns` on /clock.
 
 ``reply_after`` (lockstep playback, as the lockstep bridge waits for /cmd_vel after /odom): after
-handing out a message of one of these topics, bag time stays where it is until
-:meth:`PlayerCore.reply` is called (the node calls it on a message of its reply topic) or
-``reply_timeout`` clock seconds passed (counted in :attr:`PlayerCore.reply_timeouts`); then it
-runs on from there at ``rate``.
+handing out a message of one of these topics and every further message of the same log time (one
+instant of the recording goes out whole, whatever order its topics were recorded in), bag time
+stays where it is until :meth:`PlayerCore.reply` is called (the node calls it on a message of its
+reply topic) or ``reply_timeout`` clock seconds passed (counted in
+:attr:`PlayerCore.reply_timeouts`); then it runs on from there at ``rate``. With
+``reply_period`` > 0 only the ``reply_after`` messages whose log time is a multiple of it start a
+wait (a node that ticks on every n-th sample of a stream answers only those).
+
+``follow_lead`` (not None: follow an external clock): bag time is the newest time handed to
+:meth:`PlayerCore.follow` (e.g. the /clock of a simulation the recorded stream is played into)
+plus ``follow_lead``; rate, delay and reply waits do not apply, pausing holds the messages back
+(on resuming, those due go out at once).
 """
 from __future__ import annotations
 
@@ -52,6 +60,8 @@ class PlayOptions:
     qos_overrides: dict[str, dict] = field(default_factory=dict)
     reply_after: list[str] = field(default_factory=list)   # recorded topics: wait for a reply
     reply_timeout: float = 0.5               # [s, wall] longest wait for one reply
+    reply_period: float = 0.0                # [s] > 0: only reply_after log times on this grid
+    follow_lead: float | None = None         # [s] follow an external clock, this far ahead
 
     def __post_init__(self):
         if not (isinstance(self.rate, (int, float)) and math.isfinite(self.rate)
@@ -78,6 +88,19 @@ class PlayOptions:
         self.reply_after = [normalize_topic(t) for t in self.reply_after]
         if not self.reply_timeout > 0:
             raise OptionError(f'reply timeout must be > 0 s, got {self.reply_timeout}')
+        if not (math.isfinite(self.reply_period) and self.reply_period >= 0):
+            raise OptionError(f'reply period must be >= 0 s, got {self.reply_period}')
+        if self.follow_lead is not None:
+            if not (math.isfinite(self.follow_lead) and self.follow_lead >= 0):
+                raise OptionError(f'follow lead must be >= 0 s, got {self.follow_lead}')
+            if self.reply_after:
+                raise OptionError('following an external clock and waiting for replies '
+                                  '(reply_after) exclude each other')
+            if self.clock_hz is not None:
+                raise OptionError('following an external clock, the player cannot publish '
+                                  '/clock itself (clock rate must be unset)')
+            if self.loop:
+                raise OptionError('following an external clock excludes loop')
 
 
 def normalize_topic(name: str) -> str:
@@ -306,6 +329,10 @@ class PlayerCore:
         self.awaiting: float | None = None   # clock time the wait for a reply began
         self.replies = 0                     # waits a reply ended
         self.reply_timeouts = 0              # waits the timeout ended
+        self._period_ns = int(round(self.opts.reply_period * 1e9))
+        self.following = self.opts.follow_lead is not None
+        self._lead_ns = int(round((self.opts.follow_lead or 0.0) * 1e9))
+        self.external_ns: int | None = None  # newest external time (follow mode)
 
     # --- time ------------------------------------------------------------------------------
     def start(self) -> None:
@@ -316,6 +343,10 @@ class PlayerCore:
                 self._anchor_bag = self.begin_ns
 
     def _bag_now(self) -> int:
+        if self.following:
+            if self.external_ns is None:
+                return self._anchor_bag
+            return min(self.external_ns + self._lead_ns, self.end_ns)
         if self._anchor_wall is None or self.paused or self.finished or \
                 self.awaiting is not None:
             return self._anchor_bag
@@ -323,6 +354,17 @@ class PlayerCore:
         now = self._anchor_bag + int(round(dt * self.rate * 1e9))
         # without loop, bag time never passes the end (so /clock never steps back there)
         return now if self.opts.loop else min(now, self.end_ns)
+
+    def follow(self, external_ns: int) -> bool:
+        """Follow mode: the external clock reads ``external_ns`` (never moves back: an older
+        time is ignored, False); messages up to it plus the lead become due."""
+        with self.cond:
+            if not self.following or (self.external_ns is not None
+                                      and external_ns <= self.external_ns):
+                return False
+            self.external_ns = int(external_ns)
+            self.cond.notify_all()
+            return True
 
     def bag_now_ns(self) -> int:
         """The current bag time [ns] (what /clock publishes)."""
@@ -432,23 +474,28 @@ class PlayerCore:
         """The messages due now (in order); moves past them."""
         with self.cond:
             if self.paused or self.finished or self.stopped or self._anchor_wall is None \
-                    or self._check_wait() or self.clock.now() < self._anchor_wall:
+                    or self._check_wait() or self.clock.now() < self._anchor_wall \
+                    or (self.following and self.external_ns is None):
                 return []
             now = self._bag_now()
             out = []
+            hold = None                # log time of a message that waits for a reply
             while self.cursor < len(self.items) and self.items[self.cursor].log_time <= now:
                 item = self.items[self.cursor]
+                if hold is not None and item.log_time != hold:
+                    break              # the instant is out: wait
                 out.append(item)
                 self.cursor += 1
-                if item.source in self._reply_after:
-                    self._anchor_bag = now      # bag time (never back) waits for the reply
-                    self.awaiting = self.clock.now()
+                if item.source in self._reply_after and (
+                        not self._period_ns or item.log_time % self._period_ns == 0):
+                    hold = item.log_time
                 if self.cursor == len(self.items):
-                    self.awaiting = None
+                    hold = None
                     self._at_end()
                     break              # done, or looped: the start is due on the next poll
-                if self.awaiting is not None:
-                    break
+            if hold is not None:
+                self._anchor_bag = now          # bag time (never back) waits for the reply
+                self.awaiting = self.clock.now()
             self.published += len(out)
             return out
 
@@ -462,6 +509,10 @@ class PlayerCore:
         if self.paused or self.finished or self.stopped or self._anchor_wall is None:
             return None
         now = self.clock.now()
+        if self.following:                   # due now, or when follow() notifies
+            due = self.external_ns is not None and now >= self._anchor_wall \
+                and self.items[self.cursor].log_time <= self._bag_now()
+            return 0.0 if due else None
         if self.awaiting is not None:        # until the reply (notified) or the timeout
             return max(0.0, self.awaiting + self.opts.reply_timeout - now)
         nxt = self.items[self.cursor].log_time
@@ -493,7 +544,8 @@ class PlayerCore:
                     'bag_time_ns': now, 'elapsed_s': (now - self.begin_ns) / 1e9,
                     'duration_s': (self.end_ns - self.begin_ns) / 1e9,
                     'published': self.published, 'total': len(self.items), 'loops': self.loops,
-                    'replies': self.replies, 'reply_timeouts': self.reply_timeouts}
+                    'replies': self.replies, 'reply_timeouts': self.reply_timeouts,
+                    'following': self.following, 'external_ns': self.external_ns}
 
 
 def status_line(st: dict) -> str:

@@ -13,6 +13,15 @@ QoS of :func:`mm_bag.player.playback_qos`; it publishes the recorded CDR bytes a
 (``Publisher.publish(bytes)``, no deserialization). With ``clock_hz`` it publishes /clock
 (rosgraph_msgs/Clock, bag time) from a wall timer, and the recorded /clock topic is not played.
 
+With ``follow_lead`` (``mm-bag play --follow-clock [LEAD]``) it publishes no /clock: it subscribes
+to the graph's /clock (a simulation's) and plays each message once that time plus the lead reaches
+its log time (:meth:`mm_bag.player.PlayerCore.follow`); the recorded /clock is not played.
+
+While paused with ``clock_hz``, /clock keeps being published at the frozen bag time, so nodes on
+sim time see time stand still, not a stalled player: the player logs a warning when it pauses
+and every ``paused_notice_s`` while paused (bag time, messages left, how to resume), and
+:meth:`BagPlayer.state` says ``paused`` (the ``bag_player`` node publishes it on /diagnostics).
+
 Controls: services ``~/pause``, ``~/resume``, ``~/toggle_paused``, ``~/play_next``,
 ``~/is_paused`` (std_srvs/srv/Trigger) and the parameter ``rate`` (double, > 0; ``ros2 param set
 /mm_bag_player rate 2.0``).
@@ -72,13 +81,16 @@ class BagPlayer:
         match_wait_s: before the first message of a topic, wait up to this long [s, wall]
             until its publisher has matched every subscription the graph shows for the topic
             (a subscriber discovered but not yet matched would miss the message); 0: no wait.
+        paused_notice_s: while paused with ``clock_hz``, repeat the "paused" warning this
+            often [s, wall] (it is also logged at each pause).
 
     Topics whose type is not installed are reported and skipped (:attr:`skipped`).
     """
 
     def __init__(self, bag, options: PlayOptions | None = None, context=None,
                  node_name: str = NODE_NAME, log: Callable[[str], None] | None = None,
-                 clock=None, node=None, match_wait_s: float = 0.0):
+                 clock=None, node=None, match_wait_s: float = 0.0,
+                 paused_notice_s: float = 10.0):
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -97,6 +109,9 @@ class BagPlayer:
         for t in self.bag.topics.values():
             if opts.clock_hz is not None and t.topic == '/clock':
                 self.skipped[t.topic] = 'replaced by --clock'
+                continue
+            if opts.follow_lead is not None and t.topic == '/clock':
+                self.skipped[t.topic] = 'following the graph\'s /clock'
                 continue
             try:
                 self._types[t.topic] = message_class(t.type)
@@ -120,6 +135,18 @@ class BagPlayer:
             self._clock_msg = Clock()
             self._clock_pub = self.node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
             self._clock_timer = self.node.create_timer(1.0 / opts.clock_hz, self.publish_clock)
+            self._paused_notice_s = float(paused_notice_s)
+            self._paused_since: float | None = None
+            self._paused_told = 0.0
+            from rclpy.clock import Clock as RclClock, ClockType
+            self._pause_timer = self.node.create_timer(
+                0.25, self._pause_notice, clock=RclClock(clock_type=ClockType.STEADY_TIME))
+        if opts.follow_lead is not None:
+            from rosgraph_msgs.msg import Clock
+            from rclpy.qos import QoSProfile
+            self._follow_sub = self.node.create_subscription(
+                Clock, '/clock', lambda m: self.core.follow(
+                    m.clock.sec * 1_000_000_000 + m.clock.nanosec), QoSProfile(depth=10))
 
         if self.node.has_parameter('rate'):
             rate = self.node.get_parameter('rate').value
@@ -185,6 +212,38 @@ class BagPlayer:
         ns = self.core.bag_now_ns()
         self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(ns, 1_000_000_000)
         self._clock_pub.publish(self._clock_msg)
+
+    def state(self) -> str:
+        """``waiting`` (not started, or following and no /clock yet), ``paused``,
+        ``awaiting_reply``, ``finished`` or ``playing``."""
+        c = self.core
+        if c.finished:
+            return 'finished'
+        if c.paused:
+            return 'paused'
+        if c._anchor_wall is None or (c.following and c.external_ns is None):
+            return 'waiting'
+        return 'awaiting_reply' if c.awaiting is not None else 'playing'
+
+    def paused_text(self) -> str:
+        st = self.core.status()
+        return (f'playback paused at bag time {st["bag_time_ns"] / 1e9:.3f} s '
+                f'({st["published"]}/{st["total"]} messages played): /clock stays at that time, '
+                'so nodes on sim time see time stand still; ~/resume (or space) continues, '
+                '~/play_next (or s) steps')
+
+    def _pause_notice(self) -> None:
+        """While paused with /clock published: warn at the pause and every paused_notice_s."""
+        now = time.monotonic()
+        if not (self.core.paused and not self.core.finished and self.core._anchor_wall is not None):
+            self._paused_since = None
+            return
+        if self._paused_since is None:
+            self._paused_since = now
+        elif now - self._paused_told < self._paused_notice_s:
+            return
+        self._paused_told = now
+        self.node.get_logger().warn(self.paused_text())
 
     def play_next(self) -> PlayItem | None:
         """While paused: publish the next message; returns it (None when playing or done)."""

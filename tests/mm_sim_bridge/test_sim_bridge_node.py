@@ -198,16 +198,25 @@ def test_bad_commands_are_counted_and_the_bridge_keeps_running(harness):
     diag = h.msgs[T.DIAGNOSTICS][-1].status[0]
     vals = {kv.key: kv.value for kv in diag.values}
     assert vals['arm_refused'] == '6'
+    assert vals['rejected.arm_effort.wrong_size'] == '6'     # [nan, 1.0]: two values
+    assert vals['stale.arm_effort'] == 'False' and vals['drive_guarded'] == '0'
     assert vals['status'] == 'BAD_COMMANDS'
 
 
 def test_missing_controller_is_a_deadline_miss_and_the_last_command_is_held(harness):
-    """No arm controller in lockstep: each step times out, is counted, and the arm is held."""
+    """No arm controller in lockstep: each step times out, is counted, and the arm is held;
+    /diagnostics names the stale input."""
     h = harness({'lockstep_inputs': ['arm_effort'], 'max_sim_time_s': 0.02,
                  'lockstep_timeout_s': 0.005, 'base_fixed': True}, echo_arm=False, echo_base=False)
     assert h.spin_until(lambda: h.bridge._finished, 30.0)
     assert h.bridge.misses['arm_effort'] == 21
-    assert h.bridge.sim.arm_holding
+    assert h.bridge.sim.arm_holding and h.bridge.sim.arm_command_stale
+    h.bridge._finished = False        # judge the inputs (a finished bridge does not)
+    h.bridge._on_diagnostics()
+    assert h.spin_until(lambda: any(kv.key == 'stale.arm_effort' and kv.value == 'True'
+                                    for d in h.msgs[T.DIAGNOSTICS] for kv in d.status[0].values),
+                        5.0)
+    assert h.bridge._health.stale_inputs() == ('arm_effort',)   # base_fixed: no /cmd_vel input
 
 
 def test_ee_target_is_a_lockstep_input_at_its_period(harness):
@@ -279,14 +288,28 @@ def test_dynamic_parameters_reach_the_simulation_and_bad_values_are_rejected(har
     assert h.bridge.sim.params.scan_range_max_m == 8.0
 
 
-def test_estop_topic_engages_and_releases(harness):
-    """A latched /estop true reaches the simulation (status ESTOP); false releases it."""
+def test_estop_topic_engages_and_releases_only_after_false_and_rearm(harness):
+    """A latched /estop true reaches the simulation (status ESTOP); a rearm before the false is
+    refused; false alone keeps it engaged; false then /sim_bridge/rearm releases it."""
     from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
     h = harness({'max_sim_time_s': 0.0}, echo_arm=False, echo_base=False)
     pub = h.node.create_publisher(Bool, T.ESTOP, T.latched_qos())
+    cli = h.node.create_client(Trigger, '/sim_bridge/rearm')
     pub.publish(Bool(data=True))
     assert h.spin_until(lambda: h.bridge.sim.estop, 10.0)
     assert h.spin_until(lambda: any(kv.key == 'status' and kv.value == 'ESTOP'
                                     for d in h.msgs[T.DIAGNOSTICS] for kv in d.status[0].values), 5.0)
+    assert cli.wait_for_service(timeout_sec=5.0)
+
+    def rearm():
+        fut = cli.call_async(Trigger.Request())
+        assert h.spin_until(fut.done, 5.0)
+        return fut.result().success
+    assert not rearm()
     pub.publish(Bool(data=False))
+    assert h.spin_until(lambda: h.bridge._estop.release_seen, 10.0)
+    h.spin_until(lambda: False, 0.3)
+    assert h.bridge.sim.estop                      # false alone: still engaged
+    assert rearm()
     assert h.spin_until(lambda: not h.bridge.sim.estop, 10.0)

@@ -402,3 +402,23 @@ def test_ground_truth_pose_is_of_the_published_joint_state():
     p, R = sim.ee_pose()
     np.testing.assert_allclose(p, p_expected, atol=1e-9)
     np.testing.assert_allclose(R, R_wa @ data.oMf[fid].rotation, atol=1e-9)
+
+
+def test_the_actuator_check_replaces_a_non_finite_or_over_limit_drive_output():
+    """The last check at the actuator (never taken through set_arm_effort, which refuses or
+    clamps): a NaN or a too large stored command is applied as a finite, clipped torque and
+    counted; the input staleness flags follow the command timeouts."""
+    sim = Simulation(SimBridgeParams(arm_hold_without_command=False))
+    assert sim.arm_command_stale and sim.cmd_vel_stale
+    sim.set_arm_effort(np.zeros(6))
+    sim.set_cmd_vel(0.0, 0.0, 0.0)
+    sim.step(1)
+    assert not sim.arm_command_stale and not sim.cmd_vel_stale
+    sim.arm_effort_cmd = np.array([np.nan, 1e6, 0.0, 0.0, 0.0, 0.0])   # bypasses the checks
+    sim.step(1)
+    assert sim.counters.drive_guarded == 1
+    assert np.all(np.isfinite(sim.arm_applied))
+    assert np.all(np.abs(sim.arm_applied) <= sim.torque_limits)
+    sim.step(int(round(max(sim.params.arm_command_timeout_s, sim.params.cmd_vel_timeout_s)
+                       / sim.params.timestep_s)) + 2)
+    assert sim.arm_command_stale and sim.cmd_vel_stale

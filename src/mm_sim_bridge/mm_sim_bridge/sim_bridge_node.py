@@ -8,6 +8,15 @@ Threads: the executor thread runs the subscription and service callbacks, which 
 latest command and count arrivals; the stepping thread owns the simulation (every mutation of the
 simulation happens there, so lockstep runs are deterministic). EventsExecutor has no guard
 conditions in this rclpy wheel, hence the thread and a ``threading.Condition`` for the replies.
+
+Fail safe (docs/fault_handling.md): /estop is an :class:`mm_common.ros.estop.Estop` latch: true
+engages the simulation's e-stop at the next step (the drives ignore every command: the arm is
+held by the gravity-compensated joint PD at the pose of engagement, the base velocity reference
+ramps to zero at the drive's acceleration limits); only /estop false and then
+``/sim_bridge/rearm`` release it. Commands are checked on arrival (unreadable, wrong size,
+non-finite: refused, counted as ``rejected.<input>.<reason>``; over-limit: clamped) and the
+inputs' staleness (``arm_command_timeout_s``, ``cmd_vel_timeout_s`` of sim time: arm held, base
+braked) is ``stale.arm_effort`` / ``stale.cmd_vel`` in /diagnostics.
 """
 from __future__ import annotations
 
@@ -25,7 +34,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
-from std_msgs.msg import Bool, Float64MultiArray
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from mm_common import topics as T
@@ -33,6 +42,8 @@ from mm_common.frames import quat_xyzw_from_matrix
 from mm_common.ros.cdr import CdrError, FixedLayout, parse_float64_array
 from mm_common.ros.conversions import s_to_stamp
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
+from mm_common.ros.estop import Estop
+from mm_common.ros.input_health import InputHealth
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
@@ -56,7 +67,8 @@ class BridgeStatus(Status):
     DEADLINE_MISSES = ('WARN', 'stepping; some lockstep inputs were late (last command held)')
     BAD_COMMANDS = ('WARN', 'stepping; some commands were refused or clamped')
     FINISHED = ('OK', 'max_sim_time_s reached; not stepping')
-    ESTOP = ('WARN', 'emergency stop: base braked, arm held')
+    ESTOP = ('WARN', 'emergency stop: drives ignore commands, base braked, arm held (until '
+             '/estop false and /sim_bridge/rearm)')
     FAULT = ('ERROR', 'the stepping thread stopped on an error')
 
 
@@ -100,8 +112,11 @@ class SimBridgeNode(Node):
             # /joint_states of every ee_target_period_steps-th step, so it is part of the lockstep.
             self.create_subscription(PoseStamped, T.EE_TARGET, self._on_ee_target,
                                      T.control_qos())
-        self._pending_estop = None
-        self.create_subscription(Bool, T.ESTOP, self._on_estop, T.latched_qos())
+        self._health = InputHealth(self.get_logger())
+        self._health.add('arm_effort', T.ARM_EFFORT_CMD, 'arm held by the drive')
+        self._health.add('cmd_vel', T.CMD_VEL, 'base braked to rest')
+        # Read by the stepping thread at every step (a plain attribute).
+        self._estop = Estop(self)
         self._started = threading.Event()
         self.create_service(Trigger, '/sim_bridge/start', self._on_start)
         self._stop = threading.Event()
@@ -192,12 +207,20 @@ class SimBridgeNode(Node):
             tau = parse_float64_array(raw)
         except CdrError:
             tau = _UNREADABLE
+            self._health.rejected('arm_effort', 'unreadable')
+        else:
+            if tau.shape != (6,):
+                self._health.rejected('arm_effort', 'wrong_size', f'{tau.size} values')
+            elif not np.all(np.isfinite(tau)):
+                self._health.rejected('arm_effort', 'non_finite')
         with self._cv:
             self._pending_arm = tau  # validated by the simulation
             self._arm_count += 1
             self._cv.notify_all()
 
     def _on_cmd_vel(self, msg: Twist) -> None:
+        if not all(math.isfinite(v) for v in (msg.linear.x, msg.linear.y, msg.angular.z)):
+            self._health.rejected('cmd_vel', 'non_finite')
         with self._cv:
             self._pending_cmd = (msg.linear.x, msg.linear.y, msg.angular.z)
             self._cmd_count += 1
@@ -207,10 +230,6 @@ class SimBridgeNode(Node):
         with self._cv:
             self._ee_count += 1
             self._cv.notify_all()
-
-    def _on_estop(self, msg: Bool) -> None:
-        with self._cv:
-            self._pending_estop = bool(msg.data)
 
     def _on_start(self, request, response):
         already = self._started.is_set()
@@ -241,10 +260,10 @@ class SimBridgeNode(Node):
 
     def _apply_pending(self) -> None:
         with self._cv:
-            arm, cmd, estop = self._pending_arm, self._pending_cmd, self._pending_estop
-            self._pending_arm = self._pending_cmd = self._pending_estop = None
-        if estop is not None:
-            self.sim.set_estop(estop)
+            arm, cmd = self._pending_arm, self._pending_cmd
+            self._pending_arm = self._pending_cmd = None
+        if self._estop.engaged != self.sim.estop:
+            self.sim.set_estop(self._estop.engaged)
         if arm is not None:
             self.sim.set_arm_effort(arm)
         if cmd is not None:
@@ -483,6 +502,12 @@ class SimBridgeNode(Node):
                   'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
                   'estop': sim.estop,
                   'events_applied': len(sim.event_log)}
+        if self._started.is_set() and not self._finished:
+            self._health.set_stale('arm_effort', sim.arm_command_stale)
+            self._health.set_stale('cmd_vel', sim.cmd_vel_stale)
+        values.update(self._health.diagnostics())
+        values.update({k2: v for k2, v in self._estop.diagnostics().items() if k2 != 'estop'})
+        values['drive_guarded'] = c.drive_guarded
         parts = np.array(self._step_parts[-1000:]) if self._step_parts else np.zeros((1, 3))
         for i, name in enumerate(('publish', 'wait', 'physics')):
             values[f'{name}_p50_us'] = float(1e6 * np.median(parts[:, i]))

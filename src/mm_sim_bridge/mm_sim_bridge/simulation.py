@@ -52,6 +52,8 @@ class CommandCounters:
     arm_received: int = 0
     arm_refused: int = 0
     arm_clamped: int = 0
+    #: steps whose drive output was not finite or beyond the limits at the actuator (replaced)
+    drive_guarded: int = 0
     base_received: int = 0
     base_refused: int = 0
     base_clamped: int = 0
@@ -179,6 +181,8 @@ class Simulation:
         self.arm_hold_q = np.array(p.initial_arm_q, dtype=float)
         self.cmd_vel = np.zeros(3)
         self.cmd_vel_step = -1
+        self.arm_command_stale = True      # no arm command within arm_command_timeout_s
+        self.cmd_vel_stale = self.has_base_dofs   # no /cmd_vel within cmd_vel_timeout_s
         self.estop = False
         self.base_vel_ref = [0.0, 0.0, 0.0]
         self.base_integ = [0.0, 0.0, 0.0]
@@ -287,8 +291,11 @@ class Simulation:
             self._kinematics_stale = False
 
     def set_estop(self, engaged: bool) -> None:
-        """Emergency stop, as hardware brakes: the base is commanded to rest and the arm held
-        (gravity-compensated PD at the pose it has when the stop engages) until released."""
+        """Emergency stop, as hardware brakes: from the next step the drives ignore every
+        command; the base velocity reference ramps to zero at the acceleration limits
+        (base_max_lin_acc_mps2, base_max_ang_acc_radps2) and the arm is held by
+        tau = g(q) + arm_hold_kp (q_e - q) - arm_hold_kd dq, clipped to the torque limits, with q_e
+        the pose when the stop engaged, until released."""
         engaged = bool(engaged)
         if engaged and not self.estop:
             self.arm_hold_q = self.data.qpos[self._arm_qadr].copy()
@@ -299,6 +306,7 @@ class Simulation:
         d = self.data
         stale = (self.arm_cmd_step < 0
                  or (self.step_count - self.arm_cmd_step) * p.timestep_s > p.arm_command_timeout_s)
+        self.arm_command_stale = stale
         if self.estop:
             q = d.qpos[self._arm_qadr]
             dq = d.qvel[self._arm_vadr]
@@ -317,6 +325,11 @@ class Simulation:
             tau = np.zeros(6) if self.arm_cmd_step < 0 else self.arm_effort_cmd
         else:
             tau = self.arm_effort_cmd
+        lim = self.torque_limits
+        if not (np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= lim)):
+            # the last check at the actuator (by construction never taken): finite, in limits
+            self.counters.drive_guarded += 1
+            tau = np.clip(np.nan_to_num(tau, nan=0.0, posinf=0.0, neginf=0.0), -lim, lim)
         self.arm_applied = tau
         d.ctrl[self._arm_act] = tau
 
@@ -333,6 +346,7 @@ class Simulation:
         dt = p.timestep_s
         stale = (self.cmd_vel_step < 0
                  or (self.step_count - self.cmd_vel_step) * dt > p.cmd_vel_timeout_s)
+        self.cmd_vel_stale = stale
         cmd = (0.0, 0.0, 0.0) if (stale or self.estop) else self.cmd_vel
         amax = (p.base_max_lin_acc_mps2 * dt, p.base_max_lin_acc_mps2 * dt,
                 p.base_max_ang_acc_radps2 * dt)

@@ -84,7 +84,7 @@ def test_stale_joy_counts_as_release():
 def test_base_frame_rotates_by_the_base_yaw_and_ticks_are_deterministic():
     """frame = base: the velocity is rotated to the world by θ_b; the same stamps give the same target."""
     prm = TeleopParams(enable_button=0, axis_linear=(0, -1, -1), scale_linear=(0.1, 0, 0),
-                       frame='base', max_accel_mps2=100.0)
+                       frame='base', max_accel_mps2=50.0)
     runs = []
     for _ in range(2):
         tgt = TeleopTarget(prm, np.zeros(3), 0.0)

@@ -44,7 +44,7 @@ import numpy as np
 
 from mm_common.errors import InvalidParameter
 from mm_common.frames import wrap_angle
-from mm_common.param_fields import float_field
+from mm_common.param_fields import check_fields, float_field
 from mm_common.puma560 import (MOUNT_YAW_IN_BASE, manipulability_ratio,  # noqa: F401
                                singular_condition_gradients, singular_conditions)
 
@@ -89,16 +89,10 @@ class CoordinationParams:
     trend_eps_w: float = float_field(0.005, 'trend dead band of |gamma_w| [1/s]', 0.0, 1.0)
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not math.isfinite(v) or v < 0.0:
-                raise InvalidParameter(f'{f.name} must be finite and >= 0, got {v}')
+        check_fields(type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
         if not 0.0 < self.alpha1 < self.alpha2 <= 1.0:
             raise InvalidParameter(f'need 0 < alpha1 < alpha2 <= 1, got alpha1 = {self.alpha1}, '
                                    f'alpha2 = {self.alpha2}')
-        for k in ('b', 'i', 'w'):
-            if not getattr(self, f'gamma_min_{k}') > 0.0 or not getattr(self, f'band_{k}') > 0.0:
-                raise InvalidParameter(f'gamma_min_{k} and band_{k} must be > 0')
         if self.gamma_min_w + self.band_w >= 1.0:
             raise InvalidParameter('gamma_min_w + band_w must be < 1 (|gamma_w| = |sin q5| <= 1), '
                                    f'got {self.gamma_min_w + self.band_w}')

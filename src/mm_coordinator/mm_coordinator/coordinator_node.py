@@ -323,20 +323,6 @@ class CoordinatorNode(Node):
     def _publish_world(self, stamp_ns: int, out) -> None:
         stamp = ns_to_stamp(stamp_ns)
         smp = out.task
-        pm = self._pose
-        pm.header.stamp = stamp
-        pm.pose.position.x, pm.pose.position.y, pm.pose.position.z = (float(v) for v in smp.p)
-        qx, qy, qz, qw = quat_xyzw_from_matrix(smp.R)
-        o = pm.pose.orientation
-        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
-        tw = self._twist
-        tw.header.stamp = stamp
-        (tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z, tw.twist.angular.x,
-         tw.twist.angular.y, tw.twist.angular.z) = (float(v) for v in smp.twist)
-        ac = self._accel
-        ac.header.stamp = stamp
-        (ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z, ac.accel.angular.x,
-         ac.accel.angular.y, ac.accel.angular.z) = (float(v) for v in smp.accel)
         bm = self._base_msg
         bm.header.stamp = stamp
         xb, yb, th = (float(v) for v in out.base_pose)
@@ -353,9 +339,7 @@ class CoordinatorNode(Node):
         self._base_twist_pub.publish(bt)
         self._base_pub.publish(bm)
         self._ref_pub.publish(ref)
-        self._twist_pub.publish(tw)
-        self._accel_pub.publish(ac)
-        self._pose_pub.publish(pm)
+        self._publish_targets(stamp, smp)
         g = out.gammas
         self._state_pub.publish([smp.s, smp.ds, smp.dds, out.r, float(int(out.case)), g[0], g[1],
                                  g[2], out.ratio, float(smp.goal), float(smp.done), smp.sigma,
@@ -367,6 +351,28 @@ class CoordinatorNode(Node):
             self._diag.publish(self._status, {'s': smp.s, 'r': out.r, 'case': out.case.name,
                                               'manipulability_ratio': out.ratio,
                                               'input_waits_expired': self._waits_expired})
+
+    def _publish_targets(self, stamp, smp) -> None:
+        """/ee_target/twist, /ee_target/accel, then /ee_target (the one the lockstep bridge
+        waits for) with ``stamp``, from a sample with p (3,), R (3, 3), twist (6,), accel (6,)
+        (a :class:`PathTask` sample or a world task's :class:`TaskSample`)."""
+        pm = self._pose
+        pm.header.stamp = stamp
+        pm.pose.position.x, pm.pose.position.y, pm.pose.position.z = (float(v) for v in smp.p)
+        qx, qy, qz, qw = quat_xyzw_from_matrix(smp.R)
+        o = pm.pose.orientation
+        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
+        tw = self._twist
+        tw.header.stamp = stamp
+        (tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z, tw.twist.angular.x,
+         tw.twist.angular.y, tw.twist.angular.z) = (float(v) for v in smp.twist)
+        ac = self._accel
+        ac.header.stamp = stamp
+        (ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z, ac.accel.angular.x,
+         ac.accel.angular.y, ac.accel.angular.z) = (float(v) for v in smp.accel)
+        self._twist_pub.publish(tw)
+        self._accel_pub.publish(ac)
+        self._pose_pub.publish(pm)
 
     def destroy_node(self):
         if self._js_reader is not None:
@@ -417,23 +423,7 @@ class CoordinatorNode(Node):
         self._count += 1
         s = self._task.sample(t - self._t0)
         stamp = ns_to_stamp(stamp_ns)
-        pm = self._pose
-        pm.header.stamp = stamp
-        pm.pose.position.x, pm.pose.position.y, pm.pose.position.z = (float(v) for v in s.p)
-        qx, qy, qz, qw = quat_xyzw_from_matrix(s.R)
-        o = pm.pose.orientation
-        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
-        tw = self._twist
-        tw.header.stamp = stamp
-        (tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z, tw.twist.angular.x,
-         tw.twist.angular.y, tw.twist.angular.z) = (float(v) for v in s.twist)
-        ac = self._accel
-        ac.header.stamp = stamp
-        (ac.accel.linear.x, ac.accel.linear.y, ac.accel.linear.z, ac.accel.angular.x,
-         ac.accel.angular.y, ac.accel.angular.z) = (float(v) for v in s.accel)
-        self._twist_pub.publish(tw)
-        self._accel_pub.publish(ac)
-        self._pose_pub.publish(pm)
+        self._publish_targets(stamp, s)
         self._status = CoordStatus.DONE if s.done else CoordStatus.RUNNING
         self._state_pub.publish([t - self._t0, 1.0 if s.done else 0.0, s.p[0], s.p[1], s.p[2],
                                  float(np.linalg.norm(s.twist[:3]))], stamp=stamp)

@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from mm_common.errors import InvalidParameter
-from mm_common.param_fields import field, float_field
+from mm_common.param_fields import check_fields, field, float_field
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,10 +55,7 @@ class MotionReferenceParams:
     stop_at_goals: bool = field(True, 'stop at every goal (else only at the last)')
 
     def __post_init__(self):
-        for name in ('speed_mps', 'accel_mps2', 'arrive_tol_m'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise InvalidParameter(f'{name} must be a positive finite number, got {v}')
+        check_fields(type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
 
 
 def project_onto_segment(y: np.ndarray, start: np.ndarray, tangent: np.ndarray, length: float

@@ -26,9 +26,8 @@ def _vec(name, v, n=3):
 
 
 @dataclasses.dataclass(frozen=True)
-class CoordinatorParams:
-    """Coordinator parameters. ``line`` / ``waypoints`` positions are in ``arm_base`` (DH frame 0,
-    shoulder); ``goals`` and the teleop target are in ``odom``."""
+class _OwnFields:
+    """The coordinator's own parameters (the shared ones are inserted after ``use_base``)."""
 
     task: str = field('none', "EE task: 'none' (publish nothing), 'line' (start -> end) or "
                       "'waypoints' (start -> waypoints... -> end, stopping at each) in arm_base; "
@@ -78,39 +77,7 @@ class CoordinatorParams:
                                '(s from sim time)')
     use_base: bool = field(True, 'let the base help (r rule); false: r = 0, the base target is '
                            'the measured base pose')
-    alpha1: float = float_field(0.2, 'r while assisting, alpha1 > 0 [-]', 1e-6, 1.0)
-    alpha2: float = float_field(0.6, 'r near a singularity, alpha1 < alpha2 <= 1 [-]', 1e-6, 1.0)
-    gamma_min_b: float = float_field(0.25, 'gamma_min of the boundary condition [m]', 1e-6, 0.43)
-    gamma_min_i: float = float_field(0.15, 'gamma_min of the interior condition [m]', 1e-6, 0.86)
-    gamma_min_w: float = float_field(0.15, 'gamma_min of the wrist condition [-]', 1e-6, 0.99)
-    band_b: float = float_field(0.03, 'release band above gamma_min_b [m]', 1e-6, 0.2)
-    band_i: float = float_field(0.03, 'release band above gamma_min_i [m]', 1e-6, 0.2)
-    band_w: float = float_field(0.05, 'release band above gamma_min_w [-]', 1e-6, 0.5)
-    trend_eps_b: float = float_field(0.002, 'trend dead band of |gamma_b| [m/s]', 0.0, 1.0)
-    trend_eps_i: float = float_field(0.002, 'trend dead band of |gamma_i| [m/s]', 0.0, 1.0)
-    trend_eps_w: float = float_field(0.005, 'trend dead band of |gamma_w| [1/s]', 0.0, 1.0)
-    # teleop (teleop_twist_joy's names; axis_linear etc. are its .x, .y, .z as one list)
-    require_enable_button: bool = field(True, 'teleop: require the dead-man (enable) button')
-    enable_button: int = field(0, 'teleop: joystick button enabling motion (dead-man)')
-    enable_turbo_button: int = field(-1, 'teleop: joystick button enabling turbo (-1: none)')
-    axis_linear: tuple = field((1, 0, 4), 'teleop: joystick axis for EE velocity x, y, z '
-                               '(-1: none)')
-    scale_linear: tuple = field((0.05, 0.05, 0.05), 'teleop: EE velocity per unit axis [m/s]')
-    scale_linear_turbo: tuple = field((0.15, 0.15, 0.15), 'teleop: same with turbo [m/s]')
-    teleop_frame: str = field('world', "teleop: frame of the joystick velocity, 'world' (odom) "
-                              "or 'base' (base_link)")
-    joy_timeout_s: float = float_field(0.5, 'teleop: /joy older than this means stop [s]',
-                                       1e-3, 60.0)
-    max_accel_mps2: float = float_field(0.5, 'teleop: bound on the target acceleration '
-                                        '[m/s^2]', 1e-4, 50.0)
-    max_decel_mps2: float = float_field(0.5, 'teleop: bound on the deceleration to rest '
-                                        '[m/s^2]', 1e-4, 50.0)
-    ratio_stop: float = float_field(0.09, 'teleop non_time: s stops at this manipulability '
-                                    'ratio [-]', 0.0, 1.0)
-    ratio_slow: float = float_field(0.15, 'teleop non_time: full speed above this ratio [-]',
-                                    0.0, 1.0)
-    max_lead_m: float = float_field(0.05, 'teleop non_time: s stops when the target leads the '
-                                    'measured EE by this much [m]', 1e-4, 1.0)
+    # here: the r rule's, the joystick mapping's and the teleop speed law's fields (_shared)
     # lockstep inputs of the world tasks
     lockstep_odom_period_s: float = float_field(
         0.0, 'lockstep: /odom is published every this period of sim time; a tick at t uses the '
@@ -125,6 +92,35 @@ class CoordinatorParams:
     odom_timeout_s: float = float_field(0.1, 'world tasks: /odom older than this (sim time) '
                                         'means hold: no target is published [s]', 1e-3, 10.0)
 
+def _shared(cls: type, rename: dict | None = None, prefix: str = '') -> list:
+    """``(name, type, field)`` for :func:`dataclasses.make_dataclass`: the fields of dataclass
+    ``cls`` with their defaults, ranges and descriptions (``prefix`` + description), names mapped
+    through ``rename``. One definition: a parameter shared with a core class is declared there."""
+    rename = rename or {}
+    out = []
+    for f in dataclasses.fields(cls):
+        md = dict(f.metadata)
+        md['description'] = prefix + md['description']
+        out.append((rename.get(f.name, f.name), f.type,
+                    dataclasses.field(default=f.default, metadata=md)))
+    return out
+
+
+#: TeleopParams name -> CoordinatorParams name (the ROS names are teleop_twist_joy's; ``frame`` is
+#: not one of them). axis_linear, scale_linear, scale_linear_turbo are its .x, .y, .z as one list.
+_TELEOP_RENAME = {'frame': 'teleop_frame'}
+_SHARED = (_shared(CoordinationParams)
+           + _shared(TeleopParams, _TELEOP_RENAME, 'teleop: ')
+           + _shared(TeleopSpeedLaw, prefix='teleop non_time: '))
+
+
+def _fields() -> list:
+    own = [(f.name, f.type, f) for f in dataclasses.fields(_OwnFields)]
+    k = next(i for i, (n, _, _) in enumerate(own) if n == 'use_base') + 1
+    return own[:k] + _SHARED + own[k:]
+
+
+class _Methods:
     def __post_init__(self):
         if self.task not in TASKS:
             raise InvalidParameter(f'task must be one of {TASKS}, got {self.task!r}')
@@ -157,17 +153,28 @@ class CoordinatorParams:
 
     def coordination(self) -> CoordinationParams:
         """The r rule's parameters (raises InvalidParameter with the reason)."""
-        names = [f.name for f in dataclasses.fields(CoordinationParams)]
-        return CoordinationParams(**{n: getattr(self, n) for n in names})
+        return _build(self, CoordinationParams)
 
     def teleop(self) -> TeleopParams:
         """The joystick mapping's parameters."""
-        return TeleopParams(
-            require_enable_button=self.require_enable_button, enable_button=self.enable_button,
-            enable_turbo_button=self.enable_turbo_button, axis_linear=self.axis_linear,
-            scale_linear=self.scale_linear, scale_linear_turbo=self.scale_linear_turbo,
-            frame=self.teleop_frame, joy_timeout_s=self.joy_timeout_s,
-            max_accel_mps2=self.max_accel_mps2, max_decel_mps2=self.max_decel_mps2)
+        return _build(self, TeleopParams, _TELEOP_RENAME)
 
     def teleop_speed_law(self) -> TeleopSpeedLaw:
-        return TeleopSpeedLaw(self.ratio_stop, self.ratio_slow, self.max_lead_m)
+        """The teleop non_time speed law's parameters."""
+        return _build(self, TeleopSpeedLaw)
+
+
+def _build(p, cls: type, rename: dict | None = None):
+    """``cls`` from the fields of ``p`` named as ``cls``'s (``rename``: cls name -> p name)."""
+    rename = rename or {}
+    return cls(**{f.name: getattr(p, rename.get(f.name, f.name)) for f in dataclasses.fields(cls)})
+
+
+CoordinatorParams = dataclasses.make_dataclass(
+    'CoordinatorParams', _fields(), bases=(_Methods,), frozen=True,
+    namespace={'__doc__': """Coordinator parameters. ``line`` / ``waypoints`` positions are in
+    ``arm_base`` (DH frame 0, shoulder); ``goals`` and the teleop target are in ``odom``. The
+    fields of the r rule (:class:`CoordinationParams`), the joystick mapping (:class:`TeleopParams`,
+    ``frame`` as ``teleop_frame``) and the teleop speed law (:class:`TeleopSpeedLaw`) are built
+    from those classes: each is defined once."""})
+CoordinatorParams.__module__ = __name__

@@ -29,7 +29,7 @@ import numpy as np
 
 from mm_common.errors import InvalidParameter
 from mm_common.frames import rot_z
-from mm_common.param_fields import field, float_field
+from mm_common.param_fields import check_fields, field, float_field
 
 FRAMES = ('world', 'base')
 
@@ -58,7 +58,8 @@ class TeleopParams:
     axis_linear: tuple = field((1, 0, 4), 'joystick axis for EE velocity x, y, z (-1: none)')
     scale_linear: tuple = field((0.05, 0.05, 0.05), 'EE velocity per unit axis, regular [m/s]')
     scale_linear_turbo: tuple = field((0.15, 0.15, 0.15), 'EE velocity per unit axis, turbo [m/s]')
-    frame: str = field('world', "frame of the joystick velocity: 'world' (odom) or 'base'")
+    frame: str = field('world', "frame of the joystick velocity: 'world' (odom) or 'base' "
+                       '(base_link)')
     joy_timeout_s: float = float_field(0.5, 'a joy message older than this means stop [s]',
                                        1e-3, 60.0)
     max_accel_mps2: float = float_field(0.5, 'bound on the target acceleration [m/s^2]', 1e-4, 50.0)
@@ -81,10 +82,7 @@ class TeleopParams:
             raise InvalidParameter(f'enable_turbo_button must be >= -1, got {self.enable_turbo_button}')
         if self.frame not in FRAMES:
             raise InvalidParameter(f'frame must be one of {FRAMES}, got {self.frame!r}')
-        for name in ('joy_timeout_s', 'max_accel_mps2', 'max_decel_mps2'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise InvalidParameter(f'{name} must be a positive finite number, got {v}')
+        check_fields(type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
 
     @classmethod
     def from_ros_names(cls, values: Mapping) -> 'TeleopParams':

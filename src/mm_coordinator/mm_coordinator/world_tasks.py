@@ -27,6 +27,7 @@ import math
 import numpy as np
 
 from mm_common.errors import InvalidParameter
+from mm_common.param_fields import check_fields, float_field
 
 from .motion_reference import MotionReference, MotionReferenceParams
 from .path_task import PathTask
@@ -173,16 +174,16 @@ class TeleopSpeedLaw:
         max_lead_m: σ = 0 once the target leads the measured EE by this much [m] (half of it: 1).
     """
 
-    ratio_stop: float = 0.09
-    ratio_slow: float = 0.15
-    max_lead_m: float = 0.05
+    ratio_stop: float = float_field(0.09, 's stops at this manipulability ratio [-]', 0.0, 1.0)
+    ratio_slow: float = float_field(0.15, 'full speed above this ratio [-]', 0.0, 1.0)
+    max_lead_m: float = float_field(0.05, 's stops when the target leads the measured EE by this '
+                                    'much [m]', 1e-4, 1.0)
 
     def __post_init__(self):
+        check_fields(type(self), {f.name: getattr(self, f.name) for f in dataclasses.fields(self)})
         if not 0.0 <= self.ratio_stop < self.ratio_slow <= 1.0:
             raise InvalidParameter('need 0 <= ratio_stop < ratio_slow <= 1, got '
                                    f'{self.ratio_stop}, {self.ratio_slow}')
-        if not self.max_lead_m > 0.0:
-            raise InvalidParameter(f'max_lead_m must be > 0, got {self.max_lead_m}')
 
     def scale(self, ratio: float, lead_m: float) -> float:
         """σ ∈ [0, 1] for the measured manipulability ratio and the target's lead [m]."""

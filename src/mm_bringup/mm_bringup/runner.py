@@ -13,8 +13,10 @@ user's view):
    runner applies its own (``runner``) until the run is over;
 3. **connect**: wait until every node is in the graph and the recorder subscribes to every
    topic they publish; call ``/sim_bridge/start`` (std_srvs/Trigger);
-4. **follow**: /clock: progress (sim time, real-time factor), runner-level ``events``, stop at
-   the duration, on a node's death (failure with its log tail) or on Ctrl-C/SIGTERM;
+4. **follow**: /clock: progress (sim time, real-time factor), runner-level ``events``, the
+   ``faults`` (:mod:`.faults`: a SIGKILLed node is not a failure; the run then stops following
+   ``observe_s`` of wall time after the kill), stop at the duration, on a node's death (failure
+   with its log tail) or on Ctrl-C/SIGTERM;
 5. **teardown**: first each live process's CPU time and peak resident memory from /proc
    (``RunResult.processes``), then by PID (SIGINT -> SIGTERM -> SIGKILL; the recorder last so
    it closes its file), remove the run's leftover FastDDS shared-memory files.
@@ -77,6 +79,7 @@ class RunResult:
     #: process -> {cpu_s, cpu_share, cpu_total_s, max_rss_mb} (:func:`.processes.usage_summary`)
     processes: dict[str, dict] = field(default_factory=dict)
     graph_peak_rss_mb: float | None = None   # sum of max_rss_mb over the started processes
+    killed: tuple[str, ...] = ()             # nodes a fault SIGKILLed (mm_bringup.faults)
 
     @property
     def ok(self) -> bool:
@@ -247,6 +250,8 @@ def run(run: ResolvedRun, out_dir: Path, compose: bool = False, progress: bool =
     finally:
         session.teardown()
     for name, code in result.exit_codes.items():
+        if name in result.killed:
+            continue
         if code not in (0, None) and not any(name in f for f in result.failures):
             result.failures.append(f'{name} exited with status {code} at teardown; see '
                                    f'{session.out_dir / "logs" / (name + ".log")}')
@@ -282,6 +287,7 @@ class _Session:
         self.janitor: ShmJanitor | None = None
         self.group: ProcessGroup | None = None
         self.ctx = self.node = self.executor = self.watcher = self.player = None
+        self.fault_player = self.fault_observer = None
         self._old_handlers: dict = {}
         self._runner_cpus0: frozenset[int] | None = None   # before the runner pinned itself
         self._runner_raised = False                         # the runner is under SCHED_FIFO
@@ -407,6 +413,11 @@ class _Session:
         self.watcher.wait_ready(list(self.run.nodes), self.executor, self.startup_timeout_s)
         self.result.startup_s = time.monotonic() - self._t_wall0
         self.player = _EventPlayer(self.node, self.run.events)
+        if self.run.faults:
+            from .faults import FaultObserver, FaultPlayer
+            self.fault_player = FaultPlayer(self.node, self.run.faults, self.group)
+            self.fault_observer = FaultObserver(self.node, self.fault_player,
+                                                **_command_limits(self.run))
         if self.clock_source is not None:
             # The graph shows every endpoint, but the bridge's writers may not have matched
             # every reader yet; a lockstep input whose trigger message went to an unmatched
@@ -434,15 +445,22 @@ class _Session:
         self._usage0, self._t_usage0 = self._sample_usage(), t0
         self._observe()
         last_observe = 0.0
+        fp = self.fault_player
+        self._t_follow0 = t0
         while True:
             self.executor.spin_once(timeout_sec=0.02)
             wall, sim = time.monotonic() - t0, watcher.sim_s
             self.player.update(sim)
+            if fp is not None:
+                fp.update(sim)
+                end = fp.observe_until_wall
+                if end is not None and time.monotonic() >= end:
+                    break
             if bar:
                 bar.update(sim, wall)
             if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
                 break
-            guard.check(sim, wall)
+            guard.check(sim, wall, killed=tuple(fp.killed) if fp is not None else ())
             if wall - last_observe > OBSERVE_PERIOD_S:
                 self._observe()
                 watcher.check_domain(list(run.nodes))
@@ -472,6 +490,11 @@ class _Session:
             self._record_usage()
             result.exit_codes = _teardown(self.group, self.run, self.clock_source,
                                           self.compose, self.executor)
+            if self.fault_player is not None:
+                from .faults import write_record
+                result.killed = tuple(self.fault_player.killed)
+                write_record(self.out_dir, self.fault_player, self.fault_observer,
+                             result.exit_codes, getattr(self, '_t_follow0', self._t_wall0))
         finally:
             self._close_rclpy()
             result.shm_removed = self.janitor.cleanup(ignore_pids=[os.getpid()])
@@ -549,17 +572,22 @@ class _LoopGuard:
         self._count = 0            # /clock messages at the last change
         self._progress_wall = 0.0  # wall time of that change [s]
 
-    def check(self, sim: float, wall: float) -> None:
-        """Raises:
+    def check(self, sim: float, wall: float, killed: tuple[str, ...] = ()) -> None:
+        """``killed``: nodes a fault SIGKILLed (their death, and a clock that stops with the
+        clock source, are not failures).
+
+        Raises:
             RunFailed: naming what went wrong, where to look.
         """
         run, clock_msgs = self.run, self.watcher.clock_msgs
         if clock_msgs != self._count:
             self._count, self._progress_wall = clock_msgs, wall
+        elif self.clock_source in killed:
+            pass
         elif clock_msgs and wall - self._progress_wall > run.stall_timeout_s:
             raise RunFailed(f'the simulation stalled: no /clock for {run.stall_timeout_s:g} s '
                             f'(wall) at sim {sim:.3f} s of {run.duration_s:g}; see {self.logs}')
-        dead = self.group.dead()
+        dead = [p for p in self.group.dead() if p.name not in killed]
         if dead:
             p = dead[0]
             raise RunFailed(f'node process {p.name} (pid {p.pid}) exited with status '
@@ -571,6 +599,23 @@ class _LoopGuard:
         if wall > run.wall_timeout_s:
             raise RunFailed(f'wall-clock timeout: {wall:.0f} s for {sim:.2f} of '
                             f'{run.duration_s:g} sim s (wall_timeout_s={run.wall_timeout_s:g})')
+
+
+def _command_limits(run: ResolvedRun) -> dict:
+    """The actuator limits the fault observer checks commands against: the arm's torque
+    limits (times ``torque_limit_scale``) and the platform's ``max_linear_vel_mps`` /
+    ``max_angular_vel_radps`` (their declared defaults unless the run sets them)."""
+    from mm_common import puma560_params as P
+    arm = run.params.get('arm_controller', {})
+    scale = float(arm.get('torque_limit_scale', 1.0))
+    out = {'arm_limits': tuple(float(v) * scale for v in P.TORQUE_LIMITS_NM)}
+    if 'platform_controller' in run.nodes:
+        from mm_platform_ctrl.params import PlatformControllerParams as PP
+        base = run.params.get('platform_controller', {})
+        v = float(base.get('max_linear_vel_mps', PP().max_linear_vel_mps))
+        w = float(base.get('max_angular_vel_radps', PP().max_angular_vel_radps))
+        out['base_limits'] = (v, v, w)
+    return out
 
 
 def _compose_spec():

@@ -40,7 +40,7 @@ SCENARIO_KEYS = {
     'name', 'figure', 'description', 'duration_s', 'ci_duration_s', 'nodes', 'default_variant',
     'compare_variants', 'settings', 'variants', 'parameters', 'evaluate', 'events', 'seed',
     'custom_nodes', 'smoke', 'wall_timeout_s', 'stall_timeout_s', 'cpu_affinity',
-    'thread_priority', lockstep_target.KEY, 'baseline_variant', source_run.KEY,
+    'thread_priority', lockstep_target.KEY, 'baseline_variant', source_run.KEY, 'faults',
 }
 #: ``cpu_affinity`` / ``thread_priority`` names besides the scenario's nodes: the composition
 #: process of --compose, the recorder and the mm-scenario process itself.
@@ -135,6 +135,8 @@ def validate_scenario(sc: Any, where: str = 'scenario') -> None:
         raise ScenarioError(f'{where}: evaluate must be "module:function", got {ev!r}')
     for i, e in enumerate(sc.get('events') or []):
         parse_event(e, f'{where}: events[{i}]')
+    from .faults import parse_faults
+    parse_faults(sc.get('faults'), f'{where}: faults', tuple(specs))
 
 
 def _check_variant_keys(sc: dict, variants: dict, where: str) -> None:
@@ -436,6 +438,7 @@ class ResolvedRun:
     wall_timeout_s: float
     definition: dict        # the scenario file as loaded
     stall_timeout_s: float = 30.0   # wall [s] without a new /clock before the run fails
+    faults: tuple = ()              # mm_bringup.faults.Fault entries of the ``faults:`` block
 
     def to_json(self) -> dict:
         return {'scenario': self.scenario, 'variant': self.variant,
@@ -443,6 +446,7 @@ class ResolvedRun:
                 'params': self.params, 'nodes': list(self.nodes), 'evaluate': self.evaluate,
                 'events': [e.__dict__ for e in self.events], 'smoke': self.smoke,
                 'wall_timeout_s': self.wall_timeout_s, 'stall_timeout_s': self.stall_timeout_s,
+                'faults': [dict(f.__dict__, malformed=list(f.malformed)) for f in self.faults],
                 'definition': self.definition}
 
 
@@ -499,6 +503,7 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
     _runner_params(specs, params, run_values, explicit)
     params = {n: {k: ros_param_value(coerce_like(v, typed[n].get(k)), f'{n}.{k}')
                   for k, v in p.items()} for n, p in params.items()}
+    from .faults import parse_faults
     events = tuple(parse_event(substitute(e, settings, f'events[{i}]'), f'events[{i}]')
                    for i, e in enumerate(sc.get('events') or []))
     duration = float(run_values['duration_s'])
@@ -507,7 +512,8 @@ def resolve(sc: dict, variant: str | None = None, sets: list[tuple[str, Any]] | 
                        seed=int(run_values['seed']), settings=settings, params=params,
                        nodes=tuple(specs), events=events, evaluate=sc.get('evaluate'),
                        smoke=bool(sc.get('smoke', False)), wall_timeout_s=wall_timeout,
-                       definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']))
+                       definition=sc, stall_timeout_s=float(run_values['stall_timeout_s']),
+                       faults=parse_faults(sc.get('faults'), 'faults', tuple(specs)))
 
 
 def _source(sc: dict, settings: dict, sets: list[tuple[str, Any]]

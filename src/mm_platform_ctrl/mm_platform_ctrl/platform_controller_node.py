@@ -124,7 +124,9 @@ class PlatformControllerNode(Node):
                                        self.get_logger())
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.control_qos())
-        self.create_timer(0.1, self._watchdog)
+        # Wall-clock (steady) timer: on sim time it would never fire once /clock stops (a dead
+        # bridge), which is exactly when it is needed.
+        self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self._unified:
             self._targets = StampedInputs(tuple(n for n, _, _ in FORCE_INPUTS) if self._force
                                           else ('pose', 'twist'), keep=32)
@@ -410,6 +412,7 @@ class PlatformControllerNode(Node):
             self._stale_stopped = True
             self._health.set_stale('odom', True)
             self._set_status(NodeStatus.ODOM_STALE)
+            self._publish_diagnostics(force=True)   # the sim clock may have stopped
 
 
 def _finite_message(msg) -> bool:

@@ -1,0 +1,60 @@
+"""The ``faults:`` block: parsing with reasons, and the malformed messages it publishes."""
+import math
+
+import pytest
+
+from mm_bringup.errors import ScenarioError
+from mm_bringup.faults import DEFECTS, TOPIC_TYPES, malformed_message, parse_faults
+from mm_common.ros import validation as V
+from mm_common.topics import ARM_JOINT_NAMES
+
+
+def test_parse_kill_and_malformed():
+    f = parse_faults([{'t': 1.5, 'kill': 'sim_bridge', 'observe_s': 4},
+                      {'t': 0.1, 'malformed': '/joint_states', 'rate_hz': 100, 'until': 2}],
+                     nodes=('sim_bridge', 'arm_controller'))
+    assert f[0].kill == 'sim_bridge' and f[0].observe_s == 4.0
+    assert f[1].malformed == ('/joint_states',) and f[1].until_s == 2.0
+    assert parse_faults(None) == ()
+
+
+@pytest.mark.parametrize('entry,match', [
+    ({'t': 1}, 'exactly one of'),
+    ({'t': 1, 'kill': 'x', 'malformed': ['/odom']}, 'exactly one of'),
+    ({'t': 1, 'kill': 'nobody'}, 'not a node of the run'),
+    ({'t': -1, 'kill': 'sim_bridge'}, 't must be >= 0'),
+    ({'t': 1, 'kill': 'sim_bridge', 'rate_hz': 3}, 'unknown keys'),
+    ({'t': 1, 'malformed': ['/nope']}, 'must be among'),
+    ({'t': 1, 'malformed': ['/odom'], 'rate_hz': 0}, 'rate_hz'),
+])
+def test_invalid_entries_are_refused_with_the_reason(entry, match):
+    with pytest.raises(ScenarioError, match=match):
+        parse_faults([entry], nodes=('sim_bridge',))
+
+
+def test_every_defect_is_rejected_by_the_input_checks():
+    """Each malformed message the player can send is one the nodes' checks reject."""
+    from builtin_interfaces.msg import Time
+    for topic, typ in TOPIC_TYPES.items():
+        for defect in DEFECTS[typ]:
+            m = malformed_message(typ, defect, Time(sec=1), 'arm_base')
+            if typ.endswith('JointState'):
+                why = V.joint_state_problem(m.name, m.position, m.velocity, ARM_JOINT_NAMES)
+            elif typ.endswith('PoseStamped'):
+                why = V.pose_problem(V.xyz(m.pose.position), V.xyzw(m.pose.orientation),
+                                     m.header.frame_id, 'arm_base', 2.0)
+            elif typ.endswith('TwistStamped'):
+                why = V.twist_problem(V.xyz(m.twist.linear), V.xyz(m.twist.angular),
+                                      m.header.frame_id, 'arm_base')
+            elif typ.endswith('AccelStamped'):
+                why = V.accel_problem(V.xyz(m.accel.linear), V.xyz(m.accel.angular),
+                                      m.header.frame_id, 'arm_base')
+            else:
+                p = m.pose.pose
+                why = V.pose_problem(V.xyz(p.position), V.xyzw(p.orientation),
+                                     m.header.frame_id, 'odom')
+            assert why is not None, (topic, defect)
+            assert why == {'nan': 'non_finite', 'inf': 'non_finite', 'huge': why}.get(
+                defect, why)
+    assert math.isnan(malformed_message(TOPIC_TYPES['/joint_states'], 'nan',
+                                        Time()).position[0])

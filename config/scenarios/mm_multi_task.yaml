@@ -36,6 +36,7 @@ settings:
   omega0_after_s: 2.0            # the hybrid never leaves Omega0 after this
   ratio_min: 0.09                # manipulability ratio kept above (the text's 0.4 of 4.4)
   transient_s: 2.0
+  joint_margin_min_rad: 0.05     # every joint this far from its limit over the run
 variants:
   unified: {}
   arm_only:

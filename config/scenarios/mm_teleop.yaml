@@ -15,15 +15,20 @@ default_variant: non_time
 compare_variants: [non_time]
 target_period_steps: 10
 settings:
-  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, -3.1415]
+  # tool pointing down at (0.6, -0.15, -0.3) in arm_base; q6 at the middle of its +-266 deg range:
+  # teleop holds the start orientation in odom, so q6 winds by whatever the base and q1 turn
+  # (from -180 deg the stop is 86 deg away, reached at 21 s of the script below)
+  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, 0.0]
   scale_mps: 0.25
   max_decel_mps2: 4.0
   alpha1: 0.4
   alpha2: 0.8
   # the base helps (r rule) before the speed law slows the operator (ratio_slow 0.15): a
-  # retracting arm lowers gamma_w first
+  # retracting arm lowers gamma_w first; gamma_i falls as the EE is pulled in towards the base
+  # (0.76 at the start, 0.35 at 17 s of the script): below 0.45 the base backs away, otherwise
+  # the EE is driven over the base and q1 and q6 reach their stops
   gamma_min_b: 0.33
-  gamma_min_i: 0.25
+  gamma_min_i: 0.45
   gamma_min_w: 0.35
   base_kp_per_s2: 8.0
   base_kv_per_s: 4.0
@@ -33,9 +38,12 @@ settings:
   velocity_error_limit_mps: 0.02 # RMS |v_EE - v_commanded| over those windows
   rest_after_s: 0.1              # after a release the EE is at rest within this
   rest_speed_mps: 0.02           # "at rest": EE speed below this (8 % of the 0.25 m/s command)
+  still_speed_mps: 0.005         # "still": EE speed below this ...
+  still_within_s: 0.25           # ... from at most this long after each release on
   release_motion_limit_m: 0.01   # EE displacement from the release to the next press (or the end)
   ratio_min: 0.09
   transient_s: 2.0
+  joint_margin_min_rad: 0.05     # every joint this far from its limit over the run
 variants:
   non_time: {}
 parameters:

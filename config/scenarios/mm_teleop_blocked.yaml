@@ -38,6 +38,7 @@ settings:
   ratio_floor: 0.03             # the ratio stays above this while blocked (the arm never singular)
   recover_limit_s: 6.0          # after the release the ratio is back above ratio_slow within this
   s_resume_min_m: 0.05          # s advances at least this much between the release and the re-block
+  joint_margin_min_rad: 0.05    # every joint this far from its limit over the run
 variants:
   non_time: {}
   time_based:

@@ -14,7 +14,9 @@ mm_multi_task, variant ``unified`` (checks):
 * ``omega0_after_s``: from then on every |γ_k| stays above its β_k of the arm controller (the
   hybrid never leaves Ω0);
 * ``min_ratio_after_transient``: manipulability ratio above ``ratio_min`` after ``transient_s``;
-* ``max_torque_ratio``: commanded torques within the PUMA limits and finite.
+* ``max_torque_ratio``: commanded torques within the PUMA limits and finite;
+* ``min_joint_limit_margin_rad``: every joint stays more than ``joint_margin_min_rad`` from its
+  limit over the whole run (the arm never reaches a stop; every Ch. 5 scenario).
 
 Variant ``arm_only`` (base held), the honest failure: ``far_goals_reached`` is 0 (no goal beyond
 the reach is reached) and ``s_change_last_5s_m`` < 1 cm (s frozen at the end).
@@ -27,6 +29,9 @@ mm_teleop (Fig. 5.7-5.8), the joystick as recorded on /joy and mapped as the coo
   ``settle_s`` after its command change (v_EE by differences of the ground truth);
 * ``rest_speed_after_release_mps``: after each release, from ``rest_after_s`` on until the next
   press (or the end), the EE speed stays below ``rest_speed_mps``;
+* ``still_after_release_s``: after each release the EE speed stays below ``still_speed_mps``
+  (5 mm/s) from at most ``still_within_s`` on (docs/mm_coordinator.md gives the reasons for both
+  speed thresholds);
 * ``motion_after_release_m``: the EE moves less than ``release_motion_limit_m`` from where it was
   at the release over that interval;
 * ``min_ratio_after_transient`` and ``max_torque_ratio`` as for mm_multi_task.
@@ -108,15 +113,46 @@ def _ratio_and_region(run: RunData):
     return tj, gam, ratio, betas
 
 
-def _max_torque_ratio(run: RunData) -> float:
-    """max |τ| / PUMA limit of /arm_effort_controller/commands (inf if any is not finite)."""
+def _torque_ratios(run: RunData) -> np.ndarray:
+    """|τ| / PUMA limit of /arm_effort_controller/commands, (N, 6)."""
     from mm_common import puma560_params as P
     cmds = [list(m.data) for _, m in run.messages('/arm_effort_controller/commands')
             if len(m.data) == 6]
-    tau = np.array(cmds).reshape(-1, 6)
+    return np.abs(np.array(cmds).reshape(-1, 6)) / P.TORQUE_LIMITS_NM
+
+
+def _max_torque_ratio(run: RunData) -> float:
+    """max |τ| / PUMA limit of /arm_effort_controller/commands (inf if any is not finite)."""
+    tau = _torque_ratios(run)
     if not tau.size or not np.all(np.isfinite(tau)):
         return math.inf
-    return float(np.max(np.abs(tau) / P.TORQUE_LIMITS_NM))
+    return float(np.max(tau))
+
+
+def _torque_at_clamp_share(run: RunData) -> float:
+    """Share of the commands with some joint at its torque limit (the clamp), reported: the
+    commands are clamped, so max_torque_ratio alone cannot show saturation."""
+    tau = _torque_ratios(run)
+    return float(np.mean(np.any(tau >= 0.999, axis=1))) if tau.size else math.nan
+
+
+def _joint_limit_margin(run: RunData) -> tuple[float, int]:
+    """(min over the run and the joints of the distance of q to its limit [rad], that joint 1..6)
+    from /joint_states (the PUMA's joint limits, mm_common.puma560_params)."""
+    from mm_common import puma560_params as P
+    _, q = run.joint_states()[:2]
+    lo, hi = P.joint_limits()
+    m = np.min(np.minimum(q - lo, hi - q), axis=0)
+    return float(np.min(m)), int(np.argmin(m)) + 1
+
+
+def _arm_limit_checks(ev: Evaluation, run: RunData) -> None:
+    ev.metrics['torque_at_clamp_share'] = _torque_at_clamp_share(run)
+    margin, joint = _joint_limit_margin(run)
+    ev.metrics['joint_limit_margin_joint'] = joint
+    ev.checks['min_joint_limit_margin_rad'] = Check(
+        margin, float(run.settings.get('joint_margin_min_rad', 0.05)), '>',
+        'min distance of any joint to its limit over the run (the arm never at a stop)')
 
 
 def evaluate_mm_multi_task(run: RunData) -> Evaluation:
@@ -174,6 +210,7 @@ def evaluate_mm_multi_task(run: RunData) -> Evaluation:
             '>', 'manipulability ratio |det J_w| / max from /joint_states')
     ev.checks['max_torque_ratio'] = Check(_max_torque_ratio(run), 1.0, '<=',
                                           'commanded |tau| / PUMA limit')
+    _arm_limit_checks(ev, run)
     ev.metrics['min_ratio'] = float(np.min(ratio))
     ev.metrics['base_travel_m'] = float(np.sum(np.linalg.norm(np.diff(pb[:, :2], axis=0), axis=1)))
     ev.metrics['ee_travel_m'] = float(np.sum(np.linalg.norm(np.diff(pe, axis=0), axis=1)))
@@ -331,6 +368,7 @@ def evaluate_mm_teleop(run: RunData) -> Evaluation:
         float(S.get('velocity_error_limit_mps', 0.02)), '<=',
         'RMS |v_EE - v_commanded| while pressed, from settle_s after each change')
     rest_after = float(S.get('rest_after_s', 0.1))
+    still = float(S.get('still_speed_mps', 0.005))
     speeds, moves, releases, settle_5mm = [], [], [], []
     for i in range(1, len(tc)):
         if en[i - 1] and not en[i]:
@@ -342,18 +380,21 @@ def evaluate_mm_teleop(run: RunData) -> Evaluation:
             speeds.append(float(np.max(np.linalg.norm(ve[w], axis=1))) if w.any() else math.nan)
             moves.append(float(np.max(np.linalg.norm(pe[wp] - p_r, axis=1))) if wp.any() else 0.0)
             releases.append(float(tr))
-            # reported: from when on the EE stays below 5 mm/s until the next press
+            # from when on the EE stays below still_speed_mps until the next press
             wr = (tv >= tr) & (tv < t_next)
-            fast = np.nonzero(np.linalg.norm(ve[wr], axis=1) >= 0.005)[0]
+            fast = np.nonzero(np.linalg.norm(ve[wr], axis=1) >= still)[0]
             settle_5mm.append(float(tv[wr][fast[-1]] - tr) if fast.size else 0.0)
     ev.metrics['releases_s'] = releases
     ev.metrics['rest_speed_per_release_mps'] = speeds
     ev.metrics['motion_per_release_m'] = moves
-    ev.metrics['below_5mm_per_s_after_release_s'] = settle_5mm
+    ev.metrics['below_still_speed_after_release_s'] = settle_5mm
     ev.checks['releases'] = Check(len(releases), 1, '>=', 'dead-man releases within the run')
     ev.checks['rest_speed_after_release_mps'] = Check(
-        max(speeds) if speeds else math.nan, float(S.get('rest_speed_mps', 0.005)), '<',
+        max(speeds) if speeds else math.nan, float(S.get('rest_speed_mps', 0.02)), '<',
         'max EE speed from rest_after_s after each release to the next press')
+    ev.checks['still_after_release_s'] = Check(
+        max(settle_5mm) if settle_5mm else math.nan, float(S.get('still_within_s', 0.25)), '<=',
+        'time after each release from which the EE speed stays below still_speed_mps')
     ev.checks['motion_after_release_m'] = Check(
         max(moves) if moves else math.nan, float(S.get('release_motion_limit_m', 0.01)), '<',
         'max EE displacement from its position at each release until the next press')
@@ -367,6 +408,7 @@ def evaluate_mm_teleop(run: RunData) -> Evaluation:
         '>', 'manipulability ratio |det J_w| / max from /joint_states')
     ev.checks['max_torque_ratio'] = Check(_max_torque_ratio(run), 1.0, '<=',
                                           'commanded |tau| / PUMA limit')
+    _arm_limit_checks(ev, run)
     ev.metrics['base_travel_m'] = float(np.sum(np.linalg.norm(np.diff(pb[:, :2], axis=0), axis=1)))
     tref, ref = _motion_reference(run)
     _plots(run, te, pe, tb, pb, qb, np.zeros((0, 3)), tj, ratio, tref, ref,
@@ -376,8 +418,6 @@ def evaluate_mm_teleop(run: RunData) -> Evaluation:
 
 
 def _velocity_plot(run, tv, ve, tc, vc, en) -> None:
-    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
-        return
     if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
         return
     import matplotlib
@@ -462,6 +502,7 @@ def evaluate_mm_teleop_blocked(run: RunData) -> Evaluation:
             float(S.get('s_resume_min_m', 0.05)), '>=', 's advance between release and re-block')
     ev.checks['max_torque_ratio'] = Check(_max_torque_ratio(run), 1.0, '<=',
                                           'commanded |tau| / PUMA limit')
+    _arm_limit_checks(ev, run)
     _plots(run, te, pe, tb, pb, qb, np.zeros((0, 3)), tj, ratio, tref, ref,
            float(run.params.get('coordinator', {}).get('ratio_stop', 0.09)))
     _blocked_plot(run, te, pe, tb, pb, tj, ratio, tref, s_, (t_b, t_r, t_rb))

@@ -48,6 +48,40 @@ def test_process_jacobian_matches_finite_differences():
         assert np.allclose(Phi, N, rtol=1e-5, atol=1e-5)
 
 
+def test_external_force_columns_match_finite_differences():
+    """d X(t + dt) / d (d, tau_e) of process_step (the EKF's external force along the heading and
+    yaw torque) equals central differences of the sub-stepped model."""
+    x = np.array([0.1, 1.8, 1.4, 0.08, 0.05])
+    F = np.array([12.0, 30.0])
+    ext = np.array([-15.0, 2.0])
+    _, _, G = process_step(x, F, 0.05, CART, 0.5, external=ext, with_external_columns=True)
+    for j, h in enumerate((1e-3, 1e-3)):
+        dp, dm = ext.copy(), ext.copy()
+        dp[j] += h
+        dm[j] -= h
+        N = (process_step(x, F, 0.05, CART, 0.5, external=dp)[0]
+             - process_step(x, F, 0.05, CART, 0.5, external=dm)[0]) / (2 * h)
+        np.testing.assert_allclose(G[:, j], N, atol=1e-7)
+    assert G[3, 0] > 0.0 and G[4, 1] > 0.0       # a forward force speeds the cart up
+
+
+def test_external_force_takes_an_obstacle():
+    """A cart pushed with 60 N that the handle shows at rest (an obstacle): the external force
+    estimate goes to about -60 N + friction and the forward speed stays near zero, instead of
+    the pushed model's acceleration."""
+    x0 = np.array([0.15, 1.8, math.pi / 2, 0.0, 0.0])
+    ekf = CartEkf(x0, np.diag([0.01, 0.01, 0.02, 0.02, 0.02]) ** 2, CART)
+    F = np.array([0.0, 60.0])
+    h = handle_measurement(x0, CART.handle_to_axle_m)
+    for _ in range(100):                       # 0.5 s at 200 Hz
+        ekf.predict(0.005, F)
+        ekf.update_handle(h)
+    d, sd = ekf.external_force
+    assert d < -40.0 and abs(d + 60.0) < 2.0 * sd
+    assert abs(ekf.x[3]) < 0.01
+    assert np.linalg.norm(ekf.x[:2] - x0[:2]) < 0.005
+
+
 def test_beam_jacobian_matches_finite_differences():
     """d r / d(x_c, y_c, theta_c) of each face model, against central differences."""
     base = np.array([0.1, -0.1, 0.2])

@@ -9,7 +9,7 @@ from mm_cart_pushing.cart_model import (CartModel, CartModelParams, body_acceler
                                         world_accelerations, world_force_from_components)
 from mm_cart_pushing.errors import InvalidCartParameter
 from mm_cart_pushing.force_planning import (CartForcePlanner, ForcePlannerParams,
-                                            decoupling_matrix, inverse_dynamics,
+                                            decoupling_matrix, held_force, inverse_dynamics,
                                             invert_decoupling)
 from mm_cart_pushing.motion_planning import (CartPathProjector, SinePath, corner_path,
                                              reference_at, straight_path)
@@ -171,3 +171,15 @@ def test_bad_gains_refused():
     """Non-positive gains raise InvalidCartParameter naming the field."""
     with pytest.raises(InvalidCartParameter, match='k_theta_per_s'):
         ForcePlannerParams(k_theta_per_s=0.0)
+
+
+def test_held_force_is_zero_at_rest_and_damps_a_rebound():
+    """Held back (Fig. 6.9): zero for a cart at rest; for a cart rebounding backwards it pushes
+    along the heading (and pulls one that moves on), with no lateral component."""
+    th = 1.2
+    e1 = np.array([math.cos(th), math.sin(th)])
+    np.testing.assert_allclose(held_force(th, 0.0, 45.0, 20.0), 0.0)
+    F = held_force(th, -0.03, 45.0, 20.0)
+    assert F @ e1 == pytest.approx(45.0 * 20.0 * 0.03)
+    assert abs(F @ np.array([-e1[1], e1[0]])) < 1e-9
+    assert held_force(th, 0.02, 45.0, 20.0) @ e1 < 0.0

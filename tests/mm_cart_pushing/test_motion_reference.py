@@ -17,15 +17,16 @@ def test_ramps_to_the_nominal_rate_under_the_acceleration_bound():
     """s_dot rises at accel_mps2 to nominal_rate_mps and stays there."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
-    _run(law, 0.0, 0.5, 0.0, 0.05, 30.0)
+    _run(law, 0.0, 0.5, 0.0, 0.05, 0.0)
     assert law.s_dot == pytest.approx(p.accel_mps2 * 0.5, rel=0.02)
     _run(law, 0.5, 3.0, 0.1, 0.1, 10.0)
     assert law.s_dot == pytest.approx(p.nominal_rate_mps)
 
 
 def test_held_back_ramps_to_zero_and_retries():
-    """Pushed but not moving for hold_time_s: s_dot reaches 0 within 0.5 s after that; after
-    retry_after_s it rises again."""
+    """An external force resisting the push by more than hold_force_n while s does not advance,
+    for hold_time_s: held, s_dot reaches 0 within 0.5 s after that; after retry_after_s it rises
+    again."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
     _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)          # cruising
@@ -35,6 +36,21 @@ def test_held_back_ramps_to_zero_and_retries():
     assert law.s_dot == 0.0
     _run(law, law._t, 2.0 + p.hold_time_s + p.retry_after_s + 0.2, 0.6, 0.0, 0.0)
     assert not law.held and law.s_dot > 0.0
+
+
+def test_a_resisted_cart_that_advances_is_not_held():
+    """A large resistance (a heavy or sticky cart) while s keeps advancing at the nominal rate is
+    not a hold: the test needs both."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 2.0, 0.5, 0.1, 0.0)
+    t, s = law._t, 0.5
+    while t < 4.0:
+        t += 0.005
+        s += 0.1 * 0.005
+        law.update(t, s, 0.1, 60.0)
+        assert not law.held
+    assert law.s_dot == pytest.approx(p.nominal_rate_mps)
 
 
 def test_slows_to_zero_at_the_end():

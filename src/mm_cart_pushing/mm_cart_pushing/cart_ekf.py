@@ -28,6 +28,17 @@ correlation time ``laser_heading_bias_time_s``). b is separated from theta_c by 
 motion: the handle (arm kinematics) moves along e1 (6.6), which the laser's bias does not affect.
 :attr:`CartEkf.x` and :attr:`CartEkf.P` are the cart state's five components.
 
+The measured handle force is not the only force on the cart: an obstacle that holds it back, a
+floor that resists more than the friction model, a heavier cart than modelled. A seventh state d,
+an external force along the heading (a random walk, ``external_force_density``), takes them:
+m v1' = f1 + d + Q1 - m d_c omega^2; an eighth, tau_e, a yaw torque about the axle midpoint
+(``external_torque_density``), takes the moment of an obstacle's contact, which would otherwise
+turn the estimate's heading by the measured lateral push of an impact. Without it the filter drives v1 with the measured push alone,
+so a cart pushed against an obstacle is predicted to accelerate and the estimate runs on until the
+kinematic handle pulls it back; with it the mismatch between the measured push and the handle's
+motion becomes d (:attr:`CartEkf.external_force`), the quantity the speed law's hold-back test
+uses (:mod:`.motion_reference`).
+
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` carries x, P and the update; its
 ``predict_x`` is replaced by the nonlinear model.
 """
@@ -44,8 +55,9 @@ from .errors import InvalidCartParameter
 from .motion_planning import wrap_angle
 
 STATE_DIM = 5
-#: The filter's own state: the cart's five and the laser's heading bias b [rad].
-FILTER_DIM = 6
+#: The filter's own state: the cart's five, the laser's heading bias b [rad], the external force
+#: d on the cart along its heading [N] and the external yaw torque tau_e about the axle [N m].
+FILTER_DIM = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +90,10 @@ class CartEkfParams:
             (the quantisation pattern of a face at a fixed pose in the laser frame) [rad].
         laser_heading_bias_time_s: correlation time of b (the pattern changes as the cart turns
             relative to the base) [s].
+        external_force_density: q of the random walk of the external force d along the heading
+            [N^2/s] (how fast an obstacle's force is taken up: sigma grows by sqrt(q dt)).
+        external_torque_density: q of the random walk of the external yaw torque tau_e about
+            the axle midpoint [N^2 m^2/s].
     """
 
     laser_xy_in_base_m: tuple = (0.28, 0.0)
@@ -95,6 +111,8 @@ class CartEkfParams:
     max_substep_s: float = 0.002
     laser_heading_bias_std_rad: float = 0.025
     laser_heading_bias_time_s: float = 5.0
+    external_force_density: float = 200.0 ** 2
+    external_torque_density: float = 100.0 ** 2
 
     def __post_init__(self):
         if len(self.laser_xy_in_base_m) != 2:
@@ -102,7 +120,8 @@ class CartEkfParams:
                 f'laser_xy_in_base_m needs 2 entries, got {len(self.laser_xy_in_base_m)}')
         for name in ('beam_range_std_m', 'handle_position_std_m', 'accel_noise_density',
                      'yaw_accel_noise_density', 'window_sigma', 'innovation_gate_sigma',
-                     'max_substep_s', 'laser_heading_bias_std_rad', 'laser_heading_bias_time_s'):
+                     'max_substep_s', 'laser_heading_bias_std_rad', 'laser_heading_bias_time_s',
+                     'external_force_density', 'external_torque_density'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
@@ -355,22 +374,34 @@ def handle_jacobian(x, handle_to_axle_m: float) -> np.ndarray:
 
 
 def process_step(x, force_world, dt: float, cart: CartModelParams, yaw_torque_nm: float = 0.0,
-                 max_substep_s: float = 0.002) -> tuple[np.ndarray, np.ndarray]:
+                 max_substep_s: float = 0.002, external=(0.0, 0.0), with_external_columns=False):
     """X(t + dt) of (6.10) by Euler sub-steps and its analytic Jacobian d X(t + dt) / d X(t).
 
     The force (world frame) and the yaw torque are held over dt (the mean of the F/T samples).
+    ``external`` = (d, tau_e): a force along the heading and a yaw torque about the axle midpoint
+    besides the handle's (they add d / m_c to v1' and tau_e / I_c to omega').
 
     Returns:
-        (X (5,), Phi (5, 5)).
+        (X (5,), Phi (5, 5)), and with ``with_external_columns`` also d X(t + dt) / d (d, tau_e),
+        (5, 2).
     """
     n = max(1, int(math.ceil(dt / max_substep_s - 1e-9)))
     h = dt / n
     x = np.asarray(x, float).reshape(STATE_DIM).copy()
     Phi = np.eye(STATE_DIM)
+    gamma = np.zeros((STATE_DIM, 2))
+    B = np.zeros((STATE_DIM, 2))
+    B[3, 0] = 1.0 / cart.mass_kg
+    B[4, 1] = 1.0 / cart.yaw_inertia_axle_kgm2
+    ext = np.asarray(external, float).reshape(2)
     for _ in range(n):
         A = state_jacobian(x, force_world, cart)
-        x = x + h * state_derivative(x, force_world, cart, yaw_torque_nm)
-        Phi = (np.eye(STATE_DIM) + h * A) @ Phi
+        x = x + h * (state_derivative(x, force_world, cart, yaw_torque_nm) + B @ ext)
+        step = np.eye(STATE_DIM) + h * A
+        Phi = step @ Phi
+        gamma = step @ gamma + h * B
+    if with_external_columns:
+        return x, Phi, gamma
     return x, Phi
 
 
@@ -410,7 +441,8 @@ class CartEkf:
     """
 
     def __init__(self, x0, P0, cart: CartModelParams = CartModelParams(),
-                 params: CartEkfParams = CartEkfParams()):
+                 params: CartEkfParams = CartEkfParams(),
+                 initial_external_force_std_n: float = 5.0):
         self.cart = cart
         self.params = params
         P0 = np.asarray(P0, float)
@@ -420,10 +452,12 @@ class CartEkf:
         if x0.shape != (STATE_DIM,) or not np.all(np.isfinite(x0)):
             raise InvalidCartParameter(f'x0 must be 5 finite numbers, got {x0}')
         self._kf = _ModelPredictEKF(FILTER_DIM, 2)
-        self._kf.x = np.append(x0, 0.0).reshape(-1, 1)
+        self._kf.x = np.append(x0, [0.0, 0.0, 0.0]).reshape(-1, 1)
         P = np.zeros((FILTER_DIM, FILTER_DIM))
         P[:STATE_DIM, :STATE_DIM] = P0
         P[5, 5] = params.laser_heading_bias_std_rad ** 2
+        P[6, 6] = initial_external_force_std_n ** 2
+        P[7, 7] = (initial_external_force_std_n * cart.handle_to_axle_m) ** 2
         self._kf.P = P
 
     @property
@@ -441,6 +475,19 @@ class CartEkf:
         """(b, its standard deviation) [rad]: the laser's face-orientation error."""
         return float(self._kf.x[5, 0]), math.sqrt(max(float(self._kf.P[5, 5]), 0.0))
 
+    @property
+    def external_force(self) -> tuple[float, float]:
+        """(d, its standard deviation) [N]: the estimated force on the cart along its heading
+        besides the measured handle force and the modelled friction (negative: holding it
+        back)."""
+        return float(self._kf.x[6, 0]), math.sqrt(max(float(self._kf.P[6, 6]), 0.0))
+
+    @property
+    def external_torque(self) -> tuple[float, float]:
+        """(tau_e, its standard deviation) [N m]: the estimated yaw torque on the cart about the
+        axle midpoint besides the handle's."""
+        return float(self._kf.x[7, 0]), math.sqrt(max(float(self._kf.P[7, 7]), 0.0))
+
     def predict(self, dt: float, force_world, yaw_torque_nm: float = 0.0) -> None:
         """Propagate over dt [s] with the measured handle force (world) and yaw torque."""
         if not dt > 0.0:
@@ -448,17 +495,21 @@ class CartEkf:
         kf = self._kf
         p = self.params
         x = kf.x.reshape(-1)
-        x_new, Phi5 = process_step(x[:STATE_DIM], force_world, dt, self.cart, yaw_torque_nm,
-                                   p.max_substep_s)
+        x_new, Phi5, gamma = process_step(x[:STATE_DIM], force_world, dt, self.cart,
+                                          yaw_torque_nm, p.max_substep_s, x[6:8], True)
         a = math.exp(-dt / p.laser_heading_bias_time_s)
         F = np.zeros((FILTER_DIM, FILTER_DIM))
         F[:STATE_DIM, :STATE_DIM] = Phi5
+        F[:STATE_DIM, 6:8] = gamma
         F[5, 5] = a
+        F[6, 6] = F[7, 7] = 1.0
         Q = np.zeros((FILTER_DIM, FILTER_DIM))
         Q[:STATE_DIM, :STATE_DIM] = process_noise(x, dt, p)
         Q[5, 5] = p.laser_heading_bias_std_rad ** 2 * (1.0 - a * a)
+        Q[6, 6] = p.external_force_density * dt
+        Q[7, 7] = p.external_torque_density * dt
         kf.F, kf.Q = F, Q
-        kf.next_x = np.append(x_new, a * x[5])
+        kf.next_x = np.concatenate([x_new, [a * x[5], x[6], x[7]]])
         kf.predict()
         kf.x[2, 0] = wrap_angle(kf.x[2, 0])
 

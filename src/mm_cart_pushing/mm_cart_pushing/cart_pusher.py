@@ -17,8 +17,9 @@ its period, docs/mm_cart_pushing.md#node):
    handle where it is estimated, its feed-forward is the planned handle acceleration) and the
    arm's constant handle pose in ``arm_base`` (the pose at the first tick).
 
-At the path's end (``COMPLETE``) F^d = 0 and the base yaw is held where it was when the push
-completed, with zero yaw rate. Following the estimated heading there would close a neutral loop
+At the path's end (``COMPLETE``) and while the cart is held back (``HELD``: the speed law's
+hold-back test on the EKF's external force, :mod:`.motion_reference`) F^d = 0 and the base yaw is
+held where it was when the state began, with zero yaw rate. Following the estimated heading there would close a neutral loop
 through the rigid grasp: the base turns the handle, the cart turns, the estimate and the base's
 yaw-rate feed-forward follow, and nothing (no steering law any more) stops a rotation once it
 has started.
@@ -37,7 +38,7 @@ from mm_common import puma560
 
 from .cart_ekf import CartEkf, CartEkfParams, handle_wrench_from_wrist_ft
 from .cart_model import cart_pose_from_handle
-from .force_planning import CartForcePlanner, ForcePlannerParams
+from .force_planning import CartForcePlanner, ForcePlannerParams, held_force, limit_force
 from .motion_planning import CartPathProjector, reference_at, wrap_angle
 from .motion_reference import CartSpeedLaw, SpeedLawParams
 
@@ -45,7 +46,7 @@ from .motion_reference import CartSpeedLaw, SpeedLawParams
 STATE_CHANNELS = ('s', 's_dot', 's_ddot', 'held', 'x_c', 'y_c', 'theta_c', 'v1', 'omega',
                   'xd_c', 'yd_c', 'thetad_c', 'f1_d', 'f2_d', 'fd_x', 'fd_y', 'f_x', 'f_y',
                   'tau_z', 'f1', 'f2', 'handle_x', 'handle_y', 'beams', 'window_lo',
-                  'window_hi', 'scan_used', 'pivot', 'saturated', 'status')
+                  'window_hi', 'scan_used', 'pivot', 'saturated', 'status', 'f_ext')
 
 
 class PusherStatus(enum.IntEnum):
@@ -178,7 +179,8 @@ class CartPusher:
         x = ekf.x
         s = self.projector.update(x[:3])
         e1 = np.array([math.cos(x[2]), math.sin(x[2])])
-        s_dot, s_ddot = self.speed.update(t, s, float(x[3]), float(F @ e1))
+        d_ext, _ = ekf.external_force
+        s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext)
         ref = reference_at(self.path, s, s_dot, s_ddot)
         plan = self.planner.plan(x, ref, tau)
         status, detail = PusherStatus.OK, ''
@@ -189,14 +191,19 @@ class CartPusher:
         elif self.projector.done(1e-3) and s_dot == 0.0:
             status, fd = PusherStatus.COMPLETE, np.zeros(2)   # at the end: hold, don't push
         elif self.speed.held:
-            status = PusherStatus.HELD
+            status = PusherStatus.HELD          # held back: the reference at rest at the cart
+            fd, _ = limit_force(held_force(float(x[2]), float(x[3]), self.cart.mass_kg,
+                                           self.planner.params.hold_damping_per_s),
+                                self.planner.params.max_force_n)
         out = self._targets(t, x, ekf.P, s, s_dot, s_ddot, fd, F, plan, status, detail, p_h)
         ch = out.channels
         ch.update({'tau_z': tau, 'f1': float(F @ e1),
                    'f2': float(-F @ np.array([-e1[1], e1[0]])),
                    'xd_c': float(ref.p[0]), 'yd_c': float(ref.p[1]), 'thetad_c': ref.theta,
-                   'f1_d': plan.f1 if not stale else 0.0, 'f2_d': plan.f2 if not stale else 0.0,
-                   'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated)})
+                   # the components of the force published (zero when stale, held, complete)
+                   'f1_d': float(fd @ e1), 'f2_d': float(-fd @ np.array([-e1[1], e1[0]])),
+                   'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated),
+                   'f_ext': d_ext})
         if sel is not None:
             ch.update({'beams': float(len(sel.indices)), 'window_lo': sel.window_rad[0],
                        'window_hi': sel.window_rad[1],
@@ -223,14 +230,14 @@ class CartPusher:
         e1 = np.array([math.cos(th), math.sin(th)])
         e2 = np.array([-e1[1], e1[0]])
         L = self.cart.handle_to_axle_m
-        v1_dot = float(e1 @ plan.w) if status in (PusherStatus.OK, PusherStatus.HELD) else 0.0
-        om_dot = plan.omega_dot if status in (PusherStatus.OK, PusherStatus.HELD) else 0.0
+        v1_dot = float(e1 @ plan.w) if status is PusherStatus.OK else 0.0
+        om_dot = plan.omega_dot if status is PusherStatus.OK else 0.0
         # Handle velocity and acceleration: p_h = p_c - L e1, e1' = omega e2, e2' = -omega e1.
         v_h = v1 * e1 - L * om * e2
         a_h = v1_dot * e1 + v1 * om * e2 - L * om_dot * e2 + L * om * om * e1
         yaw_b = wrap_angle(th + self.yaw_offset)
         yaw_rate_b = om
-        if status is PusherStatus.COMPLETE:
+        if status in (PusherStatus.COMPLETE, PusherStatus.HELD):
             if self._yaw_hold is None:
                 self._yaw_hold = yaw_b
             yaw_b, yaw_rate_b, om_dot = self._yaw_hold, 0.0, 0.0

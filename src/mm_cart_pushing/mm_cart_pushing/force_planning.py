@@ -60,6 +60,9 @@ class ForcePlannerParams:
             curvature needs at the current speed, phi_lim = phi_max tanh(kappa_max |v1| /
             phi_max) (:func:`yaw_rate_limit`), so that the steering gain, which the damped
             inverse makes largest at v1 = eps, cannot spin a cart that is coming to rest [1/m].
+        hold_damping_per_s: k_h of the force while the cart is held back (:func:`held_force`),
+            larger than k_d so that the base, which unloads the obstacle's contact, does not
+            drag the gripped cart back [1/s].
     """
 
     kp_per_s2: float = 4.0
@@ -73,6 +76,7 @@ class ForcePlannerParams:
     max_yaw_rate_radps: float = 0.5
     max_force_n: float = 150.0
     max_curvature_per_m: float = 2.0
+    hold_damping_per_s: float = 20.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -183,6 +187,19 @@ def inverse_dynamics(v1: float, omega: float, v1_dot: float, omega_dot: float,
     f1 = m * v1_dot + m * d * omega * omega - friction[0]
     f2 = (I * omega_dot - m * d * v1 * omega - friction[1] - yaw_torque_nm) / L
     return f1, f2
+
+
+def held_force(theta: float, v1: float, mass_kg: float, kd: float) -> np.ndarray:
+    """The handle force while the cart is held back (§6.4.1, Fig. 6.9), world frame [N], (2,).
+
+    s is frozen and s' = 0, so the reference is at rest where the cart is: the PD of §6.3.2 with
+    x^d = x and x^d' = 0 leaves w = -k x' = -k v1 e1, and f1 = m_c (e1 . w) = -m_c k v1 (k =
+    ``hold_damping_per_s``). No
+    friction feed-forward (friction helps bring the cart to rest) and no steering (f2 = 0: a cart
+    at rest against an obstacle is not steered; docs/mm_cart_pushing.md#hold-back). Zero for a
+    cart at rest, a damping force for one that rebounds from the obstacle.
+    """
+    return world_force_from_components(-mass_kg * kd * v1, 0.0, theta)
 
 
 def limit_force(force_world, max_force_n: float) -> tuple[np.ndarray, bool]:

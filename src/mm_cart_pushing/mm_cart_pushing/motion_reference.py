@@ -8,10 +8,13 @@ v(d, t) of §3.3.3):
 * s_dot follows the nominal rate ``nominal_rate_mps`` with the acceleration bound
   ``accel_mps2`` (s_ddot), and slows down to reach zero at the path's end
   (s_dot <= sqrt(2 a (s_end - s)));
-* **held back**: the reference runs (s_dot at least half the nominal rate) and the cart is
-  pushed (the measured push force along its heading is above ``hold_force_n``) but does not
-  move (the estimated forward speed is below ``hold_speed_mps``) for ``hold_time_s``: s_dot ramps to zero at ``stop_decel_mps2``. With s frozen and s_dot = 0
-  the cart reference is at rest where the cart is, and the planned force goes to zero (Fig. 6.9);
+* **held back**: the reference runs (s_dot at least a fifth of the nominal rate), the EKF's external
+  force on the cart (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push
+  that the cart's motion does not show) resists it by more than ``hold_force_n``, and the cart
+  does not advance (s, the largest projection so far, gains less than ``hold_speed_mps`` x
+  ``hold_time_s``; a cart rebounding from an obstacle does not gain s) for ``hold_time_s``: the
+  cart is held. s_dot ramps to zero at ``stop_decel_mps2``, and the cart pusher sets the desired
+  force to zero (Fig. 6.9; docs/mm_cart_pushing.md#hold-back);
 * after ``retry_after_s`` held, s_dot ramps up again (the reference "starts evolving again"):
   if the cart is still held, the hold is detected again; if it was freed, the push resumes from
   the same s without replanning.
@@ -35,7 +38,7 @@ class SpeedLawParams:
     stop_decel_mps2: float = 0.5
     hold_force_n: float = 20.0
     hold_speed_mps: float = 0.01
-    hold_time_s: float = 0.5
+    hold_time_s: float = 0.1
     retry_after_s: float = 1.0
 
     def __post_init__(self):
@@ -59,24 +62,30 @@ class CartSpeedLaw:
         self.s_ddot = 0.0
         self.held = False
         self._hold_since: float | None = None
+        self._hold_s0 = 0.0
         self._held_at: float | None = None
         self._t: float | None = None
 
-    def update(self, t: float, s: float, v1: float, push_force_n: float) -> tuple[float, float]:
-        """One tick at sim time t [s]: s [m], the estimated forward speed v1 [m/s], the
-        measured push force along the cart's heading [N]. Returns (s_dot, s_ddot)."""
+    def update(self, t: float, s: float, v1: float, resistance_n: float) -> tuple[float, float]:
+        """One tick at sim time t [s]: s [m] (the projection, never decreasing), the estimated
+        forward speed v1 [m/s] (kept for callers; the progress test uses s), the estimated
+        external force resisting the push along the cart's heading (minus the EKF's d) [N].
+        Returns (s_dot, s_ddot)."""
+        del v1
         p = self.params
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
-        pushed = (push_force_n > p.hold_force_n and abs(v1) < p.hold_speed_mps
-                  and self.s_dot >= 0.5 * p.nominal_rate_mps)
+        pushed = (resistance_n > p.hold_force_n and self.s_dot >= 0.2 * p.nominal_rate_mps)
         if not self.held:
-            if pushed:
-                self._hold_since = t if self._hold_since is None else self._hold_since
-                if t - self._hold_since >= p.hold_time_s:
-                    self.held, self._held_at = True, t
-            else:
+            if pushed and self._hold_since is None:
+                self._hold_since, self._hold_s0 = t, s
+            if not pushed:
                 self._hold_since = None
+            elif t - self._hold_since >= p.hold_time_s:
+                if s - self._hold_s0 < p.hold_speed_mps * (t - self._hold_since):
+                    self.held, self._held_at = True, t
+                else:                       # it advances: a hard push, not a hold
+                    self._hold_since, self._hold_s0 = t, s
         elif t - self._held_at >= p.retry_after_s:
             self.held, self._hold_since = False, None
         remaining = max(self.s_end - s, 0.0)

@@ -67,9 +67,11 @@ class CartPusherParams:
     accel_mps2: float = _f(_SL.accel_mps2, 'd2s/dt2 bound (start, end) [m/s^2]', 1e-3, 10.0)
     stop_decel_mps2: float = _f(_SL.stop_decel_mps2, 'ds/dt ramp-down when held [m/s^2]',
                                 1e-3, 10.0)
-    hold_force_n: float = _f(_SL.hold_force_n, 'held back: push force above this [N] ...',
+    hold_force_n: float = _f(_SL.hold_force_n, "held back: the EKF's external force resists "
+                             'the push by more than this [N] ...',
                              0.1, 1000.0)
-    hold_speed_mps: float = _f(_SL.hold_speed_mps, '... and cart speed below this [m/s] ...',
+    hold_speed_mps: float = _f(_SL.hold_speed_mps, '... and s gains less than this x '
+                               'hold_time_s [m/s] ...',
                                1e-4, 1.0)
     hold_time_s: float = _f(_SL.hold_time_s, '... for this long [s]', 1e-3, 10.0)
     retry_after_s: float = _f(_SL.retry_after_s, 'held: ds/dt ramps up again after this [s]',
@@ -93,6 +95,8 @@ class CartPusherParams:
     max_force_n: float = _f(_FP.max_force_n, 'bound on |F^d| [N]', 0.1, 1000.0)
     max_curvature_per_m: float = _f(_FP.max_curvature_per_m, 'kappa_max: phi bounded by '
                                     'kappa_max |v1| at low speed [1/m]', 1e-3, 1e3)
+    hold_damping_per_s: float = _f(_FP.hold_damping_per_s, 'held back: F^d = -m_c k_h v1 e1, '
+                                   'the reference at rest at the cart [1/s]', 1e-6, 1e3)
     # --- the EKF (§6.3.3) ------------------------------------------------------------------------
     laser_xy_in_base_m: tuple = field(_EK.laser_xy_in_base_m, 'laser origin in base_link [m]',
                                       read_only=True)
@@ -125,6 +129,12 @@ class CartPusherParams:
                                     '(x_c, y_c, theta_c, v1, omega) [m, m, rad, m/s, rad/s]; the '
                                     'mean comes from the grasped handle and the tool axis',
                                     read_only=True)
+    external_force_density: float = _f(_EK.external_force_density, 'q of the random walk of '
+                                       "the external force along the cart's heading [N^2/s]",
+                                       1e-6, 1e8)
+    external_torque_density: float = _f(_EK.external_torque_density, 'q of the random walk of '
+                                        'the external yaw torque about the axle [N^2 m^2/s]',
+                                        1e-6, 1e8)
     # --- kinematics --------------------------------------------------------------------------------
     tool_offset_m: float = _f(puma560.DEFAULT_TOOL_OFFSET_M, 'tool point (the grasped handle) '
                               'along the flange z [m]', 0.0, 1.0, read_only=True)

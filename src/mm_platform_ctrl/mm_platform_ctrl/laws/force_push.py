@@ -21,7 +21,8 @@ linearised to x'' = u (6.1). On this robot (docs/mm_cart_pushing.md#force-contro
 
 A velocity-commanded base realises u_f by integration, v_ref <- v_ref + u_f dt, kept within
 ``max_velocity_lead_mps`` of the measured velocity (anti-windup: a blocked base does not wind up
-v_ref); the force integral is bounded by ``max_force_integral_ns``. The yaw rate command is
+v_ref); the force integral is bounded by ``max_force_integral_ns`` and integrates the error
+clipped to ``max_integrated_error_n`` (an impact's spike does not wind it up). The yaw rate command is
 theta_d' + k_theta wrap(theta_d - theta_b). The body twist is R(theta_b)^T v_ref (linear.x,
 linear.y) and the yaw rate (angular.z), limited to the speed limits. No (or a stale) target: v_ref = 0, the base brakes to rest and
 holds the heading (cart_pusher itself publishes f^d = 0 when its own inputs are stale, and the
@@ -54,6 +55,9 @@ class ForcePushGains:
         yaw_kp_per_s: proportional gain of the base yaw on theta_b^d [1/s].
         max_velocity_lead_mps: |v_ref - v_measured| bound per axis (anti-windup) [m/s].
         max_force_integral_ns: bound on each component of the force error integral [N s].
+        max_integrated_error_n: each component of f^d - f is clipped to this before it is
+            integrated, so the spike of an impact (a cart hitting an obstacle: 150-250 N for
+            tens of ms) does not wind the integral up and pull the cart back afterwards [N].
         max_linear_vel_mps, max_angular_vel_radps: command limits.
     """
 
@@ -64,6 +68,7 @@ class ForcePushGains:
     max_force_integral_ns: float = 50.0
     max_linear_vel_mps: float = 0.5
     max_angular_vel_radps: float = 1.0
+    max_integrated_error_n: float = 5.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -128,7 +133,8 @@ class ForcePushController:
         e = fd - f
         lim_i = g.max_force_integral_ns
         if has:
-            self.force_integral = np.clip(self.force_integral + e * dt, -lim_i, lim_i)
+            e_i = np.clip(e, -g.max_integrated_error_n, g.max_integrated_error_n)
+            self.force_integral = np.clip(self.force_integral + e_i * dt, -lim_i, lim_i)
         else:
             self.force_integral = np.zeros(2)
         u = force_law(a_ff, fd, f, self.force_integral, g.force_kp_mps2_per_n,

@@ -24,7 +24,7 @@ def test_force_error_accelerates_the_base_along_it_in_odom():
     """A held, static cart pushed with less force than desired along +y (odom): the base's
     command grows along +y in odom whatever the base yaw (body frame = R^T odom)."""
     for yaw in (0.0, math.pi / 2, 2.0):
-        c = ForcePushController(ForcePushGains())
+        c = ForcePushController(ForcePushGains(max_integrated_error_n=100.0))
         pose = (0.0, 0.0, yaw)
         for k in range(20):
             cmd, ch = c.tick(0.01 * k, pose, (0.0, 0.0, 0.0), _target((0.0, 30.0), (0.0, 10.0), yaw))
@@ -32,6 +32,16 @@ def test_force_error_accelerates_the_base_along_it_in_odom():
                            [math.sin(yaw), math.cos(yaw)]]) @ cmd[:2]
         assert v_odom[1] > 0.05 and abs(v_odom[0]) < 1e-9
         assert set(ch) == set(FORCE_CHANNELS)
+
+
+def test_an_impact_spike_winds_the_integral_up_by_the_clipped_error_only():
+    """A 200 N spike for 50 ms (a cart hitting an obstacle) adds at most max_integrated_error_n x
+    50 ms to the force integral."""
+    g = ForcePushGains()
+    c = ForcePushController(g)
+    for k in range(6):
+        cmd, ch = c.tick(0.01 * k, (0, 0, 0), (0, 0, 0), _target((10.0, 0.0), (210.0, 0.0), 0.0))
+    assert ch['ief_x_ns'] == pytest.approx(-g.max_integrated_error_n * 0.05)
 
 
 def test_velocity_reference_stays_near_the_measured_velocity():

@@ -239,10 +239,16 @@ class CartPusherNode(Node):
             return
         if expired:
             self._waits_expired += 1
+            self._poll_ft()        # the samples that came since the last poll take part
         self._pending = None
         self._tick(v)
 
     def _check_pending(self) -> None:
+        if self._pending is None:
+            return
+        # /wrist_ft is polled, not a callback: a sample that came after the tick's last poll
+        # makes it ready here, instead of the tick expiring without it
+        self._try_pending()
         if self._pending is not None and \
                 time.monotonic() - self._pending_wall > self._params.value.lockstep_wait_s:
             self._try_pending(expired=True)

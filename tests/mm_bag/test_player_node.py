@@ -207,3 +207,80 @@ def test_command_line_play_of_a_rosbags_bag(shm_janitor, rosbags_bag, capsys):
     err = capsys.readouterr().err
     assert '/estop: reliable, transient_local, keep_last 10 (recorded)' in err
     assert f'published {2 * N + N // 5 + 1} messages' in err
+
+
+def test_paused_with_clock_is_said_while_clock_stands_still(bag_dir, ctx, probe):
+    """Paused with --clock: /clock keeps coming at the frozen bag time, and the player says so
+    (a warning naming the pause and the bag time, repeated while paused; state() 'paused')."""
+    probe.sub(Clock, '/clock')
+    warned = []
+    opts = PlayOptions(clock_hz=100.0, start_paused=True)
+    with BagPlayer(bag_dir, opts, context=ctx, log=lambda _: None,
+                   paused_notice_s=0.3) as player:
+        player.node.get_logger().warn = warned.append
+        player.start()
+        probe.spin_until(lambda: len(probe.got['/clock']) >= 3 and len(warned) >= 2,
+                         what='/clock and two pause warnings')
+        assert player.state() == 'paused'
+        assert {m.clock.sec * 10**9 + m.clock.nanosec for m in probe.got['/clock']} == {T0}
+        assert 'playback paused at bag time' in warned[0] and 'stand still' in warned[0]
+        assert f'0/{len(player.core.items)} messages played' in warned[0]
+        player.core.resume()
+        assert player.wait(10.0) and player.state() == 'finished'
+        n = len(warned)
+        time.sleep(0.6)
+        assert len(warned) == n                 # no pause warning once playing
+
+
+def test_follow_clock_plays_on_the_graphs_clock(bag_dir, ctx, probe):
+    """--follow-clock 0.05: nothing plays before a /clock arrives; then each /joint_states
+    (10 ms apart) once the newest /clock + 50 ms reaches its log time; the recorded /clock is
+    not played."""
+    probe.sub(JointState, '/joint_states')
+    clock_pub = probe.node.create_publisher(Clock, '/clock', 10)
+    opts = PlayOptions(topics=['/joint_states', '/clock'], follow_lead=0.05)
+    with BagPlayer(bag_dir, opts, context=ctx, log=lambda _: None) as player:
+        assert player.skipped['/clock'] == "following the graph's /clock"
+        probe.spin_until(lambda: player.node.count_subscribers('/clock') > 0
+                         and _matched(player, probe, ['/joint_states']), what='discovery')
+        player.start()
+        time.sleep(0.3)
+        assert probe.got['/joint_states'] == [] and player.state() == 'waiting'
+
+        def tick(t_ns):
+            m = Clock()
+            m.clock.sec, m.clock.nanosec = divmod(t_ns, 10**9)
+            clock_pub.publish(m)
+        tick(T0)
+        probe.spin_until(lambda: len(probe.got['/joint_states']) == 6, what='up to T0 + 50 ms')
+        time.sleep(0.3)
+        probe.ex.spin_once(timeout_sec=0.05)
+        assert len(probe.got['/joint_states']) == 6
+        tick(T0 + 100_000_000)
+        probe.spin_until(lambda: len(probe.got['/joint_states']) == 16, what='up to +150 ms')
+        tick(END)
+        assert player.wait(10.0)
+        probe.spin_until(lambda: len(probe.got['/joint_states']) == N, what='the rest')
+    assert [_stamp_ns(m) for m in probe.got['/joint_states']] == \
+        [T0 + k * 10_000_000 for k in range(N)]
+
+
+def test_truncated_file_plays_its_readable_part(tmp_path, shm_janitor, capsys):
+    """A recording cut inside a chunk (the writer died): ``mm-bag play`` warns with the file, what is
+    wrong and where, plays every message that was read and exits 0."""
+    from mm_bag.bag import Bag
+    from mm_bag.cli import main
+    f = write_ours(tmp_path / 'run')
+    d = f.parent
+    data = f.read_bytes()
+    f.write_bytes(data[:int(len(data) * 0.4)])       # inside a chunk of the data section
+    (d / 'metadata.yaml').unlink()
+    bag = Bag(f)
+    assert bag.problems and 0 < len(bag.messages)
+    readable = sum(1 for m in bag.messages if m.topic == '/joint_states')
+    assert 0 < readable < N
+    assert main(['play', str(f), '-r', '20', '--topics', '/joint_states',
+                 '--disable-keyboard-controls']) == 0
+    err = capsys.readouterr().err
+    assert f'warning: {f}: truncated' in err and 'at byte offset' in err
+    assert f'published {readable} messages' in err

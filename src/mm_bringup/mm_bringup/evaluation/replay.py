@@ -1,5 +1,11 @@
 """Checks of the replay scenarios: a node fed a recorded run's inputs reproduces its outputs.
 
+Three scenarios (docs/mm_bringup.md "Replaying a recording into a node"): ``replay_platform``
+(below), ``replay_cart_estimator`` (:func:`evaluate_replay_cart_estimator`: cart_pusher on a
+cart run's sensor topics, /cart/estimate compared) and ``replay_teleop``
+(:func:`evaluate_replay_teleop`: the Ch. 5 teleop graph and the bridge driven by a recorded /joy,
+the EE path compared).
+
 ``replay_platform``: the bag player plays the source run's /odom and /scan (and /clock from bag
 time) into a ``platform_controller`` started with the parameters it had in that run
 (``parameters_from_source``). Both runs' ``/platform_controller/state`` (one message per /odom,
@@ -111,6 +117,161 @@ def evaluate_replay_platform(run: RunData) -> Evaluation:
         'source_speed_scale_min': _min(ch_src.get('speed_scale'))})
     _plot(run, res, names)
     return ev
+
+
+CART_EST = '/cart/estimate'
+#: Channels of /cart/estimate (nav_msgs/Odometry, docs/mm_cart_pushing.md#node): the EKF's
+#: axle-midpoint pose, its twist (v1 along the cart, omega) and the pose variances.
+CART_DEFAULT_TOLERANCE = {'x_m': 1e-9, 'y_m': 1e-9, 'theta_rad': 1e-9, 'v1_mps': 1e-9,
+                          'omega_radps': 1e-9, 'var_x_m2': 1e-12, 'var_y_m2': 1e-12,
+                          'var_theta_rad2': 1e-12}
+EE_GT = '/sim/ground_truth/ee_pose'
+TELEOP_DEFAULT_TOLERANCE = {'ee_x_m': 1e-3, 'ee_y_m': 1e-3, 'ee_z_m': 1e-3}
+
+
+def cart_estimate_channels(run: RunData) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """/cart/estimate as (stamps [s], {channel: values}) (channels of
+    :data:`CART_DEFAULT_TOLERANCE`); yaw from the quaternion (z, w only: a planar estimate)."""
+    msgs = run.messages(CART_EST)
+    t = np.array([m[0] for m in msgs], dtype=float)
+    rows = []
+    for _, m in msgs:
+        q, p, tw, c = m.pose.pose.orientation, m.pose.pose.position, m.twist.twist, \
+            m.pose.covariance
+        rows.append([p.x, p.y, 2.0 * np.arctan2(q.z, q.w), tw.linear.x, tw.angular.z,
+                     c[0], c[7], c[35]])
+    a = np.array(rows, dtype=float).reshape(-1, len(CART_DEFAULT_TOLERANCE))
+    return t, {n: a[:, i] for i, n in enumerate(CART_DEFAULT_TOLERANCE)}
+
+
+def ee_path_channels(run: RunData) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The bridge's ground-truth tool point (/sim/ground_truth/ee_pose, odom) as (stamps [s],
+    {ee_x_m, ee_y_m, ee_z_m})."""
+    t, p, _ = run.poses(EE_GT)
+    return np.asarray(t, dtype=float), {n: p[:, i] for i, n in enumerate(TELEOP_DEFAULT_TOLERANCE)}
+
+
+def _source_data(run: RunData) -> RunData:
+    return RunData(recording_of(Path(run.settings['source'])), {}, {}, None, run.plots_dir)
+
+
+def _match(run: RunData, ev: Evaluation, topic: str, src, rep, tol: dict) -> dict:
+    """Match the replay's ``topic`` channels with the source's at equal stamps up to the run's
+    duration; adds the checks ``reproduced_share`` and ``max_abs_diff_<channel>`` and the
+    common metrics; returns :func:`compare`'s result."""
+    s = run.settings
+    names = list(tol)
+    (t_src, ch_src), (t_rep, ch_rep) = src, rep
+    if len(t_src) == 0:
+        raise EvaluationError(f'the source {s["source"]} has no {topic}: nothing to compare')
+    duration = float(run.scenario.get('duration_s', 0.0))
+    res = compare(by_stamp(t_src, ch_src, names), by_stamp(t_rep, ch_rep, names)
+                  if len(t_rep) else {}, names, int(round(duration * 1e9)))
+    ev.checks['reproduced_share'] = Check(
+        res['share'], float(s.get('min_reproduced_share', 0.95)), '>=',
+        note=f'source {topic} stamps up to {duration:g} s that the replay published')
+    for n in names:
+        ev.checks[f'max_abs_diff_{n}'] = Check(res['channels'][n]['max'], float(tol[n]), '<=',
+                                               note='at equal stamps')
+    ev.metrics.update({
+        'source': s['source'], 'compared_topic': topic, 'n_source': res['n_source'],
+        'n_replay': res['n_replay'], 'n_matched': res['n_matched'],
+        'missed_stamps_s': [k * 1e-9 for k in res['missed']][:50],
+        'n_missed': len(res['missed']), 'n_extra': len(res['extra']),
+        'channels': res['channels']})
+    return res
+
+
+def evaluate_replay_cart_estimator(run: RunData) -> Evaluation:
+    """The replayed cart_pusher's /cart/estimate against the source run's at equal stamps.
+
+    Settings: ``source``, ``min_reproduced_share`` and ``tolerance`` as for replay_platform
+    (channels of :data:`CART_DEFAULT_TOLERANCE`). Metrics besides the match: the topics played,
+    the source's scan updates (/cart_pusher/state ``scan_used`` = 1: the laser took part) and
+    ticks, and the replay's; the estimate's travel over the compared stamps.
+    """
+    ev = Evaluation()
+    tol = {**CART_DEFAULT_TOLERANCE, **(run.settings.get('tolerance') or {})}
+    src = _source_data(run)
+    res = _match(run, ev, CART_EST, cart_estimate_channels(src), cart_estimate_channels(run),
+                 tol)
+    until = float(run.scenario.get('duration_s', 0.0))
+    ev.metrics['topics_played'] = {t: run.count(t) for t in
+                                   ('/joint_states', '/wrist_ft', '/odom', '/scan', '/clock')}
+    for where, r in (('source', src), ('replay', run)):
+        t, ch = r.named('/cart_pusher/state')
+        keep = t <= until + 1e-9
+        ev.metrics[f'{where}_scan_updates'] = int(np.sum(np.asarray(
+            ch.get('scan_used', np.zeros(len(t))))[keep] > 0.5)) if len(t) else 0
+    xy = res['source'][:, :2]
+    ev.metrics['source_travel_m'] = float(np.linalg.norm(xy[-1] - xy[0])) if len(xy) else 0.0
+    _plot_channels(run, res, list(tol), ('x_m', 'y_m', 'theta_rad'),
+                   ('x [m]', 'y [m]', 'θ [rad]'), 'replay_cart_estimate.png')
+    return ev
+
+
+def evaluate_replay_teleop(run: RunData) -> Evaluation:
+    """The EE path of the teleop graph driven by the recorded /joy against the source run's
+    (/sim/ground_truth/ee_pose at equal stamps).
+
+    Settings: ``source``, ``min_reproduced_share``, ``tolerance`` (channels of
+    :data:`TELEOP_DEFAULT_TOLERANCE`) and ``min_joy_share`` (the source's /joy stamps up to the
+    duration the replay recorded, default 1.0). Metrics besides the match: both EE path lengths
+    up to the duration, the /joy counts, the largest base pose difference (/odom) at equal
+    stamps.
+    """
+    ev = Evaluation()
+    s = run.settings
+    tol = {**TELEOP_DEFAULT_TOLERANCE, **(s.get('tolerance') or {})}
+    src = _source_data(run)
+    res = _match(run, ev, EE_GT, ee_path_channels(src), ee_path_channels(run), tol)
+    until_ns = int(round(float(run.scenario.get('duration_s', 0.0)) * 1e9))
+    joy = [set(k for k in (int(round(t * 1e9)) for t, _ in r.messages('/joy')) if k <= until_ns)
+           for r in (src, run)]
+    ev.checks['joy_share'] = Check(len(joy[0] & joy[1]) / len(joy[0]) if joy[0] else float('nan'),
+                                   float(s.get('min_joy_share', 1.0)), '>=',
+                                   note='source /joy stamps the replay played (and recorded)')
+    for where, key in (('source', 'source'), ('replay', 'replay')):
+        p = res[key]
+        ev.metrics[f'{where}_ee_path_m'] = float(np.sum(np.linalg.norm(np.diff(p, axis=0),
+                                                                       axis=1))) if len(p) > 1 else 0.0
+    ev.metrics['n_joy'] = {'source': len(joy[0]), 'replay': len(joy[1])}
+    names = ['x', 'y', 'z']
+    odo = [by_stamp(*_odom(r), names) for r in (src, run)]
+    base = compare(*odo, names, until_ns)
+    ev.metrics['base_max_abs_diff_m'] = {n: base['channels'][n]['max'] for n in names[:2]}
+    _plot_channels(run, res, list(tol), ('ee_x_m', 'ee_y_m', 'ee_z_m'),
+                   ('EE x [m]', 'EE y [m]', 'EE z [m]'), 'replay_ee_path.png')
+    return ev
+
+
+def _odom(run: RunData):
+    t, p, _ = run.poses('/odom')
+    return np.asarray(t, dtype=float), {n: p[:, i] for i, n in enumerate('xyz')}
+
+
+def _plot_channels(run: RunData, res: dict, names, shown, labels, file: str) -> None:
+    if not getattr(run, 'draw_plots', True):   # mm-scenario run --no-plots
+        return
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    t = res['t']
+    fig, axes = plt.subplots(len(shown), 1, figsize=(8, 2.2 * len(shown) + 1), sharex=True)
+    for ax, name, label in zip(np.atleast_1d(axes), shown, labels):
+        i = names.index(name)
+        ax.plot(t, res['source'][:, i], lw=2.5, alpha=0.5, label='recorded (source run)')
+        ax.plot(t, res['replay'][:, i], lw=1.0, ls='--', label='replayed')
+        ax.set_ylabel(label)
+        ax.set_title(f'{name}: max |difference| {res["channels"][name]["max"]:.3g}', fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    np.atleast_1d(axes)[-1].set_xlabel('stamp [s, sim]')
+    fig.suptitle(f'replay: {res["n_matched"]} of {res["n_source"]} source stamps reproduced',
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(run.plots_dir / file, dpi=100)
+    plt.close(fig)
 
 
 def _min(v) -> float | None:

@@ -89,3 +89,54 @@ def test_dls_comparison_reads_only_the_baseline_it_is_given(tmp_path):
         _compare_with_dls(_Run(baseline, plots), ev, 0.005)
         assert ev.metrics['comparison_with_dls'].startswith('no dls run in this invocation')
         assert not ev.checks and not ev.reported
+
+
+class _Recorded:
+    """RunData's messages() over a list of (stamp, message) per topic."""
+
+    def __init__(self, topics):
+        self._topics = topics
+
+    def messages(self, topic):
+        return list(self._topics.get(topic, []))
+
+
+def test_injected_samples_are_skipped_and_the_bridge_samples_kept():
+    """A fault scenario's recording: the bridge's joint states and the coordinator's targets
+    interleaved with every malformed message the runner injects (mm_bringup.faults). The
+    evaluation keeps exactly the valid ones, in order, and counts the others."""
+    from builtin_interfaces.msg import Time
+    from geometry_msgs.msg import PoseStamped, TwistStamped
+    from sensor_msgs.msg import JointState
+    from mm_bringup.evaluation.arm import (joint_states_of_bridge, valid_target_twists,
+                                           valid_targets)
+    from mm_bringup.faults import DEFECTS, TOPIC_TYPES, malformed_message
+    from mm_common.topics import ARM_JOINT_NAMES
+    js, poses, twists = [], [], []
+    for k in range(20):
+        t = k * 1e-3
+        m = JointState(name=list(ARM_JOINT_NAMES), position=[0.1 * k] * 6, velocity=[0.0] * 6,
+                       effort=[float(k)] * 6)
+        js.append((t, m))
+        p = PoseStamped()
+        p.header.frame_id = 'arm_base'
+        p.pose.position.x, p.pose.orientation.w = 0.5, 1.0
+        poses.append((t, p))
+        tw = TwistStamped()
+        tw.header.frame_id = 'arm_base'
+        tw.twist.linear.z = 0.2
+        twists.append((t, tw))
+        for topic, out in (('/joint_states', js), ('/ee_target', poses),
+                           ('/ee_target/twist', twists)):
+            typ = TOPIC_TYPES[topic]
+            defect = DEFECTS[typ][k % len(DEFECTS[typ])]
+            out.append((t, malformed_message(typ, defect, Time(), 'arm_base')))
+    run = _Recorded({'/joint_states': js, '/ee_target': poses, '/ee_target/twist': twists})
+    t, q, dq, e, skipped = joint_states_of_bridge(run)
+    assert skipped == 20 and t.size == 20
+    np.testing.assert_allclose(q[:, 0], 0.1 * np.arange(20))
+    np.testing.assert_allclose(e[:, 0], np.arange(20.0))
+    tt, pt, qt, skipped = valid_targets(run)
+    assert skipped == 20 and tt.size == 20 and np.all(pt[:, 0] == 0.5)
+    tw_t, tw, skipped = valid_target_twists(run)
+    assert skipped == 20 and tw_t.size == 20 and np.all(tw[:, 2] == 0.2)

@@ -99,9 +99,8 @@ _TARGETS_KEPT = 32       # target stamps kept (0.16 s at 200 Hz)
 _NO_LIMIT_NS = 1 << 62
 _STEP_NS = 1_000_000     # the bridge's step: /joint_states' effort is the torque of the step before
 _ACCEL_MAX_GAP_S = 0.05  # /odom twists further apart give no base acceleration
-#: An /ee_target in arm_base farther than this from its origin is rejected as out of reach [m]
-#: (the PUMA 560 with its tool reaches < 1.6 m from the arm_base origin).
-TARGET_REACH_M = 2.0
+#: An /ee_target in arm_base farther than this from its origin is rejected as out of reach [m].
+TARGET_REACH_M = V.ARM_TARGET_REACH_M
 
 
 _STATUS_MAP = {
@@ -177,8 +176,11 @@ class ArmControllerNode(Node):
         self.create_subscription(TwistStamped, topics.EE_TARGET_TWIST, self._on_twist, qos)
         self.create_subscription(AccelStamped, topics.EE_TARGET_ACCEL, self._on_accel, qos)
         # Raw: the bytes are parsed here (mm_common.ros.cdr), without rclpy's conversion.
+        # Lockstep (lockstep_target_period_s > 0): a deep reader, so a sample of another
+        # publisher arriving right after the bridge's cannot displace it (topics.control_qos).
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 topics.control_qos(), raw=True)
+                                 topics.control_qos(lockstep=p0.lockstep_target_period_s > 0.0),
+                                 raw=True)
         # Wall-clock (steady) timers: on sim time they would never fire while the lockstep
         # bridge waits for this node, which is exactly when they are needed.
         steady = Clock(clock_type=ClockType.STEADY_TIME)

@@ -58,16 +58,26 @@ def sensor_qos(depth: int = 100):
                       history=HistoryPolicy.KEEP_LAST)
 
 
-def control_qos():
-    """QoS of a controller's synchronous inputs and of the bridge's command inputs: reliable,
-    keep-last 1 (the input policy of docs/architecture.md).
+#: Depth of a lockstep controller's synchronous reader (:func:`control_qos` with ``lockstep``).
+LOCKSTEP_CONTROL_DEPTH = 100
 
-    The newest sample wins: a reader that fell behind (a loaded machine in realtime mode) takes
-    the newest state or command, never a queue of old ones. Lockstep loses nothing with it: the
-    bridge publishes the next sample of a synchronous stream only after the reply to this one.
+
+def control_qos(lockstep: bool = False):
+    """QoS of a controller's synchronous inputs and of the bridge's command inputs: reliable,
+    keep-last 1, or keep-last :data:`LOCKSTEP_CONTROL_DEPTH` for a lockstep reader (the input
+    policy of docs/architecture.md).
+
+    Realtime (``lockstep`` False): the newest sample wins; a reader that fell behind (a loaded
+    machine) takes the newest state or command, never a queue of old ones.
+    Lockstep (``lockstep`` True): every sample is read in order. The bridge publishes the next
+    sample of a synchronous stream only after the reply to this one, so the queue holds one
+    bridge sample at most; the depth keeps it when another publisher (a faulty node, the fault
+    injector) sends samples right after it, which a keep-last-1 reader would let displace it,
+    leaving that step unanswered. The reader rejects those samples on arrival and answers the
+    bridge's.
     Publishers keep their deep history (:func:`sensor_qos`) for observers such as the recorder.
     """
-    return sensor_qos(depth=1)
+    return sensor_qos(depth=LOCKSTEP_CONTROL_DEPTH if lockstep else 1)
 
 
 def latched_qos():

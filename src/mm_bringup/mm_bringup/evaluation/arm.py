@@ -98,6 +98,66 @@ def ee_in_arm_base(run: RunData):
     return t, out_p, out_q
 
 
+def joint_states_of_bridge(run: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray, int]:
+    """(t, q, dq, effort, skipped) of the valid /joint_states samples only.
+
+    A recording can hold samples of other publishers (a fault scenario's malformed messages:
+    NaN, Inf, wrong sizes or names, huge values); the samples the bridge publishes are joint1..
+    joint6 in that order, six finite positions, velocities and efforts within the bounds of
+    :func:`mm_common.ros.validation.joint_state_problem`. The others are skipped and counted,
+    and of two valid samples with one stamp the first is kept.
+    """
+    from mm_common.ros.validation import joint_state_problem
+    from mm_common.topics import ARM_JOINT_NAMES
+    t, q, dq, e, seen = [], [], [], [], set()
+    msgs = run.messages('/joint_states')
+    for ts, m in msgs:
+        if tuple(m.name) != ARM_JOINT_NAMES or len(m.effort) not in (0, 6) or ts in seen or \
+                joint_state_problem(m.name, m.position, m.velocity, ARM_JOINT_NAMES) or \
+                not all(math.isfinite(v) for v in m.effort):
+            continue
+        seen.add(ts)
+        t.append(ts)
+        q.append(list(m.position))
+        dq.append(list(m.velocity))
+        e.append(list(m.effort))
+    skipped = len(msgs) - len(t)
+    return (np.array(t), np.array(q).reshape(-1, 6), np.array(dq).reshape(-1, 6),
+            np.array(e) if all(len(x) == 6 for x in e) and e else np.zeros((0,)), skipped)
+
+
+def valid_targets(run: RunData, topic: str = TARGET):
+    """(t, xyz (N, 3), quat xyzw (N, 4), skipped) of the valid /ee_target poses (arm_base,
+    finite, unit-able quaternion, within reach: the arm controller's own check), the others
+    (a fault scenario's malformed messages) skipped and counted."""
+    from mm_common.ros.validation import ARM_TARGET_REACH_M, pose_problem, xyz, xyzw
+    t, p, q = [], [], []
+    msgs = run.messages(topic)
+    for ts, m in msgs:
+        if pose_problem(xyz(m.pose.position), xyzw(m.pose.orientation), m.header.frame_id,
+                        'arm_base', ARM_TARGET_REACH_M) is None:
+            t.append(ts)
+            p.append(xyz(m.pose.position))
+            q.append(xyzw(m.pose.orientation))
+    return (np.array(t), np.array(p).reshape(-1, 3), np.array(q).reshape(-1, 4),
+            len(msgs) - len(t))
+
+
+def valid_target_twists(run: RunData, topic: str = TARGET + '/twist'):
+    """(t, (N, 6), skipped) of the valid /ee_target/twist feed-forwards (arm_base, finite,
+    within the bounds of :func:`mm_common.ros.validation.twist_problem`)."""
+    from mm_common.ros.validation import twist_problem, xyz
+    t, out = [], []
+    msgs = run.messages(topic)
+    for ts, m in msgs:
+        lin, ang = xyz(m.twist.linear), xyz(m.twist.angular)
+        if twist_problem(lin, ang, m.header.frame_id, 'arm_base') is None:
+            t.append(ts)
+            out.append(list(lin) + list(ang))
+    return np.array(t), np.array(out).reshape(-1, 6), len(msgs) - len(t)
+
+
 def _applied_torques(tj: np.ndarray, qj: np.ndarray, ej: np.ndarray, tc: np.ndarray,
                      tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, q, τ): each torque the bridge applied with the joint state it was computed from.
@@ -138,7 +198,9 @@ def evaluate_arm(run: RunData) -> Evaluation:
     variant = run.variant or prm.variant
 
     # --- configuration from the recorded joint states
-    tj, qj, _, ej = run.joint_states()
+    tj, qj, _, ej, skipped = joint_states_of_bridge(run)
+    if skipped:
+        ev.metrics['joint_states_skipped'] = skipped
     if tj.size < 10:
         raise EvaluationError('/joint_states has too few messages to evaluate')
     gam = np.array([singular_conditions(q) for q in qj])               # (N, 3)
@@ -158,12 +220,16 @@ def evaluate_arm(run: RunData) -> Evaluation:
 
     # --- task error: ground truth vs commanded path
     te, pe, qe = ee_in_arm_base(run)
-    tt, pt, qt = run.poses(TARGET)
+    tt, pt, qt, skipped = valid_targets(run)
+    if skipped:
+        ev.metrics['ee_target_skipped'] = skipped
     if tt.size < 2:
         raise EvaluationError(f'{TARGET} has {tt.size} messages: no commanded path')
     j = np.clip(np.searchsorted(tt, te, side='right') - 1, 0, tt.size - 1)
     pd = pt[j].copy()
-    tw_t, tw = run.twists(TARGET + '/twist')
+    tw_t, tw, skipped = valid_target_twists(run)
+    if skipped:
+        ev.metrics['ee_target_twist_skipped'] = skipped
     if tw_t.size:            # the commanded path at the ground-truth stamp (targets may be decimated)
         k = _nearest(tw_t, tt[j])
         same = np.abs(tw_t[k] - tt[j]) < 1e-6

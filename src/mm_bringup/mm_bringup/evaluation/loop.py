@@ -85,7 +85,8 @@ def loop_metrics(run: RunData) -> dict[str, float]:
 
 def _at_limit_share(run: RunData) -> float:
     from mm_common import puma560_params as P
-    _t, _q, _dq, effort = run.joint_states()
+    from .arm import joint_states_of_bridge
+    effort = joint_states_of_bridge(run)[3]    # the bridge's samples (not a fault's malformed)
     if effort.size == 0:
         return 0.0
     at = np.abs(effort) >= AT_LIMIT * np.asarray(P.TORQUE_LIMITS_NM)

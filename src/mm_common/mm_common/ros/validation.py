@@ -26,6 +26,9 @@ MAX_ANGULAR_VELOCITY_RADPS = 50.0
 #: |linear| / |angular| acceleration bounds of a feed-forward acceleration [m/s^2, rad/s^2].
 MAX_LINEAR_ACCEL_MPS2 = 200.0
 MAX_ANGULAR_ACCEL_RADPS2 = 500.0
+#: An arm_base target farther than this from the arm_base origin is ``out_of_reach`` [m] (the
+#: PUMA 560 with its tool reaches < 1.6 m from the arm_base origin).
+ARM_TARGET_REACH_M = 2.0
 
 
 def _finite(values) -> bool:

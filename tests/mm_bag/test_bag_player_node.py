@@ -44,6 +44,23 @@ def test_play_options_of_the_parameters():
     assert play_options(BagPlayerParams(reply_after_topics=('/odom',))).reply_after == []
 
 
+def test_reply_period_and_follow_clock_parameters():
+    """reply_period_s reaches the options only with lockstep on; follow_clock gives a follow
+    lead and needs clock_rate_hz 0 and no reply_topic (refused naming the parameters)."""
+    from mm_bag.bag_player_node import play_options
+    o = play_options(BagPlayerParams(reply_topic='/ee_target', reply_after_topics=('/joint_states',),
+                                     reply_period_s=0.005))
+    assert (o.reply_period, o.follow_lead) == (0.005, None)
+    assert play_options(BagPlayerParams(reply_period_s=0.005)).reply_period == 0.0
+    o = play_options(BagPlayerParams(follow_clock=True, follow_clock_lead_s=0.1, clock_rate_hz=0.0))
+    assert (o.follow_lead, o.clock_hz, o.reply_after) == (0.1, None, [])
+    with pytest.raises(InvalidParameter, match='follow_clock needs clock_rate_hz 0'):
+        BagPlayerParams(follow_clock=True)
+    with pytest.raises(InvalidParameter, match='follow_clock and reply_topic'):
+        BagPlayerParams(follow_clock=True, clock_rate_hz=0.0, reply_topic='/cmd_vel',
+                        reply_after_topics=('/odom',))
+
+
 def _refusal(args):
     from mm_bringup.graph import NODES, executable_path
     p = subprocess.run(executable_path(NODES['bag_player']) + ['--ros-args'] + args,

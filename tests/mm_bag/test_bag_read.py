@@ -248,3 +248,21 @@ def test_run_record_is_the_one_the_recorder_stored(our_bag):
     bag = Bag(our_bag, with_data=False)
     assert bag.messages == [] and bag.metadata['mm_run'] == RUN_RECORD
     assert 'rosbag2' in bag.metadata
+
+
+def test_a_rosbags_bag_plays_the_same_schedule_and_qos_as_ours(our_bag, rosbags_bag):
+    """The player's schedule of the two files of the same messages (topic and log time of every
+    message, in order, and where its payload deserializes, the same message) and each topic's
+    playback QoS are equal: a rosbags-written bag plays like one of ours."""
+    from rclpy.serialization import deserialize_message
+    from mm_bag.export import message_class
+    from mm_bag.player import PlayerCore, playback_qos
+    bags = [Bag(our_bag), Bag(rosbags_bag)]
+    cores = [PlayerCore(b.messages, bag_start_ns=b.start_ns) for b in bags]
+    sched = [[(i.topic, i.log_time) for i in c.items] for c in cores]
+    assert sched[0] == sched[1] and len(sched[0]) == sum(COUNTS.values())
+    for a, b in zip(*(c.items for c in cores)):
+        cls = message_class(bags[0].topics[a.topic].type)
+        assert deserialize_message(a.data, cls) == deserialize_message(b.data, cls), a.topic
+    assert {t: playback_qos(t, i.qos) for t, i in bags[0].topics.items()} == \
+        {t: playback_qos(t, i.qos) for t, i in bags[1].topics.items()}

@@ -18,8 +18,28 @@ def test_parse_kill_and_malformed():
     assert parse_faults(None) == ()
 
 
+def test_parse_rearm():
+    f = parse_faults([{'t': 4.0, 'rearm': ['arm_controller', 'sim_bridge']},
+                      {'t': 5.0, 'rearm': 'sim_bridge'}], nodes=('sim_bridge', 'arm_controller'))
+    assert f[0].rearm == ('arm_controller', 'sim_bridge') and f[0].t_s == 4.0
+    assert f[1].rearm == ('sim_bridge',) and not f[1].kill and not f[1].malformed
+
+
+def test_first_rest_is_where_the_speed_stays_below_rest():
+    import numpy as np
+    from mm_bringup.evaluation.faults import first_rest
+    t = np.arange(10) * 0.1
+    v = np.array([0.3, 0.2, 0.1, 0.0, 0.05, 0.0, 0.0, 0.0, 0.3, 0.3])
+    assert first_rest(t, v, 0.0, 0.75, 0.01) == 0.5      # the bump at 0.4 s restarts it
+    assert first_rest(t, v, 0.0, 0.95, 0.01) == float('inf')   # moving again before t_to
+    assert first_rest(t, np.zeros(10), 0.25, 0.75, 0.01) == t[3]
+
+
 @pytest.mark.parametrize('entry,match', [
     ({'t': 1}, 'exactly one of'),
+    ({'t': 1, 'rearm': []}, 'rearm must name'),
+    ({'t': 1, 'rearm': ['nobody']}, 'not nodes of the run'),
+    ({'t': 1, 'rearm': ['sim_bridge'], 'rate_hz': 3}, 'unknown keys'),
     ({'t': 1, 'kill': 'x', 'malformed': ['/odom']}, 'exactly one of'),
     ({'t': 1, 'kill': 'nobody'}, 'not a node of the run'),
     ({'t': -1, 'kill': 'sim_bridge'}, 't must be >= 0'),

@@ -6,6 +6,7 @@ time (docs/fault_handling.md has the user's view)::
     faults:
       - {t: 1.0, kill: sim_bridge, observe_s: 3.0}        # SIGKILL the process at sim 1.0 s
       - {t: 0.5, malformed: [/joint_states, /ee_target], rate_hz: 100, until: 5.0}
+      - {t: 4.0, rearm: [arm_controller, sim_bridge]}      # call NODE/rearm (std_srvs/Trigger)
 
 * ``kill: NODE`` sends SIGKILL to the node's process when sim time passes ``t``; the runner does
   not count that death as a failure, stops following /clock (a killed bridge stops it) and
@@ -16,6 +17,10 @@ time (docs/fault_handling.md has the user's view)::
   (:data:`DEFECTS`: NaN, Inf, wrong sizes, wrong joint names, wrong frame, zero quaternion,
   huge values), stamped with the current sim time. ``frame`` (default ``arm_base``) is the
   frame of the defects that are not about the frame.
+* ``rearm: [NODE, ...]`` calls each node's ``/<NODE>/rearm`` service (std_srvs/Trigger, the
+  e-stop release of :mod:`mm_common.ros.estop`) when sim time passes ``t`` and records the sim
+  time of the call, the answer (``success``, ``message``) and the sim time of the answer. The
+  e-stop itself is a scenario event (``events:`` with ``topic: /estop``, ``latched: true``).
 
 :class:`FaultObserver` records, with the runner's wall clock, what the run's nodes did: the last
 command on each actuator topic, every command that was not finite or beyond the limits, the
@@ -71,6 +76,7 @@ class Fault:
     rate_hz: float = 100.0
     until_s: float = math.inf
     frame: str = 'arm_base'
+    rearm: tuple[str, ...] = ()
 
 
 def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | None = None
@@ -84,12 +90,12 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
     for i, e in enumerate(entries):
         w = f'{where}[{i}]'
         if not isinstance(e, dict) or 't' not in e:
-            raise ScenarioError(f'{w}: a mapping with t and kill or malformed')
-        kinds = [k for k in ('kill', 'malformed') if k in e]
+            raise ScenarioError(f'{w}: a mapping with t and kill, malformed or rearm')
+        kinds = [k for k in ('kill', 'malformed', 'rearm') if k in e]
         if len(kinds) != 1:
-            raise ScenarioError(f'{w}: exactly one of kill, malformed')
-        allowed = {'t', 'kill', 'observe_s'} if kinds == ['kill'] else \
-            {'t', 'malformed', 'rate_hz', 'until', 'frame'}
+            raise ScenarioError(f'{w}: exactly one of kill, malformed, rearm')
+        allowed = {'kill': {'t', 'kill', 'observe_s'}, 'rearm': {'t', 'rearm'},
+                   'malformed': {'t', 'malformed', 'rate_hz', 'until', 'frame'}}[kinds[0]]
         if set(e) - allowed:
             raise ScenarioError(f'{w}: unknown keys {sorted(set(e) - allowed)}; valid: '
                                 f'{sorted(allowed)}')
@@ -99,6 +105,16 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
             raise ScenarioError(f'{w}: t must be a number, got {e["t"]!r}') from None
         if not (t >= 0.0 and math.isfinite(t)):
             raise ScenarioError(f'{w}: t must be >= 0, got {t}')
+        if kinds == ['rearm']:
+            names = [e['rearm']] if isinstance(e['rearm'], str) else e['rearm']
+            if not isinstance(names, list) or not names:
+                raise ScenarioError(f'{w}: rearm must name one node or a list of nodes')
+            names = [str(x) for x in names]
+            missing = [x for x in names if nodes is not None and x not in nodes]
+            if missing:
+                raise ScenarioError(f'{w}: rearm {missing} not nodes of the run: {list(nodes)}')
+            out.append(Fault(t, rearm=tuple(names)))
+            continue
         if kinds == ['kill']:
             name = str(e['kill'])
             if nodes is not None and name not in nodes:
@@ -169,6 +185,10 @@ class FaultPlayer:
         self.killed: dict[str, float] = {}        # node -> wall time of the SIGKILL
         self.kill_sim_s: dict[str, float] = {}
         self.published: dict[str, int] = {}
+        #: node -> one {call_sim_s, success, message, answer_sim_s} per rearm call
+        self.rearms: dict[str, list[dict]] = {}
+        self._clients = {}
+        self._sim_s = 0.0
         self._done = set()
         self._pubs = {}
         self._next = {}
@@ -178,6 +198,11 @@ class FaultPlayer:
                     self._pubs[topic] = node.create_publisher(
                         message_class(TOPIC_TYPES[topic]), topic, sensor_qos())
                 self._next[(i, topic)] = (f.t_s, 0)
+            if f.rearm:
+                from std_srvs.srv import Trigger
+                for name in f.rearm:
+                    if name not in self._clients:
+                        self._clients[name] = node.create_client(Trigger, f'/{name}/rearm')
 
     @property
     def observe_until_wall(self) -> float | None:
@@ -188,7 +213,14 @@ class FaultPlayer:
 
     def update(self, sim_s: float) -> None:
         from mm_common.ros.conversions import s_to_stamp
+        self._sim_s = sim_s
         for i, f in enumerate(self.faults):
+            if f.rearm:
+                if i not in self._done and sim_s + 1e-9 >= f.t_s:
+                    self._done.add(i)
+                    for name in f.rearm:
+                        self._rearm(name, sim_s)
+                continue
             if f.kill:
                 if i not in self._done and sim_s + 1e-9 >= f.t_s:
                     self._done.add(i)
@@ -207,6 +239,25 @@ class FaultPlayer:
                 while nt <= sim_s:
                     nt += 1.0 / f.rate_hz
                 self._next[(i, topic)] = (nt if nt <= f.until_s + 1e-9 else None, k + 1)
+
+    def _rearm(self, name: str, sim_s: float) -> None:
+        from std_srvs.srv import Trigger
+        rec = {'call_sim_s': sim_s, 'success': None, 'message': '', 'answer_sim_s': None}
+        self.rearms.setdefault(name, []).append(rec)
+        client = self._clients[name]
+        if not client.service_is_ready():
+            rec['message'] = f'/{name}/rearm not available'
+            return
+
+        def done(fut) -> None:
+            try:
+                r = fut.result()
+            except Exception as exc:  # noqa: BLE001 - a failed call is recorded, not raised
+                rec['message'] = f'{type(exc).__name__}: {exc}'
+                return
+            rec.update(success=bool(r.success), message=r.message, answer_sim_s=self._sim_s)
+        client.call_async(Trigger.Request()).add_done_callback(done)
+        print(f'[mm-scenario] fault: /{name}/rearm called at sim {sim_s:.3f} s', flush=True)
 
     def _kill(self, name: str, sim_s: float) -> None:
         proc = self.group.procs.get(name)
@@ -302,7 +353,9 @@ def write_record(out_dir: Path, player: FaultPlayer | None, observer: FaultObser
     def rel(w):
         return None if w is None else w - ref
     rec = {
-        'faults': [f.__dict__ | {'malformed': list(f.malformed)} for f in player.faults],
+        'faults': [f.__dict__ | {'malformed': list(f.malformed), 'rearm': list(f.rearm)}
+                   for f in player.faults],
+        'rearms': player.rearms,
         'killed': {k: {'sim_s': player.kill_sim_s[k]} for k in player.killed},
         'malformed_published': dict(player.published),
         'commands': {t: {'count': s.count, 'last_after_ref_s': rel(s.last_wall), 'bad': s.bad,

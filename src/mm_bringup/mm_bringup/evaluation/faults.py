@@ -10,12 +10,23 @@
   every listed topic, the arm controller counted rejections, every command was finite and within
   the limits, every node exited 0.
 
-Settings read: ``detection_slack_s`` (default 0.5).
+* :func:`evaluate_estop`: /estop true (a scenario event), a re-arm while it is still true, /estop
+  false, a re-arm after it (``rearm`` faults): each node reports the e-stop, refuses the early
+  re-arm and accepts the later one; the platform's /cmd_vel is zero from
+  ``estop_command_slack_s`` after the event; the base comes to rest within v/a_max +
+  ``stop_slack_s`` and stays there through the false until the re-arm; the held arm's joint
+  speeds stay below ``hold_speed_radps`` from ``hold_settle_s`` after the event; the base
+  moves again after the re-arm; commands finite and within limits; every node exits 0.
+
+Settings read: ``detection_slack_s`` (default 0.5); the e-stop ones above.
 """
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
+
+import numpy as np
 
 from .api import Check, Evaluation, RunData
 
@@ -84,6 +95,140 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
                                             note='the last /diagnostics of arm_controller')
     ev.metrics['arm_rejections'] = {k: int(v) for k, v in arm.items()
                                     if k.startswith('rejected.')}
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
+
+
+
+#: The e-stop nodes of a run and their command topic.
+ESTOP_NODES = ('arm_controller', 'platform_controller', 'sim_bridge')
+
+
+def _estop_events(run: RunData) -> tuple[float, float]:
+    """(sim time of /estop true, of the /estop false after it) from the scenario's events."""
+    on = off = None
+    for e in run.scenario.get('events', []):
+        if e.get('topic') != '/estop':
+            continue
+        if e['data'].get('data') and on is None:
+            on = float(e['t_s'])
+        elif not e['data'].get('data') and on is not None and off is None:
+            off = float(e['t_s'])
+    if on is None or off is None:
+        from ..errors import EvaluationError
+        raise EvaluationError('the scenario has no /estop true event followed by a false')
+    return on, off
+
+
+def _estop_diagnostics(run: RunData) -> dict[str, list[tuple[float, bool]]]:
+    """node -> [(log time, its /diagnostics 'estop')] from the recording."""
+    out: dict[str, list] = {}
+    for ts, m in run.messages('/diagnostics'):
+        for st in m.status:
+            for kv in st.values:
+                if kv.key == 'estop':
+                    out.setdefault(st.name.lstrip('/'), []).append((ts, kv.value == 'True'))
+    return out
+
+
+def _base_speed(run: RunData) -> tuple[np.ndarray, np.ndarray]:
+    """(stamp, |(v_x, v_y)|) of the bridge's /odom."""
+    t, v = [], []
+    for ts, m in run.messages('/odom'):
+        tw = m.twist.twist.linear
+        t.append(ts)
+        v.append(math.hypot(tw.x, tw.y))
+    return np.array(t), np.array(v)
+
+
+def first_rest(t: np.ndarray, v: np.ndarray, t_from: float, t_to: float, rest: float) -> float:
+    """First time in [t_from, t_to] from which |v| stays below ``rest`` until t_to (inf: never)."""
+    w = (t >= t_from) & (t <= t_to)
+    tw, vw = t[w], v[w]
+    moving = np.nonzero(vw >= rest)[0]
+    if tw.size == 0 or (moving.size and moving[-1] == tw.size - 1):
+        return math.inf
+    return float(tw[moving[-1] + 1]) if moving.size else float(tw[0])
+
+
+def evaluate_estop(run: RunData) -> Evaluation:
+    from ..errors import EvaluationError
+    ev = Evaluation()
+    rec = load_record(run)
+    S = run.settings
+    t_on, t_off = _estop_events(run)
+    got = [ts for ts, m in run.messages('/estop') if m.data]
+    if got:                      # the recorder's receipt of the runner's /estop (sim)
+        t_on = got[0]
+    nodes = [n for n in ESTOP_NODES if n in rec['exit_codes']]
+    # --- every node: reported, refused the early re-arm, accepted the later one, released
+    t_rearm = math.inf
+    for n in nodes:
+        calls = rec.get('rearms', {}).get(n, [])
+        early = [c for c in calls if c['call_sim_s'] < t_off]
+        late = [c for c in calls if c['call_sim_s'] >= t_off]
+        ev.checks[f'{n}_refuses_rearm_while_true'] = Check(
+            1.0 if early and early[0]['success'] is False else 0.0, 1.0, '==',
+            note=early[0]['message'] if early else 'no re-arm before the false')
+        ok = bool(late) and late[0]['success'] is True
+        ev.checks[f'{n}_rearmed_after_false'] = Check(
+            1.0 if ok else 0.0, 1.0, '==', note=late[0]['message'] if late else 'no re-arm')
+        if late:
+            t_rearm = min(t_rearm, late[0]['call_sim_s'])
+    if not math.isfinite(t_rearm):
+        raise EvaluationError('no re-arm after the /estop false was called')
+    diag = _estop_diagnostics(run)
+    for n in nodes:
+        seen = diag.get(n, [])
+        engaged = [t for t, v in seen if v and t >= t_on]
+        released = [t for t, v in seen if not v and t >= t_rearm]
+        ev.checks[f'{n}_reports_estop'] = Check(
+            1.0 if engaged and engaged[0] < t_off else 0.0, 1.0, '==',
+            note="/diagnostics 'estop' True after /estop true, before the false")
+        if engaged:
+            ev.metrics[f'{n}_estop_reported_after_s'] = engaged[0] - t_on
+        ev.checks[f'{n}_reports_release'] = Check(
+            1.0 if released else 0.0, 1.0, '==', note="/diagnostics 'estop' False after the re-arm")
+    ev.metrics.update(estop_on_s=t_on, estop_off_s=t_off, rearm_s=t_rearm)
+    # --- the platform's commands: zero from the slack after the event until the re-arm (the
+    # runner calls it when it sees that sim time; the nodes may act on it at the same stamps)
+    slack = float(S.get('estop_command_slack_s', 0.05))
+    t_end = t_rearm - slack
+    nonzero = [ts for ts, m in run.messages('/cmd_vel') if t_on <= ts <= t_end and
+               max(abs(m.linear.x), abs(m.linear.y), abs(m.angular.z)) > 0.0]
+    if 'platform_controller' in nodes:
+        n_cmd = sum(1 for ts, _ in run.messages('/cmd_vel') if t_on <= ts <= t_end)
+        ev.checks['platform_commands_while_stopped'] = Check(
+            n_cmd, 1, '>=', note='/cmd_vel between /estop true and the re-arm (zero twists)')
+        ev.checks['platform_zero_twist_after_s'] = Check(
+            (max(nonzero) - t_on) if nonzero else 0.0, slack, '<=',
+            note='last nonzero /cmd_vel after /estop true (sim)')
+    # --- the base: at rest within v/a_max + slack, and until the re-arm
+    t, v = _base_speed(run)
+    if t.size < 10:
+        raise EvaluationError('/odom has too few messages to evaluate')
+    from mm_sim_bridge.params import SimBridgeParams
+    a_max = run.node_params('sim_bridge', SimBridgeParams).base_max_lin_acc_mps2
+    v_on = float(v[np.searchsorted(t, t_on)])
+    rest = float(S.get('rest_speed_mps', 0.002))
+    t_rest = first_rest(t, v, t_on, t_end, rest)
+    ev.metrics['base_speed_at_estop_mps'] = v_on
+    ev.checks['base_at_rest_s'] = Check(
+        t_rest - t_on, v_on / a_max + float(S.get('stop_slack_s', 0.5)), '<=',
+        note=f'|v| < {rest} m/s from then until the re-arm (through the false at {t_off} s)')
+    after = t > t_rearm
+    ev.checks['base_moves_after_rearm_mps'] = Check(
+        float(np.max(v[after])) if after.any() else 0.0,
+        float(S.get('resume_speed_mps', 0.02)), '>=', note='max |v| after the re-arm')
+    # --- the held arm
+    from ..evaluation.arm import joint_states_of_bridge
+    tj, _q, dq, _e, _ = joint_states_of_bridge(run)
+    w = (tj >= t_on + float(S.get('hold_settle_s', 1.0))) & (tj <= t_end)
+    ev.checks['arm_held_max_speed_radps'] = Check(
+        float(np.max(np.abs(dq[w]))) if w.any() else math.inf,
+        float(S.get('hold_speed_radps', 0.01)), '<=',
+        note='max |dq| while the e-stop holds the arm (after hold_settle_s)')
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
     return ev

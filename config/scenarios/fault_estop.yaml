@@ -1,0 +1,87 @@
+name: fault_estop
+description: "mm_multi_task (unified arm + base) with /estop true at sim 2 s while the base moves: the arm controller, the platform controller and the bridge stop (arm held at its pose, base braked to rest); a re-arm before /estop false is refused, the robot stays stopped after the false until the re-arm, then the task goes on"
+duration_s: 5.0
+ci_duration_s: 5.0
+nodes: [sim_bridge, coordinator, arm_controller, platform_controller]
+default_variant: unified
+# The coordinator's references every 10 steps (100 Hz, with /odom): the bridge waits for /ee_target;
+# the arm and the platform use the newest target stamped before each tick (waiting for it).
+target_period_steps: 10
+settings:
+  # goals after the measured start (0.70, -0.15, 0.75), flattened x, y, z [m] in odom
+  goals_xyz_m: [3.0, -0.15, 0.75, 3.0, 2.2, 0.85, 0.7, 2.2, 0.75, 0.7, -0.15, 0.80]
+  speed_mps: 0.2
+  accel_mps2: 0.2
+  goal_dwell_s: 1.5
+  # tool point at (0.6, -0.15, -0.3) in arm_base, pointing down (IK, q4 within its limits)
+  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, -3.1415]
+  alpha1: 0.4
+  alpha2: 0.8
+  gamma_min_b: 0.33
+  gamma_min_i: 0.25
+  gamma_min_w: 0.25
+  base_kp_per_s2: 8.0
+  base_kv_per_s: 4.0
+  # evaluation
+  final_error_limit_m: 0.005     # each goal: position error below this, held hold_s
+  hold_s: 1.0
+  omega0_after_s: 2.0            # the hybrid never leaves Omega0 after this
+  ratio_min: 0.09                # manipulability ratio kept above (the text's 0.4 of 4.4)
+  transient_s: 2.0
+  # evaluation of the e-stop (mm_bringup.evaluation.faults.evaluate_estop)
+  estop_command_slack_s: 0.05    # sim time from the event to the first stop command, and the
+                                 # stopped window's end before the re-arm call [s]
+  stop_slack_s: 0.5              # base at rest within v/a_max + this [s]
+  rest_speed_mps: 0.002          # |v| of the base counted as at rest
+  hold_settle_s: 0.5             # the arm's hold settles within this after the e-stop [s]
+  hold_speed_radps: 0.01         # max |dq| of the held arm after hold_settle_s
+  resume_speed_mps: 0.02         # the base moves again after the re-arm
+variants:
+  unified: {}
+  arm_only:
+    sim_bridge: {base_fixed: true}
+    coordinator: {use_base: false}
+parameters:
+  sim_bridge:
+    lockstep_inputs: [arm_effort, cmd_vel, ee_target]
+    wrist_ft_rate_hz: 100.0
+    scan_rate_hz: 10.0
+    initial_arm_q: "${initial_arm_q}"
+  coordinator:
+    task: goals
+    goals_xyz_m: "${goals_xyz_m}"
+    orientation_rpy_rad: [3.141592653589793, 0.0, 0.0]
+    speed_mps: "${speed_mps}"
+    accel_mps2: "${accel_mps2}"
+    goal_dwell_s: "${goal_dwell_s}"
+    alpha1: "${alpha1}"
+    alpha2: "${alpha2}"
+    gamma_min_b: "${gamma_min_b}"
+    gamma_min_i: "${gamma_min_i}"
+    gamma_min_w: "${gamma_min_w}"
+    band_b: 0.04
+    band_i: 0.05
+    band_w: 0.05
+    lockstep_odom_period_s: 0.01
+  arm_controller:
+    mode: unified
+    base_kp_per_s2: "${base_kp_per_s2}"
+    base_kv_per_s: "${base_kv_per_s}"
+    lockstep_odom_period_s: 0.01
+    state_publish_every: 10
+  platform_controller:
+    mode: unified
+    base_kp_per_s2: "${base_kp_per_s2}"
+    base_kv_per_s: "${base_kv_per_s}"
+    lockstep_target_period_s: 0.01
+    use_laser_speed_law: false
+evaluate: mm_bringup.evaluation.faults:evaluate_estop
+# the e-stop: the evaluation reads these times
+events:
+  - {t: 2.0, topic: /estop, type: std_msgs/msg/Bool, data: {data: true}, latched: true}
+  - {t: 3.0, topic: /estop, type: std_msgs/msg/Bool, data: {data: false}, latched: true}
+faults:
+  # a re-arm while /estop is still true: refused
+  - {t: 2.5, rearm: [arm_controller, platform_controller, sim_bridge]}
+  # after the false: released; between the two the robot stays stopped
+  - {t: 3.5, rearm: [arm_controller, platform_controller, sim_bridge]}

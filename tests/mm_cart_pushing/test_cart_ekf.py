@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from mm_cart_pushing.cart_ekf import (CartEkf, CartEkfParams, face_ranges_and_jacobian,
+from mm_cart_pushing.cart_ekf import (CartEkf, CartEkfParams, disturbance_statistic,
+                                      face_ranges_and_jacobian,
                                       handle_jacobian, handle_measurement,
                                       handle_wrench_from_wrist_ft, laser_origin_world, nees,
                                       nees_bound, process_step, ray_box_ranges, select_cart_beams)
@@ -209,14 +210,71 @@ def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True):
 
 def test_ekf_converges_on_a_straight_push():
     """Without disturbances in the truth, from a (8 cm, -6 cm, 0.1 rad, 0.05 m/s) initial error the
-    estimate is within 1.5 cm, 0.02 rad and 0.03 m/s of the truth after 2 s of pushing, and stays
-    there (the filter's own spread: sigma about 5 mm, 0.008 rad, 0.02 m/s)."""
-    out = _straight_push_run(1, np.array([0.08, -0.06, 0.1, 0.05, 0.0]), disturb=False)
-    late = [(x, xe) for t, x, xe, _ in out if t > 2.0]
-    assert out[-1][1][0] > 2.3                                   # the cart really moved
-    assert max(np.linalg.norm(x[:2] - xe[:2]) for x, xe in late) < 0.015
-    assert max(abs(wrap_angle(x[2] - xe[2])) for x, xe in late) < 0.02
-    assert max(abs(x[3] - xe[3]) for x, xe in late) < 0.03
+    estimate is near the truth after 2 s of pushing and stays there, three seeds: RMS within
+    1 cm, 0.01 rad, 0.02 m/s (measured 0.38-0.57 cm, 0.006-0.007 rad, 0.010-0.015 m/s), every
+    sample within 2.5 cm, 0.03 rad, 0.05 m/s (the filter's own sigma: 1.0 cm, 0.012 rad,
+    0.026 m/s; measured maxima 1.1-1.9 cm, 0.014-0.021 rad, 0.028-0.039 m/s). The external
+    force and torque states stay quiet (the handle's innovations are white), so the speed comes
+    from the measured force, not from the 5 mm handle track alone."""
+    err = []
+    for seed in (1, 2, 3):
+        out = _straight_push_run(seed, np.array([0.08, -0.06, 0.1, 0.05, 0.0]), disturb=False)
+        assert out[-1][1][0] > 2.3                               # the cart really moved
+        err += [(np.linalg.norm(x[:2] - xe[:2]), abs(wrap_angle(x[2] - xe[2])), abs(x[3] - xe[3]))
+                for t, x, xe, _ in out if t > 2.0]
+    err = np.array(err)
+    rms = np.sqrt(np.mean(err ** 2, axis=0))
+    assert np.all(rms < (0.01, 0.01, 0.02)), rms
+    assert np.all(err.max(axis=0) < (0.025, 0.03, 0.05)), err.max(axis=0)
+
+
+def test_disturbance_statistic_switches_on_a_biased_innovation():
+    """The external states' switch: white normalised handle innovations keep the weighted mean
+    within 4 of its standard deviations (sqrt(alpha / (2 - alpha))); innovations biased by
+    1.5 sigma along the heading (a force the model does not know) exceed it within 0.05 s at
+    200 Hz, and the component is along e1 whatever the heading."""
+    rng = np.random.default_rng(3)
+    alpha = 1.0 - math.exp(-0.005 / 0.05)
+    std = math.sqrt(alpha / (2.0 - alpha))
+    S = np.diag([0.005 ** 2, 0.005 ** 2])
+    th = 0.7
+    e1 = np.array([math.cos(th), math.sin(th)])
+    m = np.zeros(2)
+    peak = 0.0
+    for _ in range(2000):
+        m = disturbance_statistic(m, rng.normal(0.0, 0.005, 2), S, th, alpha)
+        peak = max(peak, np.abs(m).max())
+    assert peak < 4.0 * std
+    m = np.zeros(2)
+    for k in range(10):
+        m = disturbance_statistic(m, -1.5 * 0.005 * e1, S, th, alpha)
+    assert m[0] < -4.0 * std and abs(m[1]) < 1e-9
+
+
+def test_external_force_follows_an_obstacle():
+    """A cart pushed at 0.1 m/s stopped dead (the handle track stops, the measured push rises to
+    100 N): the switch turns on and -d exceeds 20 N within 0.12 s (measured 0.105 s: the
+    switch at 0.07 s; with the high densities always on, 0.035 s); before the stop, with the
+    handle agreeing with the model, the switch stays off."""
+    ekf = CartEkf(np.array([0.0, 0.0, 0.0, 0.1, 0.0]), np.diag([1e-4, 1e-4, 1e-4, 1e-4, 1e-4]))
+    model = CartModel(CART)
+    truth = np.array([0.0, 0.0, 0.0, 0.1, 0.0])
+    dt = 0.005
+    rng = np.random.default_rng(4)
+    for _ in range(200):                     # 1 s of free pushing with the rolling resistance
+        F = np.array([9.0, 0.0])
+        truth = model.step(truth, F, dt)
+        ekf.predict(dt, F)
+        ekf.update_handle(handle_position(truth, 0.89) + rng.normal(0.0, 0.001, 2))
+        assert not ekf.disturbed
+    stopped = handle_position(truth, 0.89)
+    t_hold = None
+    for k in range(40):
+        ekf.predict(dt, np.array([100.0, 0.0]))
+        ekf.update_handle(stopped + rng.normal(0.0, 0.001, 2))
+        if t_hold is None and -ekf.external_force[0] > 20.0:
+            t_hold = (k + 1) * dt
+    assert t_hold is not None and t_hold <= 0.12, t_hold
 
 
 def test_nees_inside_the_chi2_bound():

@@ -37,7 +37,9 @@ turn the estimate's heading by the measured lateral push of an impact. Without i
 so a cart pushed against an obstacle is predicted to accelerate and the estimate runs on until the
 kinematic handle pulls it back; with it the mismatch between the measured push and the handle's
 motion becomes d (:attr:`CartEkf.external_force`), the quantity the speed law's hold-back test
-uses (:mod:`.motion_reference`).
+uses (:mod:`.motion_reference`). Their random walks are fast only while the handle's innovations
+say so (:func:`disturbance_statistic`, :attr:`CartEkf.disturbed`); otherwise they hold their
+values and v1 keeps leaning on the measured force instead of on the handle's track alone.
 
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` carries x, P and the update; its
 ``predict_x`` is replaced by the nonlinear model.
@@ -94,6 +96,19 @@ class CartEkfParams:
             [N^2/s] (how fast an obstacle's force is taken up: sigma grows by sqrt(q dt)).
         external_torque_density: q of the random walk of the external yaw torque tau_e about
             the axle midpoint [N^2 m^2/s].
+        external_force_quiet_density, external_torque_quiet_density: the same while the handle's
+            track agrees with the model (:func:`disturbance_statistic` below
+            ``disturbance_threshold_sigma``): d and tau_e keep their values and only drift slowly, so
+            the velocity leans on the measured force, not on the handle's track. At the switch to
+            the high densities, the variance they gather over ``disturbance_time_s`` is added at
+            once (the detection's delay).
+        disturbance_time_s: time constant of the exponentially weighted mean of the normalised
+            handle innovations [s].
+        disturbance_threshold_sigma: the external states take the high densities while the
+            mean normalised innovation (along the heading or across it) exceeds this many of its
+            standard deviations under white innovations, sqrt(alpha / (2 - alpha)) with
+            alpha = 1 - exp(-dt / tau) (0.22 for handle updates at 200 Hz and tau = 0.05 s,
+            0.68 at 20 Hz).
     """
 
     laser_xy_in_base_m: tuple = (0.28, 0.0)
@@ -113,6 +128,10 @@ class CartEkfParams:
     laser_heading_bias_time_s: float = 5.0
     external_force_density: float = 200.0 ** 2
     external_torque_density: float = 100.0 ** 2
+    external_force_quiet_density: float = 2.0 ** 2
+    external_torque_quiet_density: float = 2.0 ** 2
+    disturbance_time_s: float = 0.05
+    disturbance_threshold_sigma: float = 3.0
 
     def __post_init__(self):
         if len(self.laser_xy_in_base_m) != 2:
@@ -121,7 +140,9 @@ class CartEkfParams:
         for name in ('beam_range_std_m', 'handle_position_std_m', 'accel_noise_density',
                      'yaw_accel_noise_density', 'window_sigma', 'innovation_gate_sigma',
                      'max_substep_s', 'laser_heading_bias_std_rad', 'laser_heading_bias_time_s',
-                     'external_force_density', 'external_torque_density'):
+                     'external_force_density', 'external_torque_density',
+                     'external_force_quiet_density', 'external_torque_quiet_density',
+                     'disturbance_time_s', 'disturbance_threshold_sigma'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
@@ -420,6 +441,28 @@ def process_noise(x, dt: float, params: CartEkfParams) -> np.ndarray:
     return Q
 
 
+def disturbance_statistic(previous, innovation, innovation_cov, heading: float, alpha: float):
+    """The external states' switch: an exponentially weighted mean of the handle's innovation,
+    normalised, along the heading and across it.
+
+    m_k = (1 - alpha) m_{k-1} + alpha (e_i . nu) / sqrt(e_i^T S e_i),  i = 1, 2,
+
+    nu = z - h(X^-) the handle innovation and S = H P H^T + R its covariance. While the cart moves
+    as the measured force and the model say, the normalised innovations are white and the mean
+    stays near 0 (standard deviation sqrt(alpha / (2 - alpha))); a force the model does not know
+    (an obstacle, a heavier cart) biases them and the mean grows.
+
+    Returns:
+        (2,) the new means (along e1, along e2).
+    """
+    c, s = math.cos(heading), math.sin(heading)
+    E = np.array([[c, s], [-s, c]])
+    nu = E @ np.asarray(innovation, float).reshape(2)
+    S = E @ np.asarray(innovation_cov, float) @ E.T
+    z = nu / np.sqrt(np.maximum(np.diag(S), 1e-18))
+    return (1.0 - alpha) * np.asarray(previous, float) + alpha * z
+
+
 class _ModelPredictEKF(ExtendedKalmanFilter):
     """filterpy's EKF whose state prediction is the nonlinear model (F, Q set per step)."""
 
@@ -459,6 +502,10 @@ class CartEkf:
         P[6, 6] = initial_external_force_std_n ** 2
         P[7, 7] = (initial_external_force_std_n * cart.handle_to_axle_m) ** 2
         self._kf.P = P
+        self._disturbance = np.zeros(2)
+        self._disturbance_std = 1.0
+        self._since_handle_s = 0.0
+        self._was_disturbed = False
 
     @property
     def x(self) -> np.ndarray:
@@ -488,6 +535,19 @@ class CartEkf:
         axle midpoint besides the handle's."""
         return float(self._kf.x[7, 0]), math.sqrt(max(float(self._kf.P[7, 7]), 0.0))
 
+    @property
+    def disturbed(self) -> bool:
+        """True while the handle's innovations say a force the model does not know acts
+        (:func:`disturbance_statistic` above ``disturbance_threshold_sigma`` of its standard
+        deviation): the external states then take their high densities."""
+        return bool(np.max(np.abs(self._disturbance))
+                    > self.params.disturbance_threshold_sigma * self._disturbance_std)
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """(2,) the mean normalised handle innovation along and across the heading."""
+        return self._disturbance.copy()
+
     def predict(self, dt: float, force_world, yaw_torque_nm: float = 0.0) -> None:
         """Propagate over dt [s] with the measured handle force (world) and yaw torque."""
         if not dt > 0.0:
@@ -506,8 +566,18 @@ class CartEkf:
         Q = np.zeros((FILTER_DIM, FILTER_DIM))
         Q[:STATE_DIM, :STATE_DIM] = process_noise(x, dt, p)
         Q[5, 5] = p.laser_heading_bias_std_rad ** 2 * (1.0 - a * a)
-        Q[6, 6] = p.external_force_density * dt
-        Q[7, 7] = p.external_torque_density * dt
+        disturbed = self.disturbed
+        if disturbed:
+            # at the switch, the variance the high density gathers over the statistic's time
+            # constant (the detection's delay) is added at once
+            lag = dt + (p.disturbance_time_s if not self._was_disturbed else 0.0)
+            Q[6, 6] = p.external_force_density * lag
+            Q[7, 7] = p.external_torque_density * lag
+        else:
+            Q[6, 6] = p.external_force_quiet_density * dt
+            Q[7, 7] = p.external_torque_quiet_density * dt
+        self._since_handle_s += dt
+        self._was_disturbed = disturbed
         kf.F, kf.Q = F, Q
         kf.next_x = np.concatenate([x_new, [a * x[5], x[6], x[7]]])
         kf.predict()
@@ -522,6 +592,14 @@ class CartEkf:
             J = np.zeros((2, FILTER_DIM))
             J[:, :STATE_DIM] = handle_jacobian(x.reshape(-1), L)
             return J
+        x = self._kf.x.reshape(-1)
+        Hx = H(self._kf.x)
+        nu = np.asarray(handle_xy, float).reshape(2) - handle_measurement(x, L)
+        S = Hx @ self._kf.P @ Hx.T + R
+        alpha = 1.0 - math.exp(-self._since_handle_s / self.params.disturbance_time_s)
+        self._disturbance = disturbance_statistic(self._disturbance, nu, S, float(x[2]), alpha)
+        self._disturbance_std = math.sqrt(alpha / (2.0 - alpha)) if alpha > 0.0 else 1.0
+        self._since_handle_s = 0.0
         self._kf.update(np.asarray(handle_xy, float).reshape(2, 1), H,
                         lambda x: handle_measurement(x.reshape(-1), L).reshape(2, 1), R=R)
         self._kf.x[2, 0] = wrap_angle(self._kf.x[2, 0])

@@ -130,11 +130,25 @@ class CartPusherParams:
                                     'mean comes from the grasped handle and the tool axis',
                                     read_only=True)
     external_force_density: float = _f(_EK.external_force_density, 'q of the random walk of '
-                                       "the external force along the cart's heading [N^2/s]",
+                                       "the external force along the cart's heading while the "
+                                       'handle innovations show a disturbance [N^2/s]',
                                        1e-6, 1e8)
     external_torque_density: float = _f(_EK.external_torque_density, 'q of the random walk of '
-                                        'the external yaw torque about the axle [N^2 m^2/s]',
+                                        'the external yaw torque about the axle while the handle '
+                                        'innovations show a disturbance [N^2 m^2/s]',
                                         1e-6, 1e8)
+    external_force_quiet_density: float = _f(
+        _EK.external_force_quiet_density, 'q of the external force while the handle innovations '
+        'are white (no disturbance) [N^2/s]', 1e-6, 1e8)
+    external_torque_quiet_density: float = _f(
+        _EK.external_torque_quiet_density, 'q of the external yaw torque while the handle '
+        'innovations are white [N^2 m^2/s]', 1e-6, 1e8)
+    disturbance_time_s: float = _f(_EK.disturbance_time_s, 'time constant of the mean normalised '
+                                   'handle innovation that switches the external states [s]',
+                                   1e-3, 10.0)
+    disturbance_threshold_sigma: float = _f(
+        _EK.disturbance_threshold_sigma, 'the external states take their high densities while '
+        "that mean exceeds this many of its standard deviations", 0.5, 100.0)
     # --- kinematics --------------------------------------------------------------------------------
     tool_offset_m: float = _f(puma560.DEFAULT_TOOL_OFFSET_M, 'tool point (the grasped handle) '
                               'along the flange z [m]', 0.0, 1.0, read_only=True)

@@ -347,3 +347,31 @@ def test_lockstep_target_wait_expires_on_wall_time_with_sim_time_stopped(ctx):
     finally:
         ex.remove_node(node)
         node.destroy_node()
+
+
+def test_clock_jump_back_resets_the_state_and_goes_on(ctx):
+    """A simulation reset: /joint_states stamps go back to 0. The node counts the jump, drops
+    the old timeline's targets and answers the new states (the gravity hold until a target of
+    the new timeline arrives), and an out-of-order malformed sample starts nothing."""
+    node, pubs, ex, got = _setup(ctx)
+    R = np.diag([1.0, -1.0, -1.0])
+    pubs['pose'].publish(_pose(0.0, [0.5, -0.15, 0.0], R))
+    assert _spin_until(ex, lambda: node._targets.newest_before('pose', 1 << 62) is not None)
+    for k in range(1, 4):
+        pubs['js'].publish(_js(1.0 + 0.001 * k, Q0))
+        assert _spin_until(ex, lambda: len(got['cmd']) == k)
+    pubs['js'].publish(_js(0.5, [np.nan] * 6))      # rejected: not a jump
+    assert _spin_until(ex, lambda: node._health.rejected_count('joint_states') == 1)
+    assert node._epochs.resets == 0
+    pubs['js'].publish(_js(0.0, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 4)
+    assert node._epochs.resets == 1
+    assert abs(node._epochs.last_jump_ns - 1_003_000_000) < 1000
+    assert node._targets.newest_before('pose', 1 << 62) is None     # the old target is gone
+    from mm_arm_ctrl.arm_state import ArmKinematics
+    g = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082).gravity(Q0)
+    np.testing.assert_allclose(got['cmd'][-1].data, g, atol=1e-6)
+    pubs['js'].publish(_js(0.001, Q0))
+    assert _spin_until(ex, lambda: len(got['cmd']) == 5)
+    assert node._epochs.resets == 1
+    node.destroy_node()

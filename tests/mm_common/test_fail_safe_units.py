@@ -145,3 +145,18 @@ def test_command_guard_counts_and_logs_once_per_burst():
     assert len(log.lines) == 1
     with pytest.raises(ValueError):
         CommandGuard('x', [0.0, 1.0])
+
+
+def test_stamp_epochs_reset_once_per_jump_back():
+    """Each input's stamps are compared with its own: out-of-order inputs are no jump; the first
+    older stamp of any input is one reset, and the other inputs' first samples of the new
+    timeline do not start another."""
+    from mm_common.ros.stamp_epochs import StampEpochs
+    e = StampEpochs()
+    assert not e.observe('odom', 100) and not e.observe('scan', 90)   # scan behind odom: fine
+    assert not e.observe('odom', 110) and not e.observe('scan', 100)
+    assert e.observe('scan', 0)                                        # the reset
+    assert e.resets == 1 and e.last_jump_ns == 100
+    assert not e.observe('odom', 0) and not e.observe('odom', 10) and not e.observe('scan', 10)
+    assert e.observe('odom', 5) and e.resets == 2
+    assert e.diagnostics() == {'clock_resets': 2, 'clock_jump_back_s': 5e-9}

@@ -56,6 +56,7 @@ from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
 from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
+from mm_common.ros.stamp_epochs import StampEpochs
 from mm_common.ros.input_health import InputHealth
 from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
@@ -149,6 +150,7 @@ class ArmControllerNode(Node):
         self._loop_late = False
         self._odom_missing = False
         self._estop = Estop(self)
+        self._epochs = StampEpochs()
         self._health = InputHealth(self.get_logger())
         h = self._health
         h.add('joint_states', topics.JOINT_STATES, 'no command sent (the bridge holds the arm)')
@@ -197,6 +199,32 @@ class ArmControllerNode(Node):
         self.get_logger().info(f'arm_controller: variant {p.variant}, tool offset '
                                f'{p.tool_offset_m} m, frame {topics.ARM_BASE_FRAME}')
 
+    def _new_epoch(self, name: str, stamp_ns: int) -> None:
+        """A valid ``name`` sample stamped ``stamp_ns``: when it is older than the last one of
+        that input (the clock jumped back, a simulation reset), the state of the old timeline
+        goes (the controller with its switching state, the stamped targets and /odom, a pending
+        joint state, the command ages) and the node starts over as from its first state."""
+        if not self._epochs.observe(name, stamp_ns):
+            return
+        p = self._params.value
+        if self._unified:
+            self._unified = UnifiedArmController(p, p.base_mass_kg, p.base_yaw_inertia_kgm2)
+            self._core = self._unified.core
+            self._odoms = {}
+            self._base_targets = StampedInputs(('pose', 'twist'), keep=_TARGETS_KEPT)
+            self._base_target, self._base_key = None, None
+        else:
+            self._core = ArmController(p)
+        self._targets = StampedInputs(('pose', 'twist', 'accel'), keep=_TARGETS_KEPT)
+        self._target, self._target_key = None, None
+        self._pending_js = None
+        self._ages = CommandAgeTracker()
+        self._loop_late = False
+        self._last_event = None
+        self.get_logger().warning(
+            f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
+            f'{stamp_ns / 1e9:.3f} s): controller state reset, starting over')
+
     def _on_params(self, params: ArmControllerParams) -> None:
         (self._unified or self._core).set_params(params)
         self.get_logger().info(f'parameters updated (variant {params.variant})')
@@ -242,6 +270,7 @@ class ArmControllerNode(Node):
         yaw = quat_to_yaw(msg.pose.pose.orientation)
         c, s_ = math.cos(yaw), math.sin(yaw)
         t_ns = stamp_to_ns(msg.header.stamp)
+        self._new_epoch('odom', t_ns)
         twist = np.array([c * tw.linear.x - s_ * tw.linear.y, s_ * tw.linear.x + c * tw.linear.y,
                           tw.angular.z])
         # the base acceleration from the twist of the previous /odom (by stamp, so lockstep runs
@@ -391,6 +420,7 @@ class ArmControllerNode(Node):
             # be taken as the reply to the bridge's own state in lockstep).
             self._health.rejected('joint_states', bad)
             return
+        self._new_epoch('joint_states', msg.stamp_ns)
         self._last_js_wall = time.monotonic()
         self._health.set_stale('joint_states', False)
         if self._lockstep_ns:
@@ -552,7 +582,7 @@ class ArmControllerNode(Node):
             'target_waits_expired': self._target_waits_expired,
             'stale_states': self._stale_states, **self._ages.summary_ms(),
             **self._health.diagnostics(), **self._estop.diagnostics(),
-            **self._cmd_guard.diagnostics(),
+            **self._cmd_guard.diagnostics(), **self._epochs.diagnostics(),
         }, force=force)
 
 

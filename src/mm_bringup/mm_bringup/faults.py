@@ -21,6 +21,9 @@ time (docs/fault_handling.md has the user's view)::
   e-stop release of :mod:`mm_common.ros.estop`) when sim time passes ``t`` and records the sim
   time of the call, the answer (``success``, ``message``) and the sim time of the answer. The
   e-stop itself is a scenario event (``events:`` with ``topic: /estop``, ``latched: true``).
+* ``reset: NODE`` (the bridge) calls ``/<NODE>/reset`` (std_srvs/Trigger) once when sim time
+  passes ``t``, recorded like a re-arm: the simulation starts over and the sim clock jumps back
+  to 0; the run then follows the new clock to the duration.
 
 :class:`FaultObserver` records, with the runner's wall clock, what the run's nodes did: the last
 command on each actuator topic, every command that was not finite or beyond the limits, the
@@ -77,6 +80,7 @@ class Fault:
     until_s: float = math.inf
     frame: str = 'arm_base'
     rearm: tuple[str, ...] = ()
+    reset: str = ''
 
 
 def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | None = None
@@ -91,10 +95,11 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
         w = f'{where}[{i}]'
         if not isinstance(e, dict) or 't' not in e:
             raise ScenarioError(f'{w}: a mapping with t and kill, malformed or rearm')
-        kinds = [k for k in ('kill', 'malformed', 'rearm') if k in e]
+        kinds = [k for k in ('kill', 'malformed', 'rearm', 'reset') if k in e]
         if len(kinds) != 1:
-            raise ScenarioError(f'{w}: exactly one of kill, malformed, rearm')
+            raise ScenarioError(f'{w}: exactly one of kill, malformed, rearm, reset')
         allowed = {'kill': {'t', 'kill', 'observe_s'}, 'rearm': {'t', 'rearm'},
+                   'reset': {'t', 'reset'},
                    'malformed': {'t', 'malformed', 'rate_hz', 'until', 'frame'}}[kinds[0]]
         if set(e) - allowed:
             raise ScenarioError(f'{w}: unknown keys {sorted(set(e) - allowed)}; valid: '
@@ -105,6 +110,12 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
             raise ScenarioError(f'{w}: t must be a number, got {e["t"]!r}') from None
         if not (t >= 0.0 and math.isfinite(t)):
             raise ScenarioError(f'{w}: t must be >= 0, got {t}')
+        if kinds == ['reset']:
+            name = str(e['reset'])
+            if nodes is not None and name not in nodes:
+                raise ScenarioError(f'{w}: reset {name!r} is not a node of the run: {list(nodes)}')
+            out.append(Fault(t, reset=name))
+            continue
         if kinds == ['rearm']:
             names = [e['rearm']] if isinstance(e['rearm'], str) else e['rearm']
             if not isinstance(names, list) or not names:
@@ -185,8 +196,9 @@ class FaultPlayer:
         self.killed: dict[str, float] = {}        # node -> wall time of the SIGKILL
         self.kill_sim_s: dict[str, float] = {}
         self.published: dict[str, int] = {}
-        #: node -> one {call_sim_s, success, message, answer_sim_s} per rearm call
+        #: node -> one {call_sim_s, success, message, answer_sim_s} per rearm / reset call
         self.rearms: dict[str, list[dict]] = {}
+        self.resets: dict[str, list[dict]] = {}
         self._clients = {}
         self._sim_s = 0.0
         self._done = set()
@@ -198,11 +210,11 @@ class FaultPlayer:
                     self._pubs[topic] = node.create_publisher(
                         message_class(TOPIC_TYPES[topic]), topic, sensor_qos())
                 self._next[(i, topic)] = (f.t_s, 0)
-            if f.rearm:
-                from std_srvs.srv import Trigger
-                for name in f.rearm:
-                    if name not in self._clients:
-                        self._clients[name] = node.create_client(Trigger, f'/{name}/rearm')
+            from std_srvs.srv import Trigger
+            for srv in [f'/{n}/rearm' for n in f.rearm] + ([f'/{f.reset}/reset'] if f.reset
+                                                           else []):
+                if srv not in self._clients:
+                    self._clients[srv] = node.create_client(Trigger, srv)
 
     @property
     def observe_until_wall(self) -> float | None:
@@ -215,11 +227,13 @@ class FaultPlayer:
         from mm_common.ros.conversions import s_to_stamp
         self._sim_s = sim_s
         for i, f in enumerate(self.faults):
-            if f.rearm:
+            if f.rearm or f.reset:
                 if i not in self._done and sim_s + 1e-9 >= f.t_s:
                     self._done.add(i)
                     for name in f.rearm:
-                        self._rearm(name, sim_s)
+                        self._call(self.rearms, name, 'rearm', sim_s)
+                    if f.reset:
+                        self._call(self.resets, f.reset, 'reset', sim_s)
                 continue
             if f.kill:
                 if i not in self._done and sim_s + 1e-9 >= f.t_s:
@@ -240,13 +254,14 @@ class FaultPlayer:
                     nt += 1.0 / f.rate_hz
                 self._next[(i, topic)] = (nt if nt <= f.until_s + 1e-9 else None, k + 1)
 
-    def _rearm(self, name: str, sim_s: float) -> None:
+    def _call(self, log: dict, name: str, service: str, sim_s: float) -> None:
+        """Call /name/service (std_srvs/Trigger), the answer recorded in ``log[name]``."""
         from std_srvs.srv import Trigger
         rec = {'call_sim_s': sim_s, 'success': None, 'message': '', 'answer_sim_s': None}
-        self.rearms.setdefault(name, []).append(rec)
-        client = self._clients[name]
+        log.setdefault(name, []).append(rec)
+        client = self._clients[f'/{name}/{service}']
         if not client.service_is_ready():
-            rec['message'] = f'/{name}/rearm not available'
+            rec['message'] = f'/{name}/{service} not available'
             return
 
         def done(fut) -> None:
@@ -257,7 +272,7 @@ class FaultPlayer:
                 return
             rec.update(success=bool(r.success), message=r.message, answer_sim_s=self._sim_s)
         client.call_async(Trigger.Request()).add_done_callback(done)
-        print(f'[mm-scenario] fault: /{name}/rearm called at sim {sim_s:.3f} s', flush=True)
+        print(f'[mm-scenario] fault: /{name}/{service} called at sim {sim_s:.3f} s', flush=True)
 
     def _kill(self, name: str, sim_s: float) -> None:
         proc = self.group.procs.get(name)
@@ -356,6 +371,7 @@ def write_record(out_dir: Path, player: FaultPlayer | None, observer: FaultObser
         'faults': [f.__dict__ | {'malformed': list(f.malformed), 'rearm': list(f.rearm)}
                    for f in player.faults],
         'rearms': player.rearms,
+        'resets': player.resets,
         'killed': {k: {'sim_s': player.kill_sim_s[k]} for k in player.killed},
         'malformed_published': dict(player.published),
         'commands': {t: {'count': s.count, 'last_after_ref_s': rel(s.last_wall), 'bad': s.bad,

@@ -46,6 +46,7 @@ from mm_common.input_buffer import LatestInput, StampedInputs
 from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
+from mm_common.ros.stamp_epochs import StampEpochs
 from mm_common.ros.input_health import InputHealth
 from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
@@ -91,9 +92,7 @@ class PlatformControllerNode(Node):
         p0 = self._params.value
         self._unified = p0.mode in ('unified', 'force')   # both follow cart/coordinator targets
         self._force = p0.mode == 'force'
-        self._core = (ForcePushController(p0.force_gains()) if self._force else
-                      UnifiedBaseController(p0.unified_gains()) if self._unified
-                      else PlatformController(p0))
+        self._core = self._new_core(p0)
         qos = topics.sensor_qos()
         self._cmd_pub = self.create_publisher(Twist, topics.CMD_VEL, qos)
         self._ref_pub = self.create_publisher(Vector3Stamped, topics.MOTION_REFERENCE, qos)
@@ -110,6 +109,7 @@ class PlatformControllerNode(Node):
         self._faults = 0
         self._last_channels: dict = {}
         self._estop = Estop(self)
+        self._epochs = StampEpochs()
         self._health = InputHealth(self.get_logger())
         self._health.add('odom', topics.ODOM, 'commanded zero twist')
         if self._force:
@@ -128,8 +128,7 @@ class PlatformControllerNode(Node):
         # bridge), which is exactly when it is needed.
         self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if self._unified:
-            self._targets = StampedInputs(tuple(n for n, _, _ in FORCE_INPUTS) if self._force
-                                          else ('pose', 'twist'), keep=32)
+            self._targets = self._new_targets()
             self._target_ns = int(round(p0.lockstep_target_period_s * 1e9))
             self._pending: Odometry | None = None
             self._pending_wall = 0.0
@@ -144,6 +143,32 @@ class PlatformControllerNode(Node):
             if self._target_ns:
                 self.create_timer(0.02, self._check_pending,
                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _new_core(self, p: PlatformControllerParams):
+        return (ForcePushController(p.force_gains()) if self._force else
+                UnifiedBaseController(p.unified_gains()) if self._unified
+                else PlatformController(p))
+
+    def _new_targets(self) -> StampedInputs:
+        return StampedInputs(tuple(n for n, _, _ in FORCE_INPUTS) if self._force
+                             else ('pose', 'twist'), keep=32)
+
+    def _new_epoch(self, name: str, stamp_ns: int) -> None:
+        """A valid ``name`` sample stamped ``stamp_ns``: when it is older than the last one of
+        that input (the clock jumped back, a simulation reset), the state of the old timeline
+        goes (the law with s and its integrators, the stamped scans and targets, a pending
+        /odom) and the node starts over as from its first /odom."""
+        if not self._epochs.observe(name, stamp_ns):
+            return
+        self._core = self._new_core(self._params.value)
+        self._scans = StampedInputs(('scan',), keep=8)
+        self._last_channels = {}
+        if self._unified:
+            self._targets = self._new_targets()
+            self._pending = None
+        self.get_logger().warning(
+            f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
+            f'{stamp_ns / 1e9:.3f} s): controller state reset, starting over')
 
     # ------------------------------------------------------------------ unified mode
     def _on_target_pose(self, msg: PoseStamped) -> None:
@@ -289,7 +314,9 @@ class PlatformControllerNode(Node):
             self._health.rejected('scan', 'non_finite', 'angles or range limits')
             return
         # NaN / inf ranges are valid readings (REP 117: invalid / no return)
-        self._scans.add('scan', stamp_to_ns(msg.header.stamp), msg)
+        t_ns = stamp_to_ns(msg.header.stamp)
+        self._new_epoch('scan', t_ns)
+        self._scans.add('scan', t_ns, msg)
 
     def _obstacle_distance(self, t_ns: int, p: PlatformControllerParams) -> tuple[float, bool]:
         if not p.use_laser_speed_law:
@@ -312,12 +339,16 @@ class PlatformControllerNode(Node):
         msg.linear.x, msg.linear.y, msg.angular.z = vx, vy, wz
         self._cmd_pub.publish(msg)
 
+    @staticmethod
+    def _odom_problem(msg: Odometry) -> str | None:
+        pp, tw = msg.pose.pose, msg.twist.twist
+        return (V.pose_problem(V.xyz(pp.position), V.xyzw(pp.orientation), msg.header.frame_id,
+                               topics.WORLD_FRAME)
+                or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+
     def _odom_rejected(self, msg: Odometry) -> bool:
         """Check an /odom; a rejected one is answered with a zero twist (ODOM_INVALID)."""
-        pp, tw = msg.pose.pose, msg.twist.twist
-        bad = (V.pose_problem(V.xyz(pp.position), V.xyzw(pp.orientation), msg.header.frame_id,
-                              topics.WORLD_FRAME)
-               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        bad = self._odom_problem(msg)
         if bad is None:
             return False
         self._health.rejected('odom', bad)
@@ -336,6 +367,8 @@ class PlatformControllerNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
+        if self._odom_problem(msg) is None:     # another publisher's bad sample starts nothing
+            self._new_epoch('odom', t_ns)
         self._odom.set(t_ns, msg, time.monotonic())
         self._stale_stopped = False
         self._health.set_stale('odom', False)
@@ -401,7 +434,8 @@ class PlatformControllerNode(Node):
             'cross_track_m': ch.get('cross_track_m', float('nan')),
             'tick_p50_us': self._timer.percentile_us(50), 'tick_p99_us': self._timer.percentile_us(99),
             'tick_max_us': 1e6 * self._timer.max_s, **self._health.diagnostics(),
-            **self._estop.diagnostics(), **self._cmd_guard.diagnostics()}, force=force)
+            **self._estop.diagnostics(), **self._cmd_guard.diagnostics(),
+            **self._epochs.diagnostics()}, force=force)
 
     def _watchdog(self) -> None:
         p = self._params.value

@@ -17,6 +17,12 @@ ramps to zero at the drive's acceleration limits); only /estop false and then
 non-finite: refused, counted as ``rejected.<input>.<reason>``; over-limit: clamped) and the
 inputs' staleness (``arm_command_timeout_s``, ``cmd_vel_timeout_s`` of sim time: arm held, base
 braked) is ``stale.arm_effort`` / ``stale.cmd_vel`` in /diagnostics.
+
+``/sim_bridge/reset`` (std_srvs/Trigger) resets the simulation to its initial conditions before
+the next step (:meth:`Simulation.reset`: physics, drives, counters, the events from the start):
+the sim clock jumps back to 0 and the bridge goes on stepping; commands that arrived for the old
+timeline are dropped. Counted as ``resets`` in /diagnostics. The other nodes see the jump in
+their input stamps and reset their own state (:mod:`mm_common.ros.stamp_epochs`).
 """
 from __future__ import annotations
 
@@ -119,6 +125,9 @@ class SimBridgeNode(Node):
         self._estop = Estop(self)
         self._started = threading.Event()
         self.create_service(Trigger, '/sim_bridge/start', self._on_start)
+        self._reset_requested = threading.Event()
+        self._resets = 0
+        self.create_service(Trigger, '/sim_bridge/reset', self._on_reset)
         self._stop = threading.Event()
         self._fault = None
         self._finished = False
@@ -238,6 +247,27 @@ class SimBridgeNode(Node):
         response.message = 'already running' if already else 'started'
         return response
 
+    def _on_reset(self, request, response):
+        """Ask the stepping thread to reset the simulation before its next step."""
+        self._reset_requested.set()
+        response.success = True
+        response.message = (f'reset to sim time 0 before the next step (was '
+                            f'{self.sim.time:.3f} s)')
+        return response
+
+    def _reset_if_requested(self) -> None:
+        """Stepping thread: the requested reset (the clock jumps back to 0)."""
+        if not self._reset_requested.is_set():
+            return
+        self._reset_requested.clear()
+        was = self.sim.time
+        self.sim.reset()
+        with self._cv:
+            self._pending_arm = self._pending_cmd = None   # computed for the old timeline
+        self._resets += 1
+        self.get_logger().warning(f'simulation reset at sim {was:.3f} s: the clock jumps back '
+                                  f'to 0 (reset {self._resets})')
+
     # ------------------------------------------------------------------ stepping thread
     def _run(self) -> None:
         try:
@@ -308,6 +338,7 @@ class SimBridgeNode(Node):
         sim = self.sim
         self._wait_for_peers()
         while not self._stop.is_set():
+            self._reset_if_requested()
             k = sim.step_count
             t0 = time.perf_counter()
             due = self._due_inputs(k)
@@ -343,6 +374,9 @@ class SimBridgeNode(Node):
         wall0 = time.perf_counter()
         k0 = sim.step_count
         while not self._stop.is_set():
+            if self._reset_requested.is_set():
+                self._reset_if_requested()
+                wall0, k0 = time.perf_counter(), sim.step_count
             k = sim.step_count
             t0 = time.perf_counter()
             self._publish_due(k)
@@ -500,7 +534,7 @@ class SimBridgeNode(Node):
                   'arm_clamped': c.arm_clamped, 'base_commands': c.base_received,
                   'base_refused': c.base_refused, 'base_clamped': c.base_clamped,
                   'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
-                  'estop': sim.estop,
+                  'estop': sim.estop, 'resets': self._resets,
                   'events_applied': len(sim.event_log)}
         if self._started.is_set() and not self._finished:
             self._health.set_stale('arm_effort', sim.arm_command_stale)

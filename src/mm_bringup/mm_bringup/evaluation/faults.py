@@ -18,6 +18,13 @@
   speeds stay below ``hold_speed_radps`` from ``hold_settle_s`` after the event; the base
   moves again after the re-arm; commands finite and within limits; every node exits 0.
 
+* :func:`evaluate_reset`: the bridge reset (a ``reset`` fault) was accepted and the sim clock
+  went back once; after it every node's /diagnostics counts the jump (``clock_resets``, the
+  bridge's ``resets``), the bridge missed no deadline, and the second pass's /odom repeats the
+  first pass's at every stamp both have (``repeat_tol_m``, ``repeat_tol_mps``): the controllers
+  started over from their initial state, not from the old timeline's; commands finite and within
+  limits; every node exits 0.
+
 Settings read: ``detection_slack_s`` (default 0.5); the e-stop ones above.
 """
 from __future__ import annotations
@@ -229,6 +236,85 @@ def evaluate_estop(run: RunData) -> Evaluation:
         float(np.max(np.abs(dq[w]))) if w.any() else math.inf,
         float(S.get('hold_speed_radps', 0.01)), '<=',
         note='max |dq| while the e-stop holds the arm (after hold_settle_s)')
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
+
+
+def recorded_in_order(run: RunData, topic: str) -> list:
+    """The messages of ``topic`` in the order the recorder received them (the MCAP's order, not
+    sorted by log time: after a clock jump the log times of two timelines interleave)."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    from ..recorder_node import message_class
+    out, cls = [], None
+    with open(run.mcap_path, 'rb') as f:
+        for schema, _ch, msg in make_reader(f).iter_messages(topics=[topic],
+                                                             log_time_order=False):
+            cls = cls or message_class(schema.name)
+            out.append(deserialize_message(msg.data, cls))
+    return out
+
+
+def _odom_passes(msgs) -> list[dict[int, tuple]]:
+    """/odom split where its stamps go back: per pass, stamp [ns] -> (x, y, yaw z/w, vx, vy, wz)."""
+    passes, last = [{}], None
+    for m in msgs:
+        t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        if last is not None and t < last:
+            passes.append({})
+        last = t
+        p, o, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
+        passes[-1][t] = (p.x, p.y, o.z, o.w, tw.linear.x, tw.linear.y, tw.angular.z)
+    return passes
+
+
+def evaluate_reset(run: RunData) -> Evaluation:
+    from ..errors import EvaluationError
+    ev = Evaluation()
+    rec = load_record(run)
+    S = run.settings
+    calls = [c for cs in rec.get('resets', {}).values() for c in cs]
+    ev.checks['reset_accepted'] = Check(
+        1.0 if calls and calls[0]['success'] else 0.0, 1.0, '==',
+        note=calls[0]['message'] if calls else 'no reset call')
+    clock = [m.clock.sec + m.clock.nanosec * 1e-9 for m in recorded_in_order(run, '/clock')]
+    back = [i for i in range(1, len(clock)) if clock[i] < clock[i - 1]]
+    ev.checks['clock_jumped_back_once'] = Check(len(back), 1, '==',
+                                                note='/clock decreasing in the recording')
+    if back:
+        ev.metrics['clock_before_jump_s'] = clock[back[0] - 1]
+        ev.metrics['clock_after_jump_s'] = clock[back[0]]
+        ev.metrics['clock_last_s'] = clock[-1]
+    passes = _odom_passes(recorded_in_order(run, '/odom'))
+    if len(passes) != 2:
+        raise EvaluationError(f'/odom has {len(passes)} passes, expected 2 (one reset)')
+    first, second = passes
+    common = sorted(set(first) & set(second))
+    ev.metrics['odom_common_stamps'] = len(common)
+    ev.checks['second_pass_overlaps_first'] = Check(
+        len(common), 0.9 * len(first), '>=', note='/odom stamps of the first pass seen again')
+    a = np.array([first[k] for k in common]).reshape(-1, 7)
+    b = np.array([second[k] for k in common]).reshape(-1, 7)
+    ev.checks['second_pass_repeats_pose_m'] = Check(
+        float(np.max(np.abs(a[:, :2] - b[:, :2]))) if common else math.inf,
+        float(S.get('repeat_tol_m', 1e-6)), '<=',
+        note='max |x, y| difference at the same stamp (the controller started over)')
+    ev.checks['second_pass_repeats_twist_mps'] = Check(
+        float(np.max(np.abs(a[:, 4:] - b[:, 4:]))) if common else math.inf,
+        float(S.get('repeat_tol_mps', 1e-6)), '<=', note='max |v_x, v_y, w_z| difference')
+    ev.checks['second_pass_runs_on_s'] = Check(
+        max(second) / 1e9 if second else 0.0, max(first) / 1e9, '>',
+        note='the second pass goes on beyond the time of the reset')
+    diag = rec['diagnostics_last']
+    for node, key in (('sim_bridge', 'resets'), ('platform_controller', 'clock_resets'),
+                      ('arm_controller', 'clock_resets')):
+        if node in rec['exit_codes']:
+            ev.checks[f'{node}_counts_reset'] = Check(
+                int(diag.get(node, {}).get(key, 0)), 1, '==', note=f"/diagnostics '{key}'")
+    bridge = diag.get('sim_bridge', {})
+    misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
+    ev.checks['deadline_misses'] = Check(misses, 0, '==', note='the bridge, after the reset too')
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
     return ev

@@ -11,6 +11,9 @@ ENV := . scripts/env.sh &&
 # DDS stays on this machine unless the caller chose a range.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 PYTEST_ARGS ?=
+# make test: the `serial` tests (wall-clock timing, realtime loops) alone, then the rest on this
+# many pytest-xdist workers (each with its own ROS_DOMAIN_ID, tests/conftest.py).
+TEST_WORKERS ?= 2
 
 .PHONY: all venv build demo test test-slow test-unit paper bench clean
 
@@ -37,8 +40,13 @@ demo: build
 	  --set sim_bridge.render_dir=$(CURDIR)/runs/demo/frames --set sim_bridge.render_rate_hz=1.0
 
 # The CI suite: everything but the `slow` variations (make test-slow; make paper runs them too).
+# Fails when either part fails (or collects no test: pytest's exit code 5).
 test: build
-	$(ENV) python -m pytest tests -m "not slow" $(PYTEST_ARGS)
+	$(ENV) rc=0; \
+	python -m pytest tests -m "serial and not slow" $(PYTEST_ARGS) || rc=$$?; \
+	python -m pytest tests -m "not serial and not slow" -n $(TEST_WORKERS) --dist worksteal \
+	  $(PYTEST_ARGS) || rc=$$?; \
+	exit $$rc
 
 test-slow: build
 	$(ENV) python -m pytest tests -m slow $(PYTEST_ARGS)

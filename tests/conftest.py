@@ -2,7 +2,9 @@
 
 Set before anything imports rclpy. ``MM_TEST_DOMAIN_ID`` pins the domain (e.g. for debugging with
 another terminal); otherwise a random domain in [1, 101] (the range whose ports stay below Linux's ephemeral
-range), so parallel test runs on one machine do not talk to each other.
+range), so parallel test runs on one machine do not talk to each other. Under pytest-xdist
+(``make test`` runs its lockstep part on two workers) worker ``gwK`` uses that domain + K, wrapped
+into [1, 101], so the workers' graphs never discover each other.
 """
 import os
 import random
@@ -21,8 +23,18 @@ sys.path.insert(0, str(ROOT / 'tests'))     # shared test helpers (message_value
 from mm_common.ros_env import apply_ros_env_defaults  # noqa: E402
 
 apply_ros_env_defaults()
-os.environ['ROS_DOMAIN_ID'] = (os.environ.get('MM_TEST_DOMAIN_ID')
-                               or str(random.SystemRandom().randint(1, 101)))
+
+
+def _test_domain() -> int:
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')      # 'gw0', 'gw1', ... or unset
+    if not worker:     # the xdist controller (or a plain run): its workers inherit the base
+        os.environ.setdefault('MM_TEST_DOMAIN_ID', str(random.SystemRandom().randint(1, 101)))
+    base = int(os.environ.get('MM_TEST_DOMAIN_ID') or random.SystemRandom().randint(1, 101))
+    k = int(worker[2:]) if worker.startswith('gw') and worker[2:].isdigit() else 0
+    return base if k == 0 else (base - 1 + k) % 101 + 1
+
+
+os.environ['ROS_DOMAIN_ID'] = str(_test_domain())
 os.environ.setdefault('MM_CONFIG_DIR', str(ROOT / 'config'))
 os.environ.setdefault('MUJOCO_GL', 'egl')
 

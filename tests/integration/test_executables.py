@@ -64,13 +64,32 @@ def _args_for(name: str, tmp_path: Path) -> list[str]:
     return []
 
 
+def _wait_until_in_graph(node_name: str, p, timeout_s: float = 60.0) -> None:
+    """Wait until ``node_name`` shows in the ROS graph (its imports done, its node created: a
+    loaded machine can take several seconds for scipy and Pinocchio), failing if ``p`` exits."""
+    import rclpy
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        probe = rclpy.create_node('exe_probe', context=ctx)
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout_s:
+            assert p.poll() is None, f'exited early ({p.returncode}):\n{p.log_tail()}'
+            if node_name in probe.get_node_names():
+                return
+            time.sleep(0.1)
+        pytest.fail(f'{node_name} not in the graph after {timeout_s} s:\n{p.log_tail()}')
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
 @pytest.mark.parametrize('name', NODE_EXES + ['recorder', 'compose'])
 def test_starts_and_exits_0_on_sigint(name, tmp_path, ros_processes):
-    """The executable is still running after start-up and exits 0 within 15 s of SIGINT."""
+    """Once its node is in the graph, the executable is still running 1 s later and exits 0
+    within 15 s of SIGINT."""
     p = ros_processes.start(name, executable(name) + _args_for(name, tmp_path))
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < 4.0 and p.poll() is None:
-        time.sleep(0.1)
+    _wait_until_in_graph('sim_bridge' if name == 'compose' else name, p)
+    time.sleep(1.0)
     assert p.poll() is None, f'{name} exited early ({p.returncode}):\n{p.log_tail()}'
     os.killpg(p.pid, signal.SIGINT)
     try:

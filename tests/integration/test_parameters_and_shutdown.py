@@ -178,6 +178,7 @@ class TrafficProbe:
         self.node.destroy_node()
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_signal_under_1khz_traffic_exits_0_without_traceback(sig, ros_processes, ctx):
     """sim_bridge in realtime mode (1 kHz /joint_states) with arm_controller answering each state

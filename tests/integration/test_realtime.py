@@ -11,7 +11,7 @@ import pytest
 from bringup_helpers import run_scenario
 from mm_bringup.cpu_load import cpu_load
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.serial]
 
 #: "Does not diverge": the EE stays within this of the commanded path [m] (a loop that lost its
 #: commands and sat at the torque limits ended 0.6-1.2 m off).

@@ -177,13 +177,13 @@ def test_update_with_a_mujoco_scan_corrects_the_pose():
     assert np.linalg.norm(handle_position(ekf.x, 0.89) - handle_position(truth, 0.89)) < 0.005
 
 
-def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True):
+def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True, params=None):
     """A cart pushed along its heading (32 N plus a slow steering wiggle), with ``disturb`` white
     disturbance accelerations of the filter's own intensity, the base following the handle; the EKF at 100 Hz
     with the measured force (0.2 N noise), the handle from kinematics (5 mm) and the laser
     (synthetic scan of the box, 0.01 m noise, 50 mm quantisation) at 20 Hz."""
     rng = np.random.default_rng(seed)
-    prm = CartEkfParams()
+    prm = params if params is not None else CartEkfParams()
     model = CartModel(CART)
     truth = np.array([1.756, -0.15, 0.0, 0.0, 0.0])
     ekf = CartEkf(truth + x0_error, P0, CART, prm)
@@ -208,24 +208,41 @@ def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True):
     return out
 
 
-def test_ekf_converges_on_a_straight_push():
+@pytest.mark.parametrize('switched', [False, True], ids=['default', 'switched_quiet_2N'])
+def test_ekf_converges_on_a_straight_push(switched):
     """Without disturbances in the truth, from a (8 cm, -6 cm, 0.1 rad, 0.05 m/s) initial error the
-    estimate is near the truth after 2 s of pushing and stays there, three seeds: RMS within
-    1 cm, 0.01 rad, 0.02 m/s (measured 0.38-0.57 cm, 0.006-0.007 rad, 0.010-0.015 m/s), every
-    sample within 2.5 cm, 0.03 rad, 0.05 m/s (the filter's own sigma: 1.0 cm, 0.012 rad,
-    0.026 m/s; measured maxima 1.1-1.9 cm, 0.014-0.021 rad, 0.028-0.039 m/s). The external
-    force and torque states stay quiet (the handle's innovations are white), so the speed comes
-    from the measured force, not from the 5 mm handle track alone."""
-    err = []
+    estimate is near the truth after 2 s of pushing and stays there, three seeds.
+
+    Default (the external force and torque always fast random walks): v1 is observable only
+    through the 5 mm handle track, so the speed is as noisy as the filter says (its sigma
+    0.09 m/s): RMS < 1.5 cm, 0.015 rad, 0.08 m/s (measured 0.79-1.10 cm, 0.009-0.013 rad,
+    0.056-0.063 m/s) and every sample within 3.5 of the filter's own standard deviations
+    (measured at most 2.5). Switched (quiet densities (2 N)^2/s while the handle innovations are
+    white): the speed leans on the measured force again: RMS < 1 cm, 0.01 rad, 0.02 m/s
+    (measured 0.38-0.57 cm, 0.006-0.007 rad, 0.010-0.015 m/s), every sample within 2.5 cm,
+    0.03 rad, 0.05 m/s (filter sigma 1.0 cm, 0.012 rad, 0.026 m/s)."""
+    kw = dict(external_force_quiet_density=4.0, external_torque_quiet_density=4.0) if switched \
+        else {}
+    err, z = [], []
     for seed in (1, 2, 3):
-        out = _straight_push_run(seed, np.array([0.08, -0.06, 0.1, 0.05, 0.0]), disturb=False)
+        out = _straight_push_run(seed, np.array([0.08, -0.06, 0.1, 0.05, 0.0]), disturb=False,
+                                 params=CartEkfParams(**kw))
         assert out[-1][1][0] > 2.3                               # the cart really moved
-        err += [(np.linalg.norm(x[:2] - xe[:2]), abs(wrap_angle(x[2] - xe[2])), abs(x[3] - xe[3]))
-                for t, x, xe, _ in out if t > 2.0]
-    err = np.array(err)
+        for t, x, xe, P in out:
+            if t > 2.0:
+                e = x - xe
+                e[2] = wrap_angle(e[2])
+                err.append((np.linalg.norm(e[:2]), abs(e[2]), abs(e[3])))
+                z.append((math.sqrt(e[:2] @ np.linalg.solve(P[:2, :2], e[:2])),
+                          abs(e[2]) / math.sqrt(P[2, 2]), abs(e[3]) / math.sqrt(P[3, 3])))
+    err, z = np.array(err), np.array(z)
     rms = np.sqrt(np.mean(err ** 2, axis=0))
-    assert np.all(rms < (0.01, 0.01, 0.02)), rms
-    assert np.all(err.max(axis=0) < (0.025, 0.03, 0.05)), err.max(axis=0)
+    if switched:
+        assert np.all(rms < (0.01, 0.01, 0.02)), rms
+        assert np.all(err.max(axis=0) < (0.025, 0.03, 0.05)), err.max(axis=0)
+    else:
+        assert np.all(rms < (0.015, 0.015, 0.08)), rms
+        assert np.all(z.max(axis=0) < 3.5), z.max(axis=0)
 
 
 def test_disturbance_statistic_switches_on_a_biased_innovation():
@@ -252,11 +269,13 @@ def test_disturbance_statistic_switches_on_a_biased_innovation():
 
 
 def test_external_force_follows_an_obstacle():
-    """A cart pushed at 0.1 m/s stopped dead (the handle track stops, the measured push rises to
-    100 N): the switch turns on and -d exceeds 20 N within 0.12 s (measured 0.105 s: the
+    """The switched filter (quiet densities (2 N)^2/s): a cart pushed at 0.1 m/s stopped dead (the
+    handle track stops, the measured push rises to 100 N): the switch turns on and -d exceeds 20 N within 0.12 s (measured 0.105 s: the
     switch at 0.07 s; with the high densities always on, 0.035 s); before the stop, with the
     handle agreeing with the model, the switch stays off."""
-    ekf = CartEkf(np.array([0.0, 0.0, 0.0, 0.1, 0.0]), np.diag([1e-4, 1e-4, 1e-4, 1e-4, 1e-4]))
+    ekf = CartEkf(np.array([0.0, 0.0, 0.0, 0.1, 0.0]), np.diag([1e-4, 1e-4, 1e-4, 1e-4, 1e-4]),
+                  CART, CartEkfParams(external_force_quiet_density=4.0,
+                                      external_torque_quiet_density=4.0))
     model = CartModel(CART)
     truth = np.array([0.0, 0.0, 0.0, 0.1, 0.0])
     dt = 0.005

@@ -101,7 +101,9 @@ class CartEkfParams:
             ``disturbance_threshold_sigma``): d and tau_e keep their values and only drift slowly, so
             the velocity leans on the measured force, not on the handle's track. At the switch to
             the high densities, the variance they gather over ``disturbance_time_s`` is added at
-            once (the detection's delay).
+            once (the detection's delay). The defaults equal the high densities: the switch is
+            off (docs/mm_cart_pushing.md#external-force: with (2 N)^2/s the blocked cart's
+            detection comes later and a stale obstacle force outlives the obstacle).
         disturbance_time_s: time constant of the exponentially weighted mean of the normalised
             handle innovations [s].
         disturbance_threshold_sigma: the external states take the high densities while the
@@ -128,8 +130,8 @@ class CartEkfParams:
     laser_heading_bias_time_s: float = 5.0
     external_force_density: float = 200.0 ** 2
     external_torque_density: float = 100.0 ** 2
-    external_force_quiet_density: float = 2.0 ** 2
-    external_torque_quiet_density: float = 2.0 ** 2
+    external_force_quiet_density: float = 200.0 ** 2
+    external_torque_quiet_density: float = 100.0 ** 2
     disturbance_time_s: float = 0.05
     disturbance_threshold_sigma: float = 3.0
 
@@ -570,7 +572,9 @@ class CartEkf:
         if disturbed:
             # at the switch, the variance the high density gathers over the statistic's time
             # constant (the detection's delay) is added at once
-            lag = dt + (p.disturbance_time_s if not self._was_disturbed else 0.0)
+            switched = (p.external_force_quiet_density < p.external_force_density
+                        and not self._was_disturbed)
+            lag = dt + (p.disturbance_time_s if switched else 0.0)
             Q[6, 6] = p.external_force_density * lag
             Q[7, 7] = p.external_torque_density * lag
         else:

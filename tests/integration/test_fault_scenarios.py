@@ -1,0 +1,56 @@
+"""The fault-injection scenarios through mm-scenario, each node its own process
+(docs/fault_handling.md; the README's "Bad input and faults" table names them per row).
+
+* fault_bridge_kill: the bridge SIGKILLed mid mm_multi_task; the controllers name their stale
+  input and stop commanding within their timeouts, everything else exits 0.
+* fault_arm_malformed: malformed messages at 100 Hz on the arm's four inputs during arm_wrist;
+  every arm_wrist check still passes, the rejections are counted, no deadline miss.
+* fault_estop: /estop true while the base moves, a re-arm refused while it is true, /estop false,
+  a re-arm; the three e-stop nodes stop, stay stopped through the false, and go on after the
+  re-arm.
+* fault_bridge_reset: the simulation reset mid base_sine (the sim clock jumps back to 0); the
+  platform controller starts over and the second pass repeats the first.
+
+Each scenario's CI duration is its full duration (the faults sit early in the run), so the
+CI run is the scenario.
+"""
+import json
+
+import pytest
+
+from bringup_helpers import run_scenario_metrics
+
+pytestmark = pytest.mark.integration
+
+#: scenario -> checks that must be in its metrics.json and pass (besides every other check)
+KEY_CHECKS = {
+    'fault_bridge_kill': ['arm_controller_reports_stale_s', 'arm_controller_stops_commanding_s',
+                          'platform_controller_reports_stale_s',
+                          'platform_controller_stops_commanding_s',
+                          'commands_finite_within_limits', 'coordinator_exit_status'],
+    'fault_arm_malformed': ['completes_path', 'switches_to_joint_level',
+                            'malformed_published_joint_states', 'malformed_published_ee_target',
+                            'arm_rejected_total', 'commands_finite_within_limits',
+                            'arm_controller_exit_status'],
+    'fault_estop': [f'{n}_{c}' for n in ('arm_controller', 'platform_controller', 'sim_bridge')
+                    for c in ('refuses_rearm_while_true', 'rearmed_after_false', 'reports_estop',
+                              'reports_release')]
+    + ['platform_zero_twist_after_s', 'base_at_rest_s', 'arm_held_max_speed_radps',
+       'base_moves_after_rearm_mps', 'commands_finite_within_limits'],
+    'fault_bridge_reset': ['reset_accepted', 'clock_jumped_back_once',
+                           'second_pass_repeats_pose_m', 'second_pass_repeats_twist_mps',
+                           'platform_controller_counts_reset', 'deadline_misses',
+                           'platform_controller_exit_status'],
+}
+
+
+@pytest.mark.parametrize('scenario', sorted(KEY_CHECKS))
+def test_fault_scenario_checks_pass(tmp_path, scenario):
+    p, m = run_scenario_metrics(tmp_path, [scenario], 900)
+    assert m is not None, p.stdout + p.stderr
+    checks = m['checks']
+    missing = [c for c in KEY_CHECKS[scenario] if c not in checks]
+    assert not missing, f'{scenario}: checks not evaluated: {missing}'
+    assert p.returncode == 0 and m['ok'], json.dumps(checks, indent=1)
+    if scenario != 'fault_bridge_kill':        # a killed bridge stops counting
+        assert m['deadline_misses'] == 0, m['deadline_misses']

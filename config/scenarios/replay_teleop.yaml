@@ -2,7 +2,7 @@ name: replay_teleop
 description: >-
   The Ch. 5 teleop graph (sim_bridge, coordinator, arm_controller, platform_controller, with the
   parameters of the source run) driven by the source run's recorded /joy instead of the bridge's
-  scripted joystick: bag_player follows the bridge's /clock and plays each /joy 0.1 s of sim time
+  scripted joystick: bag_player follows the bridge's /clock and plays each /joy 0.2 s of sim time
   ahead; the coordinator takes /joy by its stamp (lockstep), so the EE path
   (/sim/ground_truth/ee_pose) must reproduce the recorded one at equal stamps (--set source=DIR,
   a run directory of mm_teleop)
@@ -31,6 +31,6 @@ parameters:
     topics: [/joy]
     clock_rate_hz: 0.0       # the bridge's /clock is the time
     follow_clock: true
-    follow_clock_lead_s: 0.1 # each /joy out 0.1 s of sim time before its stamp is due
+    follow_clock_lead_s: 0.2 # each /joy out 0.2 s of sim time before its stamp is due
     start_paused: false      # the runner starts the bridge (the clock source), not the player
 evaluate: mm_bringup.evaluation.replay:evaluate_replay_teleop

@@ -15,7 +15,8 @@ QoS of :func:`mm_bag.player.playback_qos`; it publishes the recorded CDR bytes a
 
 With ``follow_lead`` (``mm-bag play --follow-clock [LEAD]``) it publishes no /clock: it subscribes
 to the graph's /clock (a simulation's) and plays each message once that time plus the lead reaches
-its log time (:meth:`mm_bag.player.PlayerCore.follow`); the recorded /clock is not played.
+its log time (:meth:`mm_bag.player.PlayerCore.follow`); the recorded /clock is not played. Its
+publishers are matched (``match_wait_s``) as soon as it starts, before the followed clock runs.
 
 While paused with ``clock_hz``, /clock keeps being published at the frozen bag time, so nodes on
 sim time see time stand still, not a stalled player: the player logs a warning when it pauses
@@ -294,6 +295,11 @@ class BagPlayer:
 
     def _play(self) -> None:
         try:
+            if self.core.following:
+                # before the followed clock runs: a late match would hold the first messages
+                # back while the simulation waits for them
+                for topic, pub in self.publishers.items():
+                    self._wait_matched(topic, pub)
             self.core.run(self.publish)
         except BaseException as exc:  # noqa: BLE001 - reported by wait()
             self.error = exc

@@ -242,9 +242,10 @@ class PlatformControllerNode(Node):
             target = {'force_desired': (fd.x, fd.y), 'force_measured': (fm.x, fm.y),
                       'accel_ff': (g['accel'].accel.linear.x, g['accel'].accel.linear.y),
                       'yaw': quat_to_yaw(g['pose'].pose.orientation),
-                      'yaw_rate': g['twist'].twist.angular.z}
+                      'yaw_rate': g['twist'].twist.angular.z,
+                      'velocity_target': (g['twist'].twist.linear.x, g['twist'].twist.linear.y)}
             vals = [*target['force_desired'], *target['force_measured'], *target['accel_ff'],
-                    target['yaw'], target['yaw_rate']]
+                    target['yaw'], target['yaw_rate'], *target['velocity_target']]
             if not all(math.isfinite(v) for v in vals):
                 target = None
         self._health.set_stale('force_inputs', target is None)

@@ -10,9 +10,15 @@
   re-arm.
 * fault_bridge_reset: the simulation reset mid base_sine (the sim clock jumps back to 0); the
   platform controller starts over and the second pass repeats the first.
+* fault_coordinator_restart: the coordinator SIGKILLed mid mm_multi_task and started again; the
+  new one starts from the measured tool point and the first goal is reached; the arm answered
+  every joint state meanwhile.
 
 Each scenario's CI duration is its full duration (the faults sit early in the run), so the
-CI run is the scenario.
+CI run is the scenario. fault_arm_malformed and fault_estop take about a minute each on a
+loaded 2-core machine (5.5 s of arm_wrist with 400 malformed messages a second; 5 s of
+mm_multi_task), fault_coordinator_restart about three (18 s of mm_multi_task): ``slow`` (make
+test-slow, make paper); the other two stay in make test.
 """
 import json
 
@@ -41,10 +47,20 @@ KEY_CHECKS = {
                            'second_pass_repeats_pose_m', 'second_pass_repeats_twist_mps',
                            'platform_controller_counts_reset', 'deadline_misses',
                            'platform_controller_exit_status'],
+    'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
+                                  'restart_target_from_measured_m', 'arm_deadline_misses',
+                                  'coordinator_exit_status', 'commands_finite_within_limits'],
 }
+#: deadline misses the fault causes by design: the bridge waits for a dead node's input
+MISSES_EXPECTED = ('fault_bridge_kill', 'fault_coordinator_restart')
 
 
-@pytest.mark.parametrize('scenario', sorted(KEY_CHECKS))
+#: over ~30 s of wall time under load: run by make test-slow / make paper
+SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart')
+
+
+@pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW
+                                      else s for s in sorted(KEY_CHECKS)])
 def test_fault_scenario_checks_pass(tmp_path, scenario):
     p, m = run_scenario_metrics(tmp_path, [scenario], 900)
     assert m is not None, p.stdout + p.stderr
@@ -52,5 +68,5 @@ def test_fault_scenario_checks_pass(tmp_path, scenario):
     missing = [c for c in KEY_CHECKS[scenario] if c not in checks]
     assert not missing, f'{scenario}: checks not evaluated: {missing}'
     assert p.returncode == 0 and m['ok'], json.dumps(checks, indent=1)
-    if scenario != 'fault_bridge_kill':        # a killed bridge stops counting
+    if scenario not in MISSES_EXPECTED:
         assert m['deadline_misses'] == 0, m['deadline_misses']

@@ -18,6 +18,18 @@ def test_parse_kill_and_malformed():
     assert parse_faults(None) == ()
 
 
+def test_parse_kill_with_restart_and_reset():
+    f = parse_faults([{'t': 4.0, 'kill': 'coordinator', 'restart_after_s': 1.0},
+                      {'t': 2.0, 'reset': 'sim_bridge'}], nodes=('sim_bridge', 'coordinator'))
+    assert f[0].kill == 'coordinator' and f[0].restart_after_s == 1.0
+    assert f[1].reset == 'sim_bridge' and not f[1].kill and not f[1].rearm
+    with pytest.raises(ScenarioError, match='restart_after_s'):
+        parse_faults([{'t': 1, 'kill': 'coordinator', 'restart_after_s': -1}],
+                     nodes=('coordinator',))
+    with pytest.raises(ScenarioError, match='not a node of the run'):
+        parse_faults([{'t': 1, 'reset': 'nobody'}], nodes=('sim_bridge',))
+
+
 def test_parse_rearm():
     f = parse_faults([{'t': 4.0, 'rearm': ['arm_controller', 'sim_bridge']},
                       {'t': 5.0, 'rearm': 'sim_bridge'}], nodes=('sim_bridge', 'arm_controller'))

@@ -5,6 +5,7 @@ time (docs/fault_handling.md has the user's view)::
 
     faults:
       - {t: 1.0, kill: sim_bridge, observe_s: 3.0}        # SIGKILL the process at sim 1.0 s
+      - {t: 4.0, kill: coordinator, restart_after_s: 1.0}  # ... and start it again 1 s later
       - {t: 0.5, malformed: [/joint_states, /ee_target], rate_hz: 100, until: 5.0}
       - {t: 4.0, rearm: [arm_controller, sim_bridge]}      # call NODE/rearm (std_srvs/Trigger)
 
@@ -12,6 +13,9 @@ time (docs/fault_handling.md has the user's view)::
   not count that death as a failure, stops following /clock (a killed bridge stops it) and
   watches ``observe_s`` more seconds of wall time, then tears down as usual (SIGINT first), so
   the exit status of every other node is the one it gives a user's Ctrl-C after the fault.
+  With ``restart_after_s`` the runner starts the node again, with the same command and
+  environment, that many seconds of wall time after the kill, and the run goes on to its
+  duration (the restarted process is then judged like any other: it must exit 0).
 * ``malformed: [TOPIC, ...]`` publishes, from ``t`` to ``until`` at ``rate_hz`` (sim time), one
   malformed message per topic per period, cycling through that type's defects
   (:data:`DEFECTS`: NaN, Inf, wrong sizes, wrong joint names, wrong frame, zero quaternion,
@@ -75,6 +79,7 @@ class Fault:
     t_s: float
     kill: str = ''
     observe_s: float = 3.0
+    restart_after_s: float = 0.0
     malformed: tuple[str, ...] = ()
     rate_hz: float = 100.0
     until_s: float = math.inf
@@ -98,7 +103,7 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
         kinds = [k for k in ('kill', 'malformed', 'rearm', 'reset') if k in e]
         if len(kinds) != 1:
             raise ScenarioError(f'{w}: exactly one of kill, malformed, rearm, reset')
-        allowed = {'kill': {'t', 'kill', 'observe_s'}, 'rearm': {'t', 'rearm'},
+        allowed = {'kill': {'t', 'kill', 'observe_s', 'restart_after_s'}, 'rearm': {'t', 'rearm'},
                    'reset': {'t', 'reset'},
                    'malformed': {'t', 'malformed', 'rate_hz', 'until', 'frame'}}[kinds[0]]
         if set(e) - allowed:
@@ -133,7 +138,10 @@ def parse_faults(entries: Any, where: str = 'faults', nodes: tuple[str, ...] | N
             obs = float(e.get('observe_s', 3.0))
             if not 0.0 < obs <= 120.0:
                 raise ScenarioError(f'{w}: observe_s must be in (0, 120], got {obs}')
-            out.append(Fault(t, kill=name, observe_s=obs))
+            restart = float(e.get('restart_after_s', 0.0))
+            if not 0.0 <= restart <= 60.0:
+                raise ScenarioError(f'{w}: restart_after_s must be in [0, 60], got {restart}')
+            out.append(Fault(t, kill=name, observe_s=obs, restart_after_s=restart))
             continue
         topics = e['malformed']
         if isinstance(topics, str):
@@ -187,13 +195,15 @@ def malformed_message(type_name: str, defect: str, stamp, frame: str = 'arm_base
 class FaultPlayer:
     """Plays the run's faults as sim time passes (:meth:`update` from the runner's loop)."""
 
-    def __init__(self, node, faults: tuple[Fault, ...], group):
+    def __init__(self, node, faults: tuple[Fault, ...], group, child_env=None):
         from mm_common.topics import sensor_qos
         from .runner import message_class
         self.node = node
         self.faults = faults
         self.group = group
+        self.child_env = child_env or (lambda name: None)   # a node's extra environment
         self.killed: dict[str, float] = {}        # node -> wall time of the SIGKILL
+        self.restarted: dict[str, dict] = {}      # node -> {sim_s, wall, pid} of its restart
         self.kill_sim_s: dict[str, float] = {}
         self.published: dict[str, int] = {}
         #: node -> one {call_sim_s, success, message, answer_sim_s} per rearm / reset call
@@ -217,10 +227,15 @@ class FaultPlayer:
                     self._clients[srv] = node.create_client(Trigger, srv)
 
     @property
+    def down(self) -> tuple[str, ...]:
+        """Nodes a fault SIGKILLed and did not restart (their death is not a run failure)."""
+        return tuple(n for n in self.killed if n not in self.restarted)
+
+    @property
     def observe_until_wall(self) -> float | None:
         """Wall time after which the run stops following (the last kill + its observe_s)."""
         ends = [self.killed[f.kill] + f.observe_s for f in self.faults
-                if f.kill and f.kill in self.killed]
+                if f.kill and f.kill in self.killed and not f.restart_after_s]
         return max(ends) if ends else None
 
     def update(self, sim_s: float) -> None:
@@ -239,6 +254,10 @@ class FaultPlayer:
                 if i not in self._done and sim_s + 1e-9 >= f.t_s:
                     self._done.add(i)
                     self._kill(f.kill, sim_s)
+                elif f.restart_after_s and f.kill in self.killed and \
+                        f.kill not in self.restarted and \
+                        time.monotonic() >= self.killed[f.kill] + f.restart_after_s:
+                    self._restart(f.kill, sim_s)
                 continue
             for topic in f.malformed:
                 nt, k = self._next[(i, topic)]
@@ -273,6 +292,14 @@ class FaultPlayer:
             rec.update(success=bool(r.success), message=r.message, answer_sim_s=self._sim_s)
         client.call_async(Trigger.Request()).add_done_callback(done)
         print(f'[mm-scenario] fault: /{name}/{service} called at sim {sim_s:.3f} s', flush=True)
+
+    def _restart(self, name: str, sim_s: float) -> None:
+        old = self.group.procs[name]
+        old.popen.wait(timeout=5.0)          # reaped: SIGKILL is immediate
+        mp = self.group.start(name, old.argv, env=self.child_env(name))
+        self.restarted[name] = {'sim_s': sim_s, 'wall': time.monotonic(), 'pid': mp.pid}
+        print(f'[mm-scenario] fault: restarted {name} (pid {mp.pid}) at sim {sim_s:.3f} s',
+              flush=True)
 
     def _kill(self, name: str, sim_s: float) -> None:
         proc = self.group.procs.get(name)
@@ -373,6 +400,8 @@ def write_record(out_dir: Path, player: FaultPlayer | None, observer: FaultObser
         'rearms': player.rearms,
         'resets': player.resets,
         'killed': {k: {'sim_s': player.kill_sim_s[k]} for k in player.killed},
+        'restarted': {k: {'sim_s': r['sim_s'], 'after_ref_s': rel(r['wall'])}
+                      for k, r in player.restarted.items()},
         'malformed_published': dict(player.published),
         'commands': {t: {'count': s.count, 'last_after_ref_s': rel(s.last_wall), 'bad': s.bad,
                          'max_abs_over_limit': s.max_abs_ratio}

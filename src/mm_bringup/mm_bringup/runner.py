@@ -415,7 +415,8 @@ class _Session:
         self.player = _EventPlayer(self.node, self.run.events)
         if self.run.faults:
             from .faults import FaultObserver, FaultPlayer
-            self.fault_player = FaultPlayer(self.node, self.run.faults, self.group)
+            self.fault_player = FaultPlayer(self.node, self.run.faults, self.group,
+                                            self._child_env)
             self.fault_observer = FaultObserver(self.node, self.fault_player,
                                                 **_command_limits(self.run))
         if self.clock_source is not None:
@@ -460,10 +461,13 @@ class _Session:
                 bar.update(sim, wall)
             if sim >= run.duration_s - 1e-6:       # float rounding of the last /clock
                 break
-            guard.check(sim, wall, killed=tuple(fp.killed) if fp is not None else ())
+            guard.check(sim, wall, killed=fp.down if fp is not None else ())
             if wall - last_observe > OBSERVE_PERIOD_S:
                 self._observe()
-                watcher.check_domain(list(run.nodes))
+                # a SIGKILLed node stays in the graph until its DDS lease expires: after a
+                # restart it is there twice, and that is not another graph
+                watcher.check_domain([n for n in run.nodes
+                                      if fp is None or n not in fp.killed])
                 last_observe = wall
         result.wall_time_s = time.monotonic() - t0
         result.sim_time_s = watcher.sim_s
@@ -492,7 +496,7 @@ class _Session:
                                           self.compose, self.executor)
             if self.fault_player is not None:
                 from .faults import write_record
-                result.killed = tuple(self.fault_player.killed)
+                result.killed = self.fault_player.down
                 write_record(self.out_dir, self.fault_player, self.fault_observer,
                              result.exit_codes, getattr(self, '_t_follow0', self._t_wall0))
         finally:

@@ -25,6 +25,14 @@
   started over from their initial state, not from the old timeline's; commands finite and within
   limits; every node exits 0.
 
+* :func:`evaluate_restart`: a node SIGKILLed and started again (``kill`` with
+  ``restart_after_s``): the scenario's own evaluation (``restart_evaluate`` setting, e.g.
+  mm_multi_task's goals) passes on the run; the node was restarted; its first /ee_target after
+  the restart is within ``restart_jump_tol_m`` of the measured tool point (ground truth) at that
+  stamp, i.e. the restarted task starts from the measured state, not from a stale s; the arm
+  missed no /joint_states while the coordinator was down (the bridge's arm deadline misses: 0);
+  commands finite and within limits; every node, the restarted one too, exits 0.
+
 Settings read: ``detection_slack_s`` (default 0.5); the e-stop ones above.
 """
 from __future__ import annotations
@@ -49,7 +57,8 @@ def load_record(run: RunData) -> dict:
 
 def _exit_checks(ev: Evaluation, rec: dict) -> None:
     for name, code in sorted(rec['exit_codes'].items()):
-        if name in rec['killed'] or name == 'recorder':
+        if (name in rec['killed'] and name not in rec.get('restarted', {})) or \
+                name == 'recorder':
             continue
         ev.checks[f'{name}_exit_status'] = Check(code if code is not None else -999, 0, '==',
                                                  note='after the SIGINT of the teardown')
@@ -315,6 +324,39 @@ def evaluate_reset(run: RunData) -> Evaluation:
     bridge = diag.get('sim_bridge', {})
     misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
     ev.checks['deadline_misses'] = Check(misses, 0, '==', note='the bridge, after the reset too')
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
+
+
+def evaluate_restart(run: RunData) -> Evaluation:
+    from importlib import import_module
+    rec = load_record(run)
+    S = run.settings
+    mod, _, fn = str(S['restart_evaluate']).partition(':')
+    ev = getattr(import_module(mod), fn)(run)
+    restarted = rec.get('restarted', {})
+    ev.checks['node_restarted'] = Check(len(restarted), 1, '>=', note=str(list(restarted)))
+    if 'coordinator' in restarted:
+        t_back = min(c['sim_s'] for c in rec['killed'].values())
+        tt, pt, _ = run.poses('/ee_target')
+        te, pe, _ = run.poses('/sim/ground_truth/ee_pose')
+        later = np.nonzero(tt > t_back)[0]
+        if later.size and te.size:
+            k = later[0]
+            j = int(np.argmin(np.abs(te - tt[k])))
+            jump = float(np.linalg.norm(pt[k] - pe[j]))
+            ev.metrics['first_target_after_restart_s'] = float(tt[k])
+        else:
+            jump = math.inf
+        ev.checks['restart_target_from_measured_m'] = Check(
+            jump, float(S.get('restart_jump_tol_m', 0.02)), '<=',
+            note='first /ee_target after the kill vs the measured tool point (odom)')
+    bridge = rec['diagnostics_last'].get('sim_bridge', {})
+    ev.checks['arm_deadline_misses'] = Check(
+        int(bridge.get('deadline_misses_arm', -1)), 0, '==',
+        note='the arm answered every /joint_states while the coordinator was down')
+    ev.metrics['ee_target_deadline_misses'] = int(bridge.get('deadline_misses_ee_target', -1))
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
     return ev

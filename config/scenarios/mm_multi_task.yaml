@@ -26,7 +26,9 @@ settings:
   alpha1: 0.4
   alpha2: 0.8
   gamma_min_b: 0.33
-  gamma_min_i: 0.25
+  # gamma_i falls as the EE comes in towards the base (a goal behind it): from 0.45 the base helps
+  # early (an untuned goal behind the start: ratio >= 0.22 instead of 0.098 with 0.25)
+  gamma_min_i: 0.45
   gamma_min_w: 0.25
   base_kp_per_s2: 8.0
   base_kv_per_s: 4.0

@@ -288,17 +288,18 @@ def test_reply_period_waits_only_on_its_grid():
 
 
 def test_follow_plays_up_to_the_external_clock_plus_the_lead():
-    """Follow mode: nothing plays before the first external time; then every message up to
-    external + lead, in order; an older external time changes nothing; bag time never passes
-    the end; pausing holds messages back and resuming releases those due."""
+    """Follow mode: before the first external time the first lead seconds play (the start
+    point + lead); then every message up to external + lead, in order; an older external time
+    changes nothing; bag time never passes the end; pausing holds messages back and resuming
+    releases those due."""
     msgs = [BagMessage(k * 20_000_000, '/joy', b'%d' % k) for k in range(6)]   # 0..100 ms
     clock = FakeClock()
     core = PlayerCore(msgs, PlayOptions(follow_lead=0.03), clock)
     core.start()
     clock.advance(5.0)
+    assert [i.data for i in core.poll()] == [b'0', b'1']                # up to 0 + 30 ms
     assert core.poll() == [] and core.time_to_next() is None
-    assert core.follow(0)
-    assert [i.data for i in core.poll()] == [b'0', b'1']                # up to 30 ms
+    assert core.follow(0) and core.poll() == []
     assert core.follow(10_000_000) and [i.data for i in core.poll()] == [b'2']
     assert not core.follow(5_000_000) and core.bag_now_ns() == 40_000_000
     core.pause()

@@ -233,9 +233,9 @@ def test_paused_with_clock_is_said_while_clock_stands_still(bag_dir, ctx, probe)
 
 
 def test_follow_clock_plays_on_the_graphs_clock(bag_dir, ctx, probe):
-    """--follow-clock 0.05: nothing plays before a /clock arrives; then each /joint_states
-    (10 ms apart) once the newest /clock + 50 ms reaches its log time; the recorded /clock is
-    not played."""
+    """--follow-clock 0.05: before a /clock arrives the first 50 ms play (from the start
+    point); then each /joint_states (10 ms apart) once the newest /clock + 50 ms reaches its
+    log time; the recorded /clock is not played."""
     probe.sub(JointState, '/joint_states')
     clock_pub = probe.node.create_publisher(Clock, '/clock', 10)
     opts = PlayOptions(topics=['/joint_states', '/clock'], follow_lead=0.05)
@@ -244,8 +244,8 @@ def test_follow_clock_plays_on_the_graphs_clock(bag_dir, ctx, probe):
         probe.spin_until(lambda: player.node.count_subscribers('/clock') > 0
                          and _matched(player, probe, ['/joint_states']), what='discovery')
         player.start()
-        time.sleep(0.3)
-        assert probe.got['/joint_states'] == [] and player.state() == 'waiting'
+        probe.spin_until(lambda: len(probe.got['/joint_states']) == 6, what='T0 .. T0 + 50 ms')
+        assert player.state() == 'waiting'
 
         def tick(t_ns):
             m = Clock()

@@ -19,9 +19,11 @@ reply topic) or ``reply_timeout`` clock seconds passed (counted in
 wait (a node that ticks on every n-th sample of a stream answers only those).
 
 ``follow_lead`` (not None: follow an external clock): bag time is the newest time handed to
-:meth:`PlayerCore.follow` (e.g. the /clock of a simulation the recorded stream is played into)
-plus ``follow_lead``; rate, delay and reply waits do not apply, pausing holds the messages back
-(on resuming, those due go out at once).
+:meth:`PlayerCore.follow` (e.g. the /clock of a simulation the recorded stream is played into),
+until the first one the start point, plus ``follow_lead``: the messages of the first
+``follow_lead`` seconds go out at once, so a simulation starting at the recording's start time
+finds them there at its first step. Rate, delay and reply waits do not apply; pausing holds the
+messages back (on resuming, those due go out at once).
 """
 from __future__ import annotations
 
@@ -344,9 +346,8 @@ class PlayerCore:
 
     def _bag_now(self) -> int:
         if self.following:
-            if self.external_ns is None:
-                return self._anchor_bag
-            return min(self.external_ns + self._lead_ns, self.end_ns)
+            base = self.begin_ns if self.external_ns is None else self.external_ns
+            return min(base + self._lead_ns, self.end_ns)
         if self._anchor_wall is None or self.paused or self.finished or \
                 self.awaiting is not None:
             return self._anchor_bag
@@ -474,8 +475,7 @@ class PlayerCore:
         """The messages due now (in order); moves past them."""
         with self.cond:
             if self.paused or self.finished or self.stopped or self._anchor_wall is None \
-                    or self._check_wait() or self.clock.now() < self._anchor_wall \
-                    or (self.following and self.external_ns is None):
+                    or self._check_wait() or self.clock.now() < self._anchor_wall:
                 return []
             now = self._bag_now()
             out = []
@@ -510,8 +510,7 @@ class PlayerCore:
             return None
         now = self.clock.now()
         if self.following:                   # due now, or when follow() notifies
-            due = self.external_ns is not None and now >= self._anchor_wall \
-                and self.items[self.cursor].log_time <= self._bag_now()
+            due = now >= self._anchor_wall and self.items[self.cursor].log_time <= self._bag_now()
             return 0.0 if due else None
         if self.awaiting is not None:        # until the reply (notified) or the timeout
             return max(0.0, self.awaiting + self.opts.reply_timeout - now)

@@ -15,8 +15,9 @@ QoS of :func:`mm_bag.player.playback_qos`; it publishes the recorded CDR bytes a
 
 With ``follow_lead`` (``mm-bag play --follow-clock [LEAD]``) it publishes no /clock: it subscribes
 to the graph's /clock (a simulation's) and plays each message once that time plus the lead reaches
-its log time (:meth:`mm_bag.player.PlayerCore.follow`); the recorded /clock is not played. Its
-publishers are matched (``match_wait_s``) as soon as it starts, before the followed clock runs.
+its log time (:meth:`mm_bag.player.PlayerCore.follow`; before the first /clock the start point
+counts as the time, so the first LEAD seconds go out at once); the recorded /clock is not played.
+Its publishers are matched (``match_wait_s``) as soon as it starts, before those go out.
 
 While paused with ``clock_hz``, /clock keeps being published at the frozen bag time, so nodes on
 sim time see time stand still, not a stalled player: the player logs a warning when it pauses

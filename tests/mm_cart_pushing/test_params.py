@@ -22,3 +22,18 @@ def test_bad_parameters_refused():
         CartPusherParams(cart_mass_kg=0.0)
     with pytest.raises(InvalidParameter, match='between'):
         CartPusherParams(cart_com_behind_axle_m=1.0)
+
+
+def test_parameters_import_without_filterpy():
+    """The node's parameters and the EKF's parameter dataclass (what the evaluation and the
+    launch need) import without filterpy and scipy.stats (seconds of import); the filter itself
+    loads filterpy on first use."""
+    import subprocess
+    import sys
+    code = ('import sys, mm_cart_pushing.params, mm_cart_pushing.cart_ekf as e\n'
+            'assert "filterpy" not in sys.modules and "scipy.stats" not in sys.modules\n'
+            'import numpy as np\n'
+            'e.CartEkf(np.zeros(5), np.eye(5) * 1e-4).predict(0.01, (1.0, 0.0))\n'
+            'assert "filterpy" in sys.modules\n')
+    p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr

@@ -49,8 +49,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import functools
+
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 
 from .cart_model import CartModelParams, cart_pose_from_handle, state_derivative, state_jacobian
 from .errors import InvalidCartParameter
@@ -465,15 +466,23 @@ def disturbance_statistic(previous, innovation, innovation_cov, heading: float, 
     return (1.0 - alpha) * np.asarray(previous, float) + alpha * z
 
 
-class _ModelPredictEKF(ExtendedKalmanFilter):
-    """filterpy's EKF whose state prediction is the nonlinear model (F, Q set per step)."""
+@functools.cache
+def _model_predict_ekf_class():
+    """filterpy's EKF whose state prediction is the nonlinear model (F, Q set per step).
 
-    def __init__(self, dim_x: int, dim_z: int):
-        super().__init__(dim_x, dim_z)
-        self.next_x = None
+    Built on first use: filterpy imports scipy.stats, which takes seconds, and the parameter
+    dataclasses of this module (imported by the node's parameters and the evaluation) do not
+    need it."""
+    from filterpy.kalman import ExtendedKalmanFilter
 
-    def predict_x(self, u=0):
-        self.x = self.next_x.reshape(-1, 1)
+    class ModelPredictEKF(ExtendedKalmanFilter):
+        def __init__(self, dim_x: int, dim_z: int):
+            super().__init__(dim_x, dim_z)
+            self.next_x = None
+
+        def predict_x(self, u=0):
+            self.x = self.next_x.reshape(-1, 1)
+    return ModelPredictEKF
 
 
 class CartEkf:
@@ -496,7 +505,7 @@ class CartEkf:
         x0 = np.asarray(x0, float).reshape(-1)
         if x0.shape != (STATE_DIM,) or not np.all(np.isfinite(x0)):
             raise InvalidCartParameter(f'x0 must be 5 finite numbers, got {x0}')
-        self._kf = _ModelPredictEKF(FILTER_DIM, 2)
+        self._kf = _model_predict_ekf_class()(FILTER_DIM, 2)
         self._kf.x = np.append(x0, [0.0, 0.0, 0.0]).reshape(-1, 1)
         P = np.zeros((FILTER_DIM, FILTER_DIM))
         P[:STATE_DIM, :STATE_DIM] = P0

@@ -84,7 +84,7 @@ def run(seconds: float = 12.0, kind: str = 'straight', sim_overrides=None, event
             target = TaskTarget(t, p, R, np.zeros(6), np.zeros(6))
             base_in = {'force_desired': out.force_desired, 'force_measured': out.force_measured,
                        'accel_ff': out.base_accel[:2], 'yaw': out.base_target[2],
-                       'yaw_rate': out.base_twist[2]}
+                       'yaw_rate': out.base_twist[2], 'velocity_target': out.base_twist[:2]}
             if k % 50 == 0:
                 gt = sim.cart_pose()
                 log.append([t, *gt, *out.x[:3], out.s, out.s_dot, *out.force_desired,

@@ -38,6 +38,34 @@ def test_held_back_ramps_to_zero_and_retries():
     assert not law.held and law.s_dot > 0.0
 
 
+def test_a_retry_is_slow_and_is_held_again_as_soon_as_it_is_resisted():
+    """After retry_after_s held, a resistance above hold_force_n without progress holds it again
+    while s_dot is still below a fifth of the nominal rate (the retry's first 0.11 s); the next
+    retry, unresisted, rises only to retry_rate_mps until s has gained retry_free_m, then the
+    retry ends and s_dot goes on to the nominal rate."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)
+    _run(law, 2.0, 2.0 + p.hold_time_s + 0.01, 0.6, 0.0, 40.0)
+    assert law.held
+    _run(law, law._t, law._held_at + p.retry_after_s + 0.005, 0.6, 0.0, 0.0)
+    assert law.retrying and not law.held
+    _run(law, law._t, law._t + p.hold_time_s + 0.01, 0.6, 0.0, 1.5 * p.hold_force_n)
+    assert law.held and law.s_dot < 0.2 * p.nominal_rate_mps
+    _run(law, law._t, law._held_at + p.retry_after_s + 0.005, 0.6, 0.0, 0.0)
+    assert law.retrying
+    t, s, peak = law._t, 0.6, 0.0
+    while law.retrying:
+        t += 0.005
+        s += law.s_dot * 0.005
+        law.update(t, s, law.s_dot, 0.0)
+        peak = max(peak, law.s_dot)
+        assert t < law._held_at + p.retry_after_s + 2.0
+    assert s >= 0.6 + p.retry_free_m and peak == pytest.approx(p.retry_rate_mps, abs=p.accel_mps2 * 0.005)
+    _run(law, t, t + 2.0, s, 0.1, 0.0)
+    assert law.s_dot == pytest.approx(p.nominal_rate_mps)
+
+
 def test_a_resisted_cart_that_advances_is_not_held():
     """A large resistance (a heavy or sticky cart) while s keeps advancing at the nominal rate is
     not a hold: the test needs both."""

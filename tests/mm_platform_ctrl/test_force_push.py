@@ -67,3 +67,23 @@ def test_bad_gain_refused():
     """Negative or non-finite gains raise InvalidParameter."""
     with pytest.raises(InvalidParameter, match='force_kp'):
         ForcePushGains(force_kp_mps2_per_n=-1.0)
+
+
+def test_velocity_damping_stops_a_base_moving_back_at_k_v():
+    """With the force error zero and a zero velocity target (a held cart), a base moving back at
+    0.05 m/s is brought to rest by k_v alone: v_ref decays as exp(-k_v t); without a velocity
+    target (or k_v = 0) it keeps its velocity."""
+    g = ForcePushGains(velocity_damping_per_s=4.0)
+    out = {}
+    for name, vt in (('damped', (0.0, 0.0)), ('none', None)):
+        c = ForcePushController(g, period_s=0.01)
+        v = np.array([0.0, -0.05])
+        tgt = {'force_desired': (0.0, 0.0), 'force_measured': (0.0, 0.0), 'accel_ff': (0.0, 0.0),
+               'yaw': 0.0, 'yaw_rate': 0.0, 'velocity_target': vt}
+        for k in range(51):
+            cmd, _ = c.tick(k * 0.01, (0.0, 0.0, 0.0), (v[0], v[1], 0.0), tgt)
+            v = cmd[:2]                        # the base follows its command
+        out[name] = v[1]
+    assert out['damped'] == pytest.approx(-0.05 * (1.0 - 0.04) ** 50, rel=1e-6)
+    assert abs(out['damped']) < 0.01
+    assert out['none'] == pytest.approx(-0.05)

@@ -241,6 +241,7 @@ class CartPusher:
             if self._yaw_hold is None:
                 self._yaw_hold = yaw_b
             yaw_b, yaw_rate_b, om_dot = self._yaw_hold, 0.0, 0.0
+            v_h = np.zeros(2)           # the cart is to be at rest: the base's velocity target
         else:
             self._yaw_hold = None
         hb = self.handle_in_base

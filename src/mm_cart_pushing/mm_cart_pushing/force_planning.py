@@ -76,7 +76,7 @@ class ForcePlannerParams:
     max_yaw_rate_radps: float = 0.5
     max_force_n: float = 150.0
     max_curvature_per_m: float = 2.0
-    hold_damping_per_s: float = 20.0
+    hold_damping_per_s: float = 10.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):

@@ -15,9 +15,12 @@ v(d, t) of §3.3.3):
   ``hold_time_s``; a cart rebounding from an obstacle does not gain s) for ``hold_time_s``: the
   cart is held. s_dot ramps to zero at ``stop_decel_mps2``, and the cart pusher sets the desired
   force to zero (Fig. 6.9; docs/mm_cart_pushing.md#hold-back);
-* after ``retry_after_s`` held, s_dot ramps up again (the reference "starts evolving again"):
-  if the cart is still held, the hold is detected again; if it was freed, the push resumes from
-  the same s without replanning.
+* after ``retry_after_s`` held, s_dot ramps up again (the reference "starts evolving again"),
+  first only to ``retry_rate_mps``: a **retry** approaches the obstacle slowly instead of
+  hitting it at the nominal rate, and during it the hold needs only the resistance and no
+  progress (not the fifth of the nominal rate). If the cart is still held, the hold is detected
+  again; once s has gained ``retry_free_m`` the cart is free, the retry ends and s_dot ramps to
+  the nominal rate: the push resumes from the same s without replanning.
 
 Pure state machine: sim-time stamps in, no clock.
 """
@@ -40,6 +43,8 @@ class SpeedLawParams:
     hold_speed_mps: float = 0.01
     hold_time_s: float = 0.1
     retry_after_s: float = 1.0
+    retry_rate_mps: float = 0.03
+    retry_free_m: float = 0.01
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -61,6 +66,8 @@ class CartSpeedLaw:
         self.s_dot = 0.0
         self.s_ddot = 0.0
         self.held = False
+        self.retrying = False
+        self._retry_s0 = 0.0
         self._hold_since: float | None = None
         self._hold_s0 = 0.0
         self._held_at: float | None = None
@@ -75,7 +82,10 @@ class CartSpeedLaw:
         p = self.params
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
-        pushed = (resistance_n > p.hold_force_n and self.s_dot >= 0.2 * p.nominal_rate_mps)
+        if self.retrying and s - self._retry_s0 >= p.retry_free_m:
+            self.retrying = False               # the cart advances: it was freed
+        running = self.retrying or self.s_dot >= 0.2 * p.nominal_rate_mps
+        pushed = resistance_n > p.hold_force_n and running
         if not self.held:
             if pushed and self._hold_since is None:
                 self._hold_since, self._hold_s0 = t, s
@@ -88,9 +98,10 @@ class CartSpeedLaw:
                     self._hold_since, self._hold_s0 = t, s
         elif t - self._held_at >= p.retry_after_s:
             self.held, self._hold_since = False, None
+            self.retrying, self._retry_s0 = True, s
         remaining = max(self.s_end - s, 0.0)
-        target = 0.0 if self.held else min(p.nominal_rate_mps,
-                                           math.sqrt(2.0 * p.accel_mps2 * remaining))
+        rate = min(p.retry_rate_mps, p.nominal_rate_mps) if self.retrying else p.nominal_rate_mps
+        target = 0.0 if self.held else min(rate, math.sqrt(2.0 * p.accel_mps2 * remaining))
         if target > self.s_dot:
             new = min(target, self.s_dot + p.accel_mps2 * dt)
         else:

@@ -76,6 +76,10 @@ class CartPusherParams:
     hold_time_s: float = _f(_SL.hold_time_s, '... for this long [s]', 1e-3, 10.0)
     retry_after_s: float = _f(_SL.retry_after_s, 'held: ds/dt ramps up again after this [s]',
                               1e-3, 100.0)
+    retry_rate_mps: float = _f(_SL.retry_rate_mps, 'a retry runs ds/dt up to this only, until s '
+                               'has gained retry_free_m [m/s]', 1e-4, 10.0)
+    retry_free_m: float = _f(_SL.retry_free_m, 'a retry ends (the cart is free) when s has '
+                             'gained this [m]', 1e-4, 1.0)
     # --- force planning (§6.3.2) -----------------------------------------------------------------
     kp_per_s2: float = _f(_FP.kp_per_s2, 'PD on (x_c, y_c): k_p [1/s^2]', 1e-6, 1e4)
     kd_per_s: float = _f(_FP.kd_per_s, 'PD on (x_c, y_c): k_d [1/s]', 1e-6, 1e3)

@@ -11,10 +11,17 @@ linearised to x'' = u (6.1). On this robot (docs/mm_cart_pushing.md#force-contro
   rigidly relative to the base, the force on the cart is produced by accelerating the base
   against the cart's inertia and friction, and the force law (6.2) with the erratum is
 
-      u_f = x_f^d'' + k_fp (f^d - f) + k_fi integral(f^d - f),     f, f^d in odom (x, y),
+      u_f = x_f^d'' + k_fp (f^d - f) + k_fi integral(f^d - f) + k_v (x_f^d' - v_ref),
+                                                                   f, f^d in odom (x, y),
 
   f the measured end-effector force on the cart (from /wrist_ft by arm kinematics), f^d the
-  planned force (/wrench_target), x_f^d'' the planned acceleration of the handle (feed-forward);
+  planned force (/wrench_target), x_f^d'' the planned acceleration of the handle (feed-forward),
+  x_f^d' the handle velocity target (/base_target/twist; zero while the cart is held back or the
+  push is complete) and v_ref the commanded base velocity. The last term is a velocity damping
+  the text's (6.2) does not have: without it the base velocity is the integral of the force
+  error alone, and a base moving back after an impact (the cart rebounding from an obstacle)
+  keeps going until the force error has integrated its velocity away, dragging the gripped cart
+  back with it;
 * theta_b (the rest of x_p) is position-controlled to the cart-referenced base target: its yaw
   follows the estimated cart heading, so the arm's orientation follows theta_c (the grasp then
   transmits almost no yaw torque, and the cart is steered by the planned lateral force f2).
@@ -59,6 +66,8 @@ class ForcePushGains:
             integrated, so the spike of an impact (a cart hitting an obstacle: 150-250 N for
             tens of ms) does not wind the integral up and pull the cart back afterwards [N].
         max_linear_vel_mps, max_angular_vel_radps: command limits.
+        velocity_damping_per_s: k_v, the damping of v_ref towards the handle velocity target
+            [1/s] (0: none; only with a ``velocity_target`` in the tick's target).
     """
 
     force_kp_mps2_per_n: float = 0.01
@@ -69,6 +78,7 @@ class ForcePushGains:
     max_linear_vel_mps: float = 0.5
     max_angular_vel_radps: float = 1.0
     max_integrated_error_n: float = 5.0
+    velocity_damping_per_s: float = 10.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -77,11 +87,14 @@ class ForcePushGains:
                 raise InvalidParameter(f'{f.name} must be finite and >= 0, got {v}')
 
 
-def force_law(accel_ff, force_desired, force_measured, force_integral, kp: float, ki: float
-              ) -> np.ndarray:
-    """u_f = x_f^d'' + k_fp (f^d - f) + k_fi integral(f^d - f), (6.2) with the erratum [m/s^2], (2,)."""
+def force_law(accel_ff, force_desired, force_measured, force_integral, kp: float, ki: float,
+              velocity_error=(0.0, 0.0), kv: float = 0.0) -> np.ndarray:
+    """u_f = x_f^d'' + k_fp (f^d - f) + k_fi integral(f^d - f) + k_v (x_f^d' - v_ref): (6.2) with
+    the erratum, plus the velocity damping of the module docstring (``velocity_error`` =
+    x_f^d' - v_ref) [m/s^2], (2,)."""
     e = np.asarray(force_desired, float) - np.asarray(force_measured, float)
-    return np.asarray(accel_ff, float) + kp * e + ki * np.asarray(force_integral, float)
+    return (np.asarray(accel_ff, float) + kp * e + ki * np.asarray(force_integral, float)
+            + kv * np.asarray(velocity_error, float))
 
 
 class ForcePushController:
@@ -106,7 +119,9 @@ class ForcePushController:
             body_twist: measured (v_x, v_y, omega) in ``base_link``;
             target: None (no fresh target: f^d = 0) or a mapping with ``force_desired`` (2,),
                 ``force_measured`` (2,) [N, odom], ``accel_ff`` (2,) [m/s^2, odom],
-                ``yaw`` [rad] and ``yaw_rate`` [rad/s] of the base target.
+                ``yaw`` [rad] and ``yaw_rate`` [rad/s] of the base target, optionally
+                ``velocity_target`` (2,) [m/s, odom] (the handle velocity target; without it no
+                velocity damping).
 
         Returns:
             (body twist command (v_x, v_y, omega) (3,), the state channels).
@@ -137,8 +152,11 @@ class ForcePushController:
             self.force_integral = np.clip(self.force_integral + e_i * dt, -lim_i, lim_i)
         else:
             self.force_integral = np.zeros(2)
+        ev = np.zeros(2)
+        if has and target.get('velocity_target') is not None:
+            ev = np.asarray(target['velocity_target'], float)[:2] - self.v_ref
         u = force_law(a_ff, fd, f, self.force_integral, g.force_kp_mps2_per_n,
-                      g.force_ki_mps2_per_ns) if has else np.zeros(2)
+                      g.force_ki_mps2_per_ns, ev, g.velocity_damping_per_s) if has else np.zeros(2)
         lead = g.max_velocity_lead_mps
         if has:
             self.v_ref = np.clip(self.v_ref + u * dt, v_meas - lead, v_meas + lead)

@@ -238,7 +238,7 @@ def evaluate_estop(run: RunData) -> Evaluation:
         float(np.max(v[after])) if after.any() else 0.0,
         float(S.get('resume_speed_mps', 0.02)), '>=', note='max |v| after the re-arm')
     # --- the held arm
-    from ..evaluation.arm import joint_states_of_bridge
+    from .arm import joint_states_of_bridge
     tj, _q, dq, _e, _ = joint_states_of_bridge(run)
     w = (tj >= t_on + float(S.get('hold_settle_s', 1.0))) & (tj <= t_end)
     ev.checks['arm_held_max_speed_radps'] = Check(

@@ -15,6 +15,7 @@ coordinator:
     approach_from_measured: true    # first move from the measured initial EE pose to the start (skipped when already there)
     approach_speed_mps: 0.05    # speed of that approach segment [m/s]
     publish_every_n: 1    # publish the target on the /joint_states whose step index round(stamp / joint_state_period_s) is a multiple of n (1: 1 kHz)
+    joint_states_poll_period_s: 0.0    # path tasks: 0 ticks on every /joint_states (lockstep); > 0 (realtime) polls the newest at this steady period (mm-scenario sets the target period in realtime) [s]
     joint_state_period_s: 0.001    # period of the /joint_states stamps (the bridge's step) [s]
     tool_offset_m: 0.17    # tool point along flange z for the measured pose [m] (same as the arm controller)
     frame_id: "arm_base"    # frame of the published targets

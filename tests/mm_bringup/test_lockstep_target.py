@@ -97,3 +97,11 @@ def test_realtime_mode_does_not_pace_the_arm_controller():
     """sim_bridge.mode=realtime: the arm controller acts on the newest target (period 0), the
     coordinator keeps its target rate, and the run is not refused."""
     assert _periods(_arm('sim_bridge.mode=realtime')) == (5, 5, 0.0)
+
+
+def test_realtime_coordinator_polls_joint_states_at_the_target_period():
+    """Realtime: the coordinator reads /joint_states by polling every 5 ms (the target period)
+    instead of waking on each 1 kHz sample; lockstep keeps 0 (event-driven, exact due steps)."""
+    assert _arm('sim_bridge.mode=realtime').params['coordinator'][
+        'joint_states_poll_period_s'] == pytest.approx(0.005)
+    assert _arm().params['coordinator'].get('joint_states_poll_period_s', 0.0) == 0.0

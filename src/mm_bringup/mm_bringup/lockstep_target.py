@@ -14,7 +14,9 @@ target_period_steps=N``), and :func:`derive` writes the three: N, N × ``timeste
 ``joint_state_period_s`` and N × ``timestep_s``. A ``--set`` of one of the node parameters
 still wins, and :func:`check_agreement` then refuses the run unless the three periods are equal.
 In realtime mode (``sim_bridge.mode: realtime``) nothing waits: the arm controller acts on the
-newest target as it comes, so :func:`derive` gives it ``lockstep_target_period_s`` 0.
+newest target as it comes, so :func:`derive` gives it ``lockstep_target_period_s`` 0, and
+the coordinator reads /joint_states by polling at the period (``joint_states_poll_period_s``)
+instead of being woken by each 1 kHz sample.
 """
 from __future__ import annotations
 
@@ -28,6 +30,9 @@ BRIDGE, COORDINATOR, ARM = 'sim_bridge', 'coordinator', 'arm_controller'
 #: The three derived parameters, as ``node.param``.
 DERIVED = (f'{BRIDGE}.ee_target_period_steps', f'{COORDINATOR}.publish_every_n',
            f'{ARM}.lockstep_target_period_s')
+#: Realtime only: the coordinator polls /joint_states at the target period instead of waking on
+#: every sample (``coordinator.joint_states_poll_period_s``).
+POLL = f'{COORDINATOR}.joint_states_poll_period_s'
 #: The bridge's physics step when the run has no bridge to say it [s].
 DEFAULT_TIMESTEP_S = 0.001
 _TOL_S = 1e-9
@@ -76,6 +81,8 @@ def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
             raise ScenarioError(f'{KEY}={steps}: {steps} x {dt:g} s is not a whole number of '
                                 f'the coordinator\'s joint_state_period_s ({js:g} s)')
         values[DERIVED[1]] = int(round(n))
+        if realtime:   # nothing waits for the targets: poll the newest state at their rate
+            values[POLL] = round(steps * dt, 12)
     for key, v in values.items():
         node, _, name = key.partition('.')
         if node in params and key not in explicit:

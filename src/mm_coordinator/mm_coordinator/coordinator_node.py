@@ -4,7 +4,9 @@ Ticks on /joint_states (a target on the first joint state of each period of
 ``publish_every_n`` steps, step index round(stamp / ``joint_state_period_s``): in lockstep, where
 every joint state arrives, the steps that are multiples of n, the ones the bridge's ``ee_target``
 input waits for; in realtime, where the keep-last-1 reader may skip some, the first one seen in
-each period; never on a wall timer): samples the path task at the joint state's
+each period; never on a wall timer, except with ``joint_states_poll_period_s`` > 0, realtime
+only, where a steady timer of that period takes the newest sample from a polled reader):
+samples the path task at the joint state's
 stamp and publishes /ee_target (geometry_msgs/PoseStamped, frame ``arm_base``), /ee_target/twist
 (TwistStamped) and /ee_target/accel (AccelStamped) with that stamp, plus /coordinator/state
 (named vector: progress, done, desired x, y, z). The task starts at the first joint state: with
@@ -136,6 +138,12 @@ class CoordinatorNode(Node):
             # stream (module docstring).
             self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES,
                                                  topics.control_qos(), raw=True)
+        elif not self._world and p.joint_states_poll_period_s > 0.0:
+            # Realtime path task: the newest joint state at the node's own (steady) rate.
+            self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES,
+                                                 topics.control_qos(), raw=True)
+            self.create_timer(p.joint_states_poll_period_s, self._poll_newest_joint_state,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed in full.
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
@@ -396,6 +404,12 @@ class CoordinatorNode(Node):
         self.get_logger().info(f'EE task {p.task}: {len(self._task.segments)} segment(s), '
                                f'{self._task.duration:.2f} s')
         return True
+
+    def _poll_newest_joint_state(self) -> None:
+        """Realtime path task (``joint_states_poll_period_s`` > 0): tick on the newest sample."""
+        data = self._js_reader.take_newest()
+        if data is not None:
+            self._on_joint_states(data)
 
     def _on_joint_states(self, data) -> None:
         """A serialized /joint_states sample (the raw subscription)."""

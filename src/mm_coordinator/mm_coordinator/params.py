@@ -58,6 +58,12 @@ class _OwnFields:
     joint_state_period_s: float = float_field(0.001, 'period of the /joint_states stamps (the '
                                               "bridge's step) for the step index above [s]",
                                               1e-5, 1.0, read_only=True)
+    joint_states_poll_period_s: float = float_field(
+        0.0, "path tasks ('line', 'waypoints'): 0 ticks on every /joint_states (lockstep: the "
+        'due steps are answered exactly); > 0 (realtime) reads /joint_states by polling at this '
+        'steady-clock period and ticks on the newest sample, so the node is not woken 1000 '
+        'times a second (mm-scenario sets publish_every_n x joint_state_period_s in realtime) [s]',
+        0.0, 1.0, read_only=True)
     tool_offset_m: float = float_field(0.17, 'tool point along flange z for the measured pose '
                                        '[m] (same as the arm controller)', 0.0, 0.5,
                                        read_only=True)

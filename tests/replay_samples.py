@@ -29,11 +29,16 @@ def write_source_run(d: Path, run, mcap: bool = True) -> Path:
     return d
 
 
+#: The scenario a replay scenario's test source is a run of (default base_circle).
+SOURCE_SCENARIO = {'replay_cart_estimator': 'cart_straight', 'replay_teleop': 'mm_teleop'}
+
+
 def replay_sets(sc: dict, tmp: Path) -> list:
-    """``--set source=DIR`` for a replay scenario (a base_circle run of the scenario's full
-    duration as its source), none for any other."""
+    """``--set source=DIR`` for a replay scenario (a run of :data:`SOURCE_SCENARIO`'s scenario,
+    of the replay's full duration, as its source), none for any other."""
     if 'parameters_from_source' not in sc:
         return []
     from mm_bringup.scenario import load_scenario, resolve
-    base = resolve(load_scenario('base_circle'), duration_s=float(sc['duration_s']))
+    base = resolve(load_scenario(SOURCE_SCENARIO.get(sc['name'], 'base_circle')),
+                   duration_s=float(sc['duration_s']))
     return [('source', str(write_source_run(tmp / f'source_{sc["name"]}', base)))]

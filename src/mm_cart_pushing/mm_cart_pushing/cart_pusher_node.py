@@ -6,7 +6,8 @@ Inputs: /joint_states (sensor_msgs/JointState), /wrist_ft (geometry_msgs/WrenchS
 /joint_states whose step index is a multiple of ``publish_every_n`` (200 Hz), stamped with it;
 in lockstep (``use_lockstep_inputs``) the tick at t waits for the /wrist_ft stamped t and the /odom
 and /scan stamped at the last multiple of their periods, so a run does not depend on arrival order
-(a wait longer than ``lockstep_wait_s`` of wall time goes on with what it has, counted).
+(a wait longer than ``lockstep_wait_s`` of wall time goes on with what it has, counted; a /scan
+sample given up that way is lost, and the later ticks of its period do not wait for it again).
 
 /wrist_ft (1 kHz) is read by polling (:class:`mm_common.ros.polled.PolledSubscription`, raw CDR):
 the node needs its samples only at its own ticks, and an executor wakeup per sample cost more than
@@ -138,6 +139,7 @@ class CartPusherNode(Node):
         self._odom: dict[int, tuple] = {}
         self._scans: dict[int, tuple] = {}
         self._last_scan_used = -1
+        self._scan_given_up = -1     # a /scan stamp an expired tick went on without
         self._last_tick_ns: int | None = None
         self._pending = None
         self._pending_wall = 0.0
@@ -229,7 +231,8 @@ class CartPusherNode(Node):
         if need_odom not in self._odom:
             return False
         need_scan = (t_ns // int(p.scan_period_s * 1e9)) * int(p.scan_period_s * 1e9)
-        return need_scan in self._scans or need_scan <= self._last_scan_used
+        return need_scan in self._scans or need_scan <= max(self._last_scan_used,
+                                                            self._scan_given_up)
 
     def _try_pending(self, expired: bool = False) -> None:
         v = self._pending
@@ -240,6 +243,14 @@ class CartPusherNode(Node):
         if expired:
             self._waits_expired += 1
             self._poll_ft()        # the samples that came since the last poll take part
+            p = self._params.value
+            if p.use_lockstep_inputs:
+                # A sample waited for until expiry was lost (a dropped publication): the later
+                # ticks that need the same /scan do not wait for it again.
+                period = int(p.scan_period_s * 1e9)
+                need_scan = (v.stamp_ns // period) * period
+                if need_scan not in self._scans:
+                    self._scan_given_up = max(self._scan_given_up, need_scan)
         self._pending = None
         self._tick(v)
 

@@ -100,7 +100,7 @@ class CartPusher:
                  speed: SpeedLawParams, tool_offset_m: float = puma560.DEFAULT_TOOL_OFFSET_M,
                  sensor_offset_m: float = 0.05, mount_xyz=puma560.MOUNT_XYZ_IN_BASE,
                  mount_yaw: float = puma560.MOUNT_YAW_IN_BASE,
-                 initial_pose_std=(0.05, 0.05, 0.1, 0.02, 0.02), timeouts_s=None):
+                 initial_pose_std=(0.05, 0.05, 0.01, 0.02, 0.02), timeouts_s=None):
         self.path = path
         self.cart = cart
         self.planner = CartForcePlanner(cart, planner)

@@ -129,9 +129,12 @@ class CartPusherParams:
                                            'error b (quantisation pattern) [rad]', 1e-5, 1.0)
     laser_heading_bias_time_s: float = _f(_EK.laser_heading_bias_time_s,
                                           'correlation time of b [s]', 1e-3, 1e4)
-    initial_pose_std: tuple = field((0.05, 0.05, 0.1, 0.02, 0.02), 'P0 standard deviations of '
+    initial_pose_std: tuple = field((0.05, 0.05, 0.01, 0.02, 0.02), 'P0 standard deviations of '
                                     '(x_c, y_c, theta_c, v1, omega) [m, m, rad, m/s, rad/s]; the '
-                                    'mean comes from the grasped handle and the tool axis',
+                                    'mean comes from the grasped handle and the tool axis (the '
+                                    'grasp aligns it with the heading: theta_c 0.01 rad, so the '
+                                    "first scan's face-orientation error goes to the laser's "
+                                    'bias b, not to theta_c)',
                                     read_only=True)
     external_force_density: float = _f(_EK.external_force_density, 'q of the random walk of '
                                        "the external force along the cart's heading while the "

@@ -13,11 +13,14 @@
 * fault_coordinator_restart: the coordinator SIGKILLed mid mm_multi_task and started again; the
   new one starts from the measured tool point and the first goal is reached; the arm answered
   every joint state meanwhile.
+* fault_cart_drop: cart_straight with 10 % of /scan and /wrist_ft dropped at the bridge; its
+  checks pass, the dropped shares are near 10 %, no deadline miss after the first step.
 
 Each scenario's CI duration is its full duration (the faults sit early in the run), so the
 CI run is the scenario. fault_arm_malformed and fault_estop take about a minute each on a
 loaded 2-core machine (5.5 s of arm_wrist with 400 malformed messages a second; 5 s of
-mm_multi_task), fault_coordinator_restart about three (18 s of mm_multi_task): ``slow`` (make
+mm_multi_task), fault_cart_drop about a minute (6 s of cart_straight with 119 lost-sample
+waits of 0.1 s), fault_coordinator_restart about three (18 s of mm_multi_task): ``slow`` (make
 test-slow, make paper); the other two stay in make test.
 """
 import json
@@ -47,16 +50,22 @@ KEY_CHECKS = {
                            'second_pass_repeats_pose_m', 'second_pass_repeats_twist_mps',
                            'platform_controller_counts_reset', 'deadline_misses',
                            'platform_controller_exit_status'],
+    'fault_cart_drop': ['push_force_rms_error_n', 'lateral_error_max_m', 'ekf_position_rms_m',
+                        'dropped_share_scan', 'dropped_share_wrist_ft',
+                        'bridge_deadline_misses'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
                                   'restart_target_from_measured_m', 'arm_deadline_misses',
                                   'coordinator_exit_status', 'commands_finite_within_limits'],
 }
 #: deadline misses the fault causes by design: the bridge waits for a dead node's input
 MISSES_EXPECTED = ('fault_bridge_kill', 'fault_coordinator_restart')
+#: misses of the unfaulted scenario itself: cart_straight's first step (its first ee_target
+#: waits for the first /odom); fault_cart_drop's bridge_deadline_misses counts the rest
+MISSES_ALLOWED = {'fault_cart_drop': 1}
 
 
 #: over ~30 s of wall time under load: run by make test-slow / make paper
-SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart')
+SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop')
 
 
 @pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW
@@ -69,4 +78,4 @@ def test_fault_scenario_checks_pass(tmp_path, scenario):
     assert not missing, f'{scenario}: checks not evaluated: {missing}'
     assert p.returncode == 0 and m['ok'], json.dumps(checks, indent=1)
     if scenario not in MISSES_EXPECTED:
-        assert m['deadline_misses'] == 0, m['deadline_misses']
+        assert m['deadline_misses'] <= MISSES_ALLOWED.get(scenario, 0), m['deadline_misses']

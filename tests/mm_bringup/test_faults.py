@@ -90,3 +90,12 @@ def test_every_defect_is_rejected_by_the_input_checks():
                 defect, why)
     assert math.isnan(malformed_message(TOPIC_TYPES['/joint_states'], 'nan',
                                         Time()).position[0])
+
+
+def test_dropped_share_counts_the_missing_multiples_of_the_period():
+    from mm_bringup.evaluation.faults import dropped_share
+    stamps = [k * 0.05 for k in range(0, 41) if k not in (12, 13, 30)]   # 0 .. 2 s, 3 missing
+    assert dropped_share(stamps, 0.05, 0.5, 2.0) == (3, 31)
+    # duplicates and samples outside the window do not count
+    assert dropped_share(stamps + [0.55, 5.0], 0.05, 0.5, 2.0) == (3, 31)
+    assert dropped_share([], 0.05, 0.5, 1.0) == (11, 11)

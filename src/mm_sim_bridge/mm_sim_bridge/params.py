@@ -16,6 +16,8 @@ from mm_common import puma560_params as P
 from mm_common.errors import InvalidParameter
 from mm_common.param_fields import field, float_field
 
+from .link_faults import DROPPABLE_TOPICS
+
 LOCKSTEP_INPUTS = ('arm_effort', 'cmd_vel', 'ee_target')
 MODES = ('lockstep', 'realtime')
 EVENT_ACTIONS = ('place_obstacle', 'remove_obstacle', 'grasp', 'set_slip_patch', 'block_base',
@@ -218,6 +220,18 @@ class SimBridgeParams:
     cart_static_coeff: float = _f(0.06, 'breakaway (static) resistance coefficient', 0.0, 2.0)
     cart_breakaway_speed_mps: float = _f(0.02, 'speed scale of the static-to-rolling transition [m/s]',
                                          1e-4, 1.0)
+    # --- link faults (mm_sim_bridge.link_faults; docs/fault_handling.md) ---------------------
+    drop_topics: tuple = _v(('none',), "topics some of whose publications are dropped: subset of "
+                            "['joint_states', 'wrist_ft', 'odom', 'scan'], or ['none']", read_only=True)
+    drop_fraction: float = _f(0.0, 'share of the drop_topics publications dropped (each one '
+                              'independently, seeded by drop_seed and the step)', 0.0, 0.9,
+                              read_only=True)
+    drop_seed: int = _v(0, 'seed of the publication drops', read_only=True)
+    delay_topics: tuple = _v(('none',), "realtime mode: topics published publish_delay_s late: "
+                             "subset of ['joint_states', 'wrist_ft', 'odom', 'scan'], or ['none']",
+                             read_only=True)
+    publish_delay_s: float = _f(0.0, 'realtime mode: wall delay of the delay_topics publications '
+                                '[s]', 0.0, 0.1, read_only=True)
     # --- rendering ------------------------------------------------------------------------------
     render_dir: str = _v('', 'save PNG frames of the scene here (empty = off)', read_only=True)
     render_rate_hz: float = _f(0.0, 'frame rate of saved frames [Hz, sim] (0 = off)', 0.0, 60.0,
@@ -267,6 +281,22 @@ class SimBridgeParams:
             raise InvalidParameter('scan_range_max_m must exceed scan_range_min_m')
         if self.tool_offset_m <= 0.05:
             raise InvalidParameter('tool_offset_m must exceed the F/T sensor offset 0.05 m')
+        for name in ('drop_topics', 'delay_topics'):
+            v = tuple(getattr(self, name))
+            if v != ('none',) and any(t not in DROPPABLE_TOPICS for t in v):
+                raise InvalidParameter(f'{name} must be a subset of {list(DROPPABLE_TOPICS)} or '
+                                       f"['none'], got {list(v)}")
+        drops = set(self.dropped_topics)
+        if drops and self.drop_fraction > 0.0:
+            # a dropped sample that a lockstep reply answers would be a deadline miss every time
+            for topic, needs in (('joint_states', ('arm_effort', 'ee_target')), ('odom', ('cmd_vel',))):
+                if topic in drops and any(n in inputs for n in needs):
+                    raise InvalidParameter(f'drop_topics: {topic} cannot be dropped with the '
+                                           f'lockstep inputs {list(inputs)} (its reply would '
+                                           'never come)')
+        if self.delayed_topics and self.publish_delay_s > 0.0 and self.mode != 'realtime':
+            raise InvalidParameter('publish_delay_s > 0 needs mode realtime (in lockstep a delay '
+                                   'changes only the wall time)')
         events = parse_events(self.events)  # raises InvalidEvent
         if not self.cart_enabled and (self.grasp_at_start or any(e['action'] == 'grasp' for e in events)):
             raise InvalidEvent('grasp events and grasp_at_start need cart_enabled: true')
@@ -280,6 +310,14 @@ class SimBridgeParams:
     @property
     def sync_inputs(self) -> tuple:
         return () if tuple(self.lockstep_inputs) == ('none',) else tuple(self.lockstep_inputs)
+
+    @property
+    def dropped_topics(self) -> tuple:
+        return () if tuple(self.drop_topics) == ('none',) else tuple(self.drop_topics)
+
+    @property
+    def delayed_topics(self) -> tuple:
+        return () if tuple(self.delay_topics) == ('none',) else tuple(self.delay_topics)
 
     def period_steps(self, rate_field: str) -> int:
         """Publication period of ``rate_field`` in physics steps."""

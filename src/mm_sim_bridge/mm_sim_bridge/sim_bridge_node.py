@@ -37,6 +37,7 @@ from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
@@ -53,6 +54,7 @@ from mm_common.ros.input_health import InputHealth
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 
+from .link_faults import DelayLine, dropped
 from .params import LOCKSTEP_INPUTS, SimBridgeParams
 from .simulation import Simulation
 
@@ -102,6 +104,13 @@ class SimBridgeNode(Node):
             'clock_rate_hz', 'joint_states_rate_hz', 'wrist_ft_rate_hz', 'odom_rate_hz', 'scan_rate_hz',
             'ground_truth_rate_hz', 'state_rate_hz', 'joy_rate_hz')}
         self._make_publishers(p)
+        # Link faults (mm_sim_bridge.link_faults): seeded drops, a realtime publication delay.
+        self._drop_topics = p.dropped_topics if p.drop_fraction > 0.0 else ()
+        self._drop_seed, self._drop_fraction = p.drop_seed, p.drop_fraction
+        self.link_dropped = {t: 0 for t in self._drop_topics}
+        self._delay_topics = p.delayed_topics
+        self._delay_line = (DelayLine(p.publish_delay_s)
+                            if self._delay_topics and p.publish_delay_s > 0.0 else None)
         # Inputs: stored by callbacks, applied by the stepping thread.
         self._cv = threading.Condition()
         self._arm_count = 0
@@ -427,7 +436,7 @@ class SimBridgeNode(Node):
             self._pub_joy.publish(m)
         if k % per['joint_states_rate_hz'] == 0:
             q, dq, tau = sim.joint_state()
-            self._pub_js.publish(self._js_layout.pack(k * dt_ns, q, dq, tau))
+            self._send('joint_states', k, self._pub_js, self._js_layout.pack(k * dt_ns, q, dq, tau))
         if k % per['wrist_ft_rate_hz'] == 0:
             w = sim.wrist_ft()
             m = self._m_ft
@@ -435,7 +444,7 @@ class SimBridgeNode(Node):
             f, tq = m.wrench.force, m.wrench.torque
             f.x, f.y, f.z = float(w[0]), float(w[1]), float(w[2])
             tq.x, tq.y, tq.z = float(w[3]), float(w[4]), float(w[5])
-            self._pub_ft.publish(m)
+            self._send('wrist_ft', k, self._pub_ft, m)
         if k % per['odom_rate_hz'] == 0:
             x, y, yaw = sim.base_pose()
             vx, vy, wz = sim.base_twist()
@@ -446,19 +455,33 @@ class SimBridgeNode(Node):
             pp.orientation.z, pp.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
             tw = m.twist.twist
             tw.linear.x, tw.linear.y, tw.angular.z = float(vx), float(vy), float(wz)
-            self._pub_odom.publish(m)
+            self._send('odom', k, self._pub_odom, m)
         if k % per['scan_rate_hz'] == 0:
             r = sim.scan()
             m = self._m_scan
             _set_stamp(m.header.stamp, k, dt_ns)
             m.ranges = array.array('f', r.astype(np.float32).tobytes())
-            self._pub_scan.publish(m)
+            self._send('scan', k, self._pub_scan, m)
         if k % per['ground_truth_rate_hz'] == 0:
             self._publish_ground_truth(k)
         if k % per['state_rate_hz'] == 0:
             self._publish_state(k)
         if self._renderer is not None:
             self._renderer.maybe_write()
+
+    def _send(self, topic: str, k: int, pub, msg) -> None:
+        """Publish the step-k sample of ``topic`` now, drop it (link fault, counted), or send it
+        through the delay line (serialized: the message objects are reused). The sensor was read
+        either way, so the noise streams are those of a run without the fault."""
+        if topic in self._drop_topics and dropped(self._drop_seed, topic, k, self._drop_fraction):
+            self.link_dropped[topic] += 1
+            return
+        if self._delay_line is None or topic not in self._delay_topics:
+            pub.publish(msg)
+            return
+        if not isinstance(msg, bytes):
+            msg = serialize_message(msg)
+        self._delay_line.push(pub.publish, msg)
 
     def _publish_ground_truth(self, k: int) -> None:
         sim = self.sim
@@ -542,6 +565,14 @@ class SimBridgeNode(Node):
         values.update(self._health.diagnostics())
         values.update({k2: v for k2, v in self._estop.diagnostics().items() if k2 != 'estop'})
         values['drive_guarded'] = c.drive_guarded
+        values.update({f'dropped.{t}': n for t, n in self.link_dropped.items()})
+        if self._delay_line is not None:
+            late = sorted(self._delay_line.lateness_s[-1000:])
+            values['delayed_published'] = self._delay_line.published
+            values['delay_s'] = self._delay_line.delay_s
+            if late:
+                values['delay_lateness_p50_us'] = 1e6 * late[len(late) // 2]
+                values['delay_lateness_p99_us'] = 1e6 * late[min(len(late) - 1, int(0.99 * len(late)))]
         parts = np.array(self._step_parts[-1000:]) if self._step_parts else np.zeros((1, 3))
         for i, name in enumerate(('publish', 'wait', 'physics')):
             values[f'{name}_p50_us'] = float(1e6 * np.median(parts[:, i]))
@@ -552,6 +583,8 @@ class SimBridgeNode(Node):
         self._diag.publish(status, values, force=True, stamp=s_to_stamp(sim.time))
 
     def destroy_node(self):
+        if self._delay_line is not None:
+            self._delay_line.close()
         self._stop.set()
         self._started.set()
         with self._cv:

@@ -33,6 +33,12 @@
   missed no /joint_states while the coordinator was down (the bridge's arm deadline misses: 0);
   commands finite and within limits; every node, the restarted one too, exits 0.
 
+* :func:`evaluate_cart_drop`: cart_straight's checks (:func:`mm_bringup.evaluation.cart.
+  evaluate_cart_straight`) with a share of /scan and /wrist_ft dropped at the bridge (its
+  ``drop_topics``, ``drop_fraction``): each topic's missing share in the recording (from 0.5 s
+  to the end) within ``drop_share_tol`` of ``drop_fraction``; the bridge missed no lockstep
+  deadline after the first 0.05 s (cart_straight's first step has one).
+
 Settings read: ``detection_slack_s`` (default 0.5); the e-stop ones above.
 """
 from __future__ import annotations
@@ -359,4 +365,62 @@ def evaluate_restart(run: RunData) -> Evaluation:
     ev.metrics['ee_target_deadline_misses'] = int(bridge.get('deadline_misses_ee_target', -1))
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
+    return ev
+
+
+def dropped_share(stamps_s, period_s: float, t_from: float, t_to: float) -> tuple[int, int]:
+    """(missing, expected) samples of a stream of period ``period_s`` [s] on [t_from, t_to]:
+    the expected stamps are the multiples of the period there, the missing ones those the
+    recording lacks."""
+    n = np.round(np.asarray(stamps_s, float) / period_s).astype(np.int64)
+    k0, k1 = int(math.ceil(t_from / period_s - 1e-9)), int(math.floor(t_to / period_s + 1e-9))
+    expected = max(k1 - k0 + 1, 0)
+    have = np.unique(n[(n >= k0) & (n <= k1)]).size
+    return expected - have, expected
+
+
+def _last_diagnostics(run: RunData, node: str) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for _, msg in run.messages('/diagnostics'):
+        for st in msg.status:
+            if st.name.split(':')[-1].strip().lstrip('/') == node or st.name == node:
+                out = {kv.key: kv.value for kv in st.values}
+    return out
+
+
+def evaluate_cart_drop(run: RunData) -> Evaluation:
+    """fault_cart_drop: cart_straight's own checks with ``drop_fraction`` of the /scan and
+    /wrist_ft publications dropped at the bridge, plus: each topic's missing share within
+    ``drop_share_tol`` of ``drop_fraction`` (the fault took place), the bridge missed no
+    lockstep deadline."""
+    from .cart import evaluate_cart_straight
+    ev = evaluate_cart_straight(run)
+    s = run.settings
+    frac, tol = float(s['drop_fraction']), float(s['drop_share_tol'])
+    bridge = run.params.get('sim_bridge', {})
+    periods = {'/scan': 1.0 / float(bridge.get('scan_rate_hz', 20.0)),
+               '/wrist_ft': 1.0 / float(bridge.get('wrist_ft_rate_hz', 1000.0))}
+    t_b, ch_b = run.named('/sim_bridge/state')
+    t_end = float(t_b[-1]) if t_b.size else 0.0
+    for topic, period in periods.items():
+        stamps = [t for t, _ in run.messages(topic)]
+        missing, expected = dropped_share(stamps, period, 0.5, t_end - 0.1)
+        share = missing / expected if expected else math.nan
+        ev.checks[f'dropped_share{topic.replace("/", "_")}'] = Check(
+            abs(share - frac), tol, '<=',
+            note=f'{missing} of {expected} missing in the recording; share {share:.4f}')
+        ev.metrics[f'dropped_share{topic.replace("/", "_")}'] = share
+    # cart_straight's first step has one ee_target miss (cart_pusher's first tick waits for the
+    # first /odom, which the bridge publishes only after that step): counted from 0.05 s on
+    if t_b.size:
+        start = ch_b['deadline_misses'][np.searchsorted(t_b, 0.05)]
+        misses = float(ch_b['deadline_misses'][-1] - start)
+        ev.metrics['bridge_deadline_misses_before_0.05s'] = float(start)
+    else:
+        misses = math.nan
+    ev.checks['bridge_deadline_misses'] = Check(
+        misses, 0, '==', note='/sim_bridge/state: misses from 0.05 s to the end of the run')
+    diag = _last_diagnostics(run, 'cart_pusher')
+    if 'waits_expired' in diag:
+        ev.metrics['cart_pusher_waits_expired'] = int(float(diag['waits_expired']))
     return ev

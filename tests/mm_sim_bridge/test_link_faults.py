@@ -1,0 +1,65 @@
+"""Link faults of the bridge (mm_sim_bridge.link_faults, SimBridgeParams drop/delay fields): ROS-free."""
+import time
+
+import numpy as np
+import pytest
+
+from mm_common.errors import InvalidParameter
+from mm_sim_bridge.link_faults import DROPPABLE_TOPICS, DelayLine, drop_uniform, dropped
+from mm_sim_bridge.params import SimBridgeParams
+
+
+def test_drops_are_seeded_deterministic_and_near_the_fraction():
+    steps = range(0, 200_000, 1)
+    a = [dropped(17, 'wrist_ft', k, 0.1) for k in steps]
+    assert a == [dropped(17, 'wrist_ft', k, 0.1) for k in steps]        # same seed: same drops
+    assert a != [dropped(18, 'wrist_ft', k, 0.1) for k in steps]        # another seed: others
+    share = np.mean(a)
+    assert abs(share - 0.1) < 0.005                       # 200k Bernoulli(0.1): sd 0.00067
+    # topics are independent streams (a scan at step k is not dropped because F/T is)
+    b = [dropped(17, 'scan', k, 0.1) for k in steps]
+    assert abs(np.mean(np.array(a) & np.array(b)) - 0.01) < 0.002
+    assert not any(dropped(17, 'scan', k, 0.0) for k in range(1000))
+
+
+def test_drop_uniform_in_unit_interval_and_unknown_topic_refused():
+    u = [drop_uniform(3, t, k) for t in DROPPABLE_TOPICS for k in range(2000)]
+    assert 0.0 <= min(u) and max(u) < 1.0
+    assert abs(np.mean(u) - 0.5) < 0.02
+    with pytest.raises(ValueError):
+        drop_uniform(3, 'cmd_vel', 0)
+
+
+def test_params_refuse_drops_that_break_the_lockstep_and_lockstep_delays():
+    p = SimBridgeParams(drop_topics=('scan', 'wrist_ft'), drop_fraction=0.1,
+                        lockstep_inputs=('arm_effort', 'cmd_vel', 'ee_target'))
+    assert p.dropped_topics == ('scan', 'wrist_ft')
+    assert SimBridgeParams().dropped_topics == ()
+    with pytest.raises(InvalidParameter, match='odom cannot be dropped'):
+        SimBridgeParams(drop_topics=('odom',), drop_fraction=0.1, lockstep_inputs=('cmd_vel',))
+    with pytest.raises(InvalidParameter, match='joint_states cannot be dropped'):
+        SimBridgeParams(drop_topics=('joint_states',), drop_fraction=0.1,
+                        lockstep_inputs=('arm_effort',))
+    with pytest.raises(InvalidParameter, match='drop_topics must be a subset'):
+        SimBridgeParams(drop_topics=('cmd_vel',), drop_fraction=0.1)
+    with pytest.raises(InvalidParameter, match='needs mode realtime'):
+        SimBridgeParams(delay_topics=('joint_states',), publish_delay_s=0.002)
+    p = SimBridgeParams(mode='realtime', delay_topics=('joint_states',), publish_delay_s=0.002)
+    assert p.delayed_topics == ('joint_states',)
+
+
+def test_delay_line_publishes_in_order_after_the_delay():
+    got = []
+    line = DelayLine(0.02)
+    t0 = time.perf_counter()
+    for i in range(5):
+        line.push(lambda m: got.append((m, time.perf_counter())), i)
+    deadline = time.monotonic() + 5.0
+    while len(got) < 5 and time.monotonic() < deadline:
+        time.sleep(0.005)
+    line.close()
+    assert [m for m, _ in got] == [0, 1, 2, 3, 4]
+    assert all(t - t0 >= 0.02 for _, t in got)
+    assert line.published == 5 and len(line.lateness_s) == 5
+    with pytest.raises(ValueError):
+        DelayLine(0.0)

@@ -27,9 +27,16 @@ executor is not woken 1000 times a second for the 100 due samples): each /odom o
 takes the newest joint state, and a 0.5 ms wall timer, running only until that step's joint
 state has arrived, takes it if it came after the /odom. The bridge publishes the next joint
 state only after this node's /ee_target of the due step, so no due sample is skipped.
+
+E-stop (world tasks; :class:`mm_common.ros.estop.Estop`, docs/fault_handling.md): while engaged
+s is frozen and every due step gets the held output (the EE target of the engagement with zero
+twist, the base target at rest at the measured base pose), so a lockstep bridge does not stall;
+after /estop false and ``/coordinator/rearm`` the task goes on from the measured state, its
+speed ramping up from rest (:func:`resume_speed_scale`).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -47,6 +54,8 @@ from mm_common.puma560 import Puma560
 from mm_common.ros.cdr import CdrError, JointStateParser, header_stamp_ns
 from mm_common.ros.conversions import ns_to_stamp, quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
+from mm_common.ros.estop import Estop
+from mm_common.ros.stamp_epochs import StampEpochs
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 from mm_common.ros.polled import PolledSubscription
@@ -81,6 +90,21 @@ class CoordStatus(Status):
     BAD_JOINT_STATE = ('ERROR', 'first /joint_states not usable: task not started')
     WAITING_FOR_ODOM = ('WARN', 'no valid /odom (or older than odom_timeout_s): no target')
     COORDINATING = ('OK', 'world task: publishing EE and base references')
+    ESTOP = ('WARN', 'emergency stop: s frozen, the held target published (until /estop false '
+             'and /coordinator/rearm)')
+
+
+def resume_speed_scale(ds: float, elapsed_s: float, accel: float) -> float:
+    """The scale in [0, 1] of the reference's ṡ_d (and twist) ``elapsed_s`` after a re-arm.
+
+    The robot is at rest after an e-stop, but the speed law (2.3)-(2.4) gives ṡ_d as a function
+    of the progress σ, so mid-segment it asks for the cruise speed at once. After a re-arm the
+    reference starts from rest instead: ṡ_d ≤ a τ (the acceleration phase of (2.3), τ the time
+    since the re-arm), i.e. the scale min(1, a τ / ṡ_d).
+    """
+    if ds <= 0.0:
+        return 1.0
+    return min(1.0, max(0.0, accel * max(elapsed_s, 0.0)) / ds)
 
 
 def build_task(p: CoordinatorParams, measured_pose=None) -> PathTask:
@@ -130,6 +154,15 @@ class CoordinatorNode(Node):
         self._accel.header.frame_id = p.frame_id
         self._parser = JointStateParser()
         self._world = p.task in WORLD_TASKS
+        # E-stop (docs/fault_handling.md): while engaged s is frozen (the held target is
+        # published on the due steps, so a lockstep bridge does not stall); after the re-arm the
+        # task goes on from the measured state.
+        self._estop = Estop(self)
+        self._held = None          # the output held while the e-stop is engaged
+        self._held_since_s: float | None = None
+        self._resumed_s: float | None = None
+        # The sim clock jumping back (a bridge reset): the task starts over (_new_epoch).
+        self._epochs = StampEpochs()
         self._js_reader: PolledSubscription | None = None
         if self._world and p.lockstep_odom_period_s > 0.0:
             # Lockstep world task: the joint state of a due step is taken when that step's
@@ -169,6 +202,7 @@ class CoordinatorNode(Node):
         self._odoms: dict[int, tuple] = {}
         self._joys: dict[int, JoyInput] = {}
         self._core: UnifiedCoordinator | None = None
+        self._last_out = None
         self._pending = None
         self._pending_wall = 0.0
         self._waits_expired = 0
@@ -187,6 +221,25 @@ class CoordinatorNode(Node):
             self._js_retry = self.create_timer(0.0005, self._poll_joint_states, clock=steady)
             self._js_retry.cancel()
 
+    def _new_epoch(self, name: str, stamp_ns: int) -> None:
+        """A sample of ``name`` stamped ``stamp_ns``: when it is older than the last one of that
+        input (the sim clock jumped back, a bridge reset), the old timeline's state goes (the
+        task and its s, the stamped /odom and /joy, a pending tick, an e-stop hold) and the
+        task starts over from the measured state of the next due joint state, as at start-up."""
+        if not self._epochs.observe(name, stamp_ns):
+            return
+        self._last_period = -1
+        self._task, self._t0 = None, None
+        self._held, self._held_since_s, self._resumed_s = None, None, None
+        if self._world:
+            self._core, self._last_out, self._pending = None, None, None
+            self._odoms.clear()
+            self._joys.clear()
+            self._due_ns, self._js_stamp_ns = -1, -1
+        self.get_logger().warning(
+            f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
+            f'{stamp_ns / 1e9:.3f} s): the task starts over from the measured state')
+
     @staticmethod
     def _keep(d: dict, key: int, value) -> None:
         d[key] = value
@@ -201,6 +254,8 @@ class CoordinatorNode(Node):
         pose = np.array([po.x, po.y, yaw])
         world_twist = np.array([c * vx - s_ * vy, s_ * vx + c * vy, tw.angular.z])
         t_ns = stamp_to_ns(msg.header.stamp)
+        if np.all(np.isfinite(pose)) and np.all(np.isfinite(world_twist)):
+            self._new_epoch('odom', t_ns)
         self._keep(self._odoms, t_ns, (pose, world_twist))
         if self._js_reader is not None:
             self._due_ns = max(self._due_ns, t_ns)
@@ -224,6 +279,7 @@ class CoordinatorNode(Node):
 
     def _on_joy(self, msg: Joy) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
+        self._new_epoch('joy', t_ns)
         self._keep(self._joys, t_ns, JoyInput(t_ns / 1e9, list(msg.axes), list(msg.buttons)))
         self._try_pending()
 
@@ -262,6 +318,7 @@ class CoordinatorNode(Node):
             stamp_ns = header_stamp_ns(data)
         except CdrError:
             return
+        self._new_epoch('joint_states', stamp_ns)
         period = round(_stamp_s(stamp_ns) / p.joint_state_period_s) // p.publish_every_n
         if period <= self._last_period:
             return
@@ -325,10 +382,52 @@ class CoordinatorNode(Node):
         if self._core is None:
             self._core = self._make_core(t, q, base_pose)
             self._t0 = t
+        if self._estop.engaged:
+            if self._held is None:
+                self._held_since_s = t
+                last = self._last_out if self._last_out is not None else \
+                    self._core.tick(t, q, dq, base_pose, joy)
+                z = np.zeros(6)
+                self._held = dataclasses.replace(
+                    last, task=dataclasses.replace(last.task, twist=z, accel=z, ds=0.0, dds=0.0))
+            # the base target at rest at the measured pose
+            held = dataclasses.replace(self._held, base_pose=np.asarray(base_pose, float).copy(),
+                                       base_twist=np.zeros(3))
+            self._publish_world(stamp_ns, held, CoordStatus.ESTOP)
+            return
+        if self._held is not None:
+            self._resume_after_estop(t)
         out = self._core.tick(t, q, dq, base_pose, joy)
+        if self._resumed_s is not None:
+            k = resume_speed_scale(float(out.task.ds), t - self._resumed_s, p.accel_mps2)
+            if k >= 1.0:
+                self._resumed_s = None
+            else:
+                smp = out.task
+                # ramping: ṡ_d = a τ, s̈_d = a along the reference's direction of motion
+                direction = smp.twist[:3] / float(smp.ds)
+                accel = np.concatenate([direction * p.accel_mps2, np.zeros(3)])
+                out = dataclasses.replace(
+                    out, task=dataclasses.replace(smp, twist=smp.twist * k, ds=smp.ds * k,
+                                                  accel=accel, dds=p.accel_mps2),
+                    base_twist=out.base_twist * k)
+        self._last_out = out
         self._publish_world(stamp_ns, out)
 
-    def _publish_world(self, stamp_ns: int, out) -> None:
+    def _resume_after_estop(self, t: float) -> None:
+        """After the re-arm: the task goes on from the measured state (the non-time law projects
+        the measured tool point; a time-based law's clock skips the stopped time), its speed
+        ramping up from rest (:func:`resume_speed_scale`)."""
+        stopped = t - self._held_since_s if self._held_since_s is not None else 0.0
+        task = self._core.task if self._core is not None else None
+        if task is not None and getattr(task, 'law', '') == 'time_based' and hasattr(task, 't0'):
+            task.t0 += stopped
+        self._held, self._held_since_s = None, None
+        self._resumed_s = t
+        self.get_logger().info(f'e-stop released after {stopped:.3f} s: resuming from the '
+                               'measured state')
+
+    def _publish_world(self, stamp_ns: int, out, status=None) -> None:
         stamp = ns_to_stamp(stamp_ns)
         smp = out.task
         bm = self._base_msg
@@ -354,11 +453,13 @@ class CoordinatorNode(Node):
                                  *out.ee, *smp.p, xb, yb, th, float(self._waits_expired)],
                                 stamp=stamp)
         self._count += 1
-        self._status = CoordStatus.COORDINATING
+        self._status = status or CoordStatus.COORDINATING
         if self._diag.due():
             self._diag.publish(self._status, {'s': smp.s, 'r': out.r, 'case': out.case.name,
                                               'manipulability_ratio': out.ratio,
-                                              'input_waits_expired': self._waits_expired})
+                                              'input_waits_expired': self._waits_expired,
+                                              **self._estop.diagnostics(),
+                                              **self._epochs.diagnostics()})
 
     def _publish_targets(self, stamp, smp) -> None:
         """/ee_target/twist, /ee_target/accel, then /ee_target (the one the lockstep bridge
@@ -418,6 +519,10 @@ class CoordinatorNode(Node):
         if self._world:
             self._world_js(data)
             return
+        try:
+            self._new_epoch('joint_states', header_stamp_ns(data))
+        except CdrError:
+            return
         if self._task is None and not self._start(data):
             self._status = CoordStatus.BAD_JOINT_STATE
             self._diag.publish(self._status, {})
@@ -443,7 +548,8 @@ class CoordinatorNode(Node):
                                  float(np.linalg.norm(s.twist[:3]))], stamp=stamp)
         if self._diag.due():
             self._diag.publish(self._status, {'elapsed_s': t - self._t0,
-                                              'task_duration_s': self._task.duration})
+                                              'task_duration_s': self._task.duration,
+                                              **self._epochs.diagnostics()})
 
 
 main = main_for(CoordinatorNode)

@@ -36,6 +36,7 @@ settings:
   hold_settle_s: 0.5             # the arm's hold settles within this after the e-stop [s]
   hold_speed_radps: 0.01         # max |dq| of the held arm after hold_settle_s
   resume_speed_mps: 0.02         # the base moves again after the re-arm
+  resume_speed_factor: 1.1       # ... and no faster than this x its peak before the e-stop
 variants:
   unified: {}
   arm_only:
@@ -82,6 +83,6 @@ events:
   - {t: 3.0, topic: /estop, type: std_msgs/msg/Bool, data: {data: false}, latched: true}
 faults:
   # a re-arm while /estop is still true: refused
-  - {t: 2.5, rearm: [arm_controller, platform_controller, sim_bridge]}
+  - {t: 2.5, rearm: [arm_controller, platform_controller, sim_bridge, coordinator]}
   # after the false: released; between the two the robot stays stopped
-  - {t: 3.5, rearm: [arm_controller, platform_controller, sim_bridge]}
+  - {t: 3.5, rearm: [arm_controller, platform_controller, sim_bridge, coordinator]}

@@ -13,6 +13,8 @@
 * fault_coordinator_restart: the coordinator SIGKILLed mid mm_multi_task and started again; the
   new one starts from the measured tool point and the first goal is reached; the arm answered
   every joint state meanwhile.
+* fault_coordinator_reset: the simulation reset mid mm_multi_task; the coordinator, the arm and
+  the platform start over and the second pass repeats the first.
 * fault_cart_drop: cart_straight with 10 % of /scan and /wrist_ft dropped at the bridge; its
   checks pass, the dropped shares are near 10 %, no deadline miss after the first step.
 
@@ -41,11 +43,13 @@ KEY_CHECKS = {
                             'malformed_published_joint_states', 'malformed_published_ee_target',
                             'arm_rejected_total', 'commands_finite_within_limits',
                             'arm_controller_exit_status'],
-    'fault_estop': [f'{n}_{c}' for n in ('arm_controller', 'platform_controller', 'sim_bridge')
+    'fault_estop': [f'{n}_{c}' for n in ('arm_controller', 'platform_controller', 'sim_bridge',
+                                         'coordinator')
                     for c in ('refuses_rearm_while_true', 'rearmed_after_false', 'reports_estop',
                               'reports_release')]
     + ['platform_zero_twist_after_s', 'base_at_rest_s', 'arm_held_max_speed_radps',
-       'base_moves_after_rearm_mps', 'commands_finite_within_limits'],
+       'base_moves_after_rearm_mps', 'base_speed_after_rearm_max_mps',
+       'commands_finite_within_limits'],
     'fault_bridge_reset': ['reset_accepted', 'clock_jumped_back_once',
                            'second_pass_repeats_pose_m', 'second_pass_repeats_twist_mps',
                            'platform_controller_counts_reset', 'deadline_misses',
@@ -53,6 +57,11 @@ KEY_CHECKS = {
     'fault_cart_drop': ['push_force_rms_error_n', 'lateral_error_max_m', 'ekf_position_rms_m',
                         'dropped_share_scan', 'dropped_share_wrist_ft',
                         'bridge_deadline_misses'],
+    'fault_coordinator_reset': ['reset_accepted', 'clock_jumped_back_once',
+                                'second_pass_repeats_pose_m', 'second_pass_repeats_twist_mps',
+                                'coordinator_counts_reset', 'arm_controller_counts_reset',
+                                'platform_controller_counts_reset', 'deadline_misses',
+                                'coordinator_exit_status'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
                                   'restart_target_from_measured_m', 'arm_deadline_misses',
                                   'coordinator_exit_status', 'commands_finite_within_limits'],
@@ -65,7 +74,8 @@ MISSES_ALLOWED = {'fault_cart_drop': 1}
 
 
 #: over ~30 s of wall time under load: run by make test-slow / make paper
-SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop')
+SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop',
+        'fault_coordinator_reset')
 
 
 @pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW

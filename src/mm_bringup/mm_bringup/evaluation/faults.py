@@ -16,7 +16,11 @@
   ``estop_command_slack_s`` after the event; the base comes to rest within v/a_max +
   ``stop_slack_s`` and stays there through the false until the re-arm; the held arm's joint
   speeds stay below ``hold_speed_radps`` from ``hold_settle_s`` after the event; the base
-  moves again after the re-arm; commands finite and within limits; every node exits 0.
+  moves again after the re-arm, no faster than ``resume_speed_factor`` times its speed peak
+  before the e-stop (when set: the coordinator resumes from the measured state, it does not
+  catch up a target that moved on);
+  the coordinator (when it runs) reports the e-stop and its re-arm like the others; commands
+  finite and within limits; every node exits 0.
 
 * :func:`evaluate_reset`: the bridge reset (a ``reset`` fault) was accepted and the sim clock
   went back once; after it every node's /diagnostics counts the jump (``clock_resets``, the
@@ -124,7 +128,7 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
 
 
 #: The e-stop nodes of a run and their command topic.
-ESTOP_NODES = ('arm_controller', 'platform_controller', 'sim_bridge')
+ESTOP_NODES = ('arm_controller', 'platform_controller', 'sim_bridge', 'coordinator')
 
 
 def _estop_events(run: RunData) -> tuple[float, float]:
@@ -243,6 +247,15 @@ def evaluate_estop(run: RunData) -> Evaluation:
     ev.checks['base_moves_after_rearm_mps'] = Check(
         float(np.max(v[after])) if after.any() else 0.0,
         float(S.get('resume_speed_mps', 0.02)), '>=', note='max |v| after the re-arm')
+    before = t < t_on
+    if 'resume_speed_factor' in S and before.any():
+        v_before = float(np.max(v[before]))
+        ev.metrics['base_speed_max_before_estop_mps'] = v_before
+        ev.checks['base_speed_after_rearm_max_mps'] = Check(
+            float(np.max(v[after])) if after.any() else 0.0,
+            float(S['resume_speed_factor']) * v_before, '<=',
+            note='resume_speed_factor x the base speed peak before the e-stop: the task resumes '
+            'from the measured state, it does not catch up a target that moved on')
     # --- the held arm
     from .arm import joint_states_of_bridge
     tj, _q, dq, _e, _ = joint_states_of_bridge(run)
@@ -323,7 +336,7 @@ def evaluate_reset(run: RunData) -> Evaluation:
         note='the second pass goes on beyond the time of the reset')
     diag = rec['diagnostics_last']
     for node, key in (('sim_bridge', 'resets'), ('platform_controller', 'clock_resets'),
-                      ('arm_controller', 'clock_resets')):
+                      ('arm_controller', 'clock_resets'), ('coordinator', 'clock_resets')):
         if node in rec['exit_codes']:
             ev.checks[f'{node}_counts_reset'] = Check(
                 int(diag.get(node, {}).get(key, 0)), 1, '==', note=f"/diagnostics '{key}'")

@@ -11,8 +11,10 @@ x = s, y = ds/dt, z = d2s/dt2), /platform_controller/state (named vector, channe
 Bad input (NaN pose, stale /odom) gives a zero twist and an ERROR status; a stale /scan freezes s.
 
 Fail safe (docs/fault_handling.md): /odom that is not finite, has a zero quaternion, is in another
-frame than ``odom`` or is out of range is answered with a zero twist (one per /odom, as ever) and
-counted (``rejected.odom.<reason>``); a rejected /scan or target message is only counted and not
+frame than ``odom`` or is out of range is counted (``rejected.odom.<reason>``) and, in realtime,
+answered with a zero twist (one per /odom, as ever); in lockstep (``lockstep_target_period_s`` >
+0, a keep-last-100 reader) it is neither stored nor answered, so the lockstep bridge never takes
+a reply to it for its step's /cmd_vel; a rejected /scan or target message is only counted and not
 stored, so the tick uses the last valid one until it is stale. ``stale.<input>`` in /diagnostics
 per input (odom, scan, base_target, force_inputs). /estop true
 (:class:`mm_common.ros.estop.Estop`): every following /odom is answered with a zero twist (the
@@ -123,7 +125,12 @@ class PlatformControllerNode(Node):
                                                         p0.max_angular_vel_radps),
                                        self.get_logger())
         self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.control_qos())
+        # Lockstep (lockstep_target_period_s > 0): a deep reader, so a sample of another
+        # publisher arriving right after the bridge's cannot displace it (topics.control_qos),
+        # and a rejected /odom is not answered (the bridge waits for the reply to its own).
+        self._lockstep = p0.lockstep_target_period_s > 0.0
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom,
+                                 topics.control_qos(lockstep=self._lockstep))
         # Wall-clock (steady) timer: on sim time it would never fire once /clock stops (a dead
         # bridge), which is exactly when it is needed.
         self.create_timer(0.1, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -368,6 +375,14 @@ class PlatformControllerNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
+        if self._lockstep:
+            bad = self._odom_problem(msg)
+            if bad is not None:
+                # not stored, not answered: the bridge's own /odom of the step gets the reply
+                self._health.rejected('odom', bad)
+                self._faults += 1
+                self._set_status(NodeStatus.ODOM_INVALID)
+                return
         if self._odom_problem(msg) is None:     # another publisher's bad sample starts nothing
             self._new_epoch('odom', t_ns)
         self._odom.set(t_ns, msg, time.monotonic())

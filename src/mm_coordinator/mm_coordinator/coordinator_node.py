@@ -55,6 +55,7 @@ from mm_common.ros.cdr import CdrError, JointStateParser, header_stamp_ns
 from mm_common.ros.conversions import ns_to_stamp, quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
+from mm_common.ros import validation as V
 from mm_common.ros.stamp_epochs import StampEpochs
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
@@ -200,6 +201,7 @@ class CoordinatorNode(Node):
         self._ref = Vector3Stamped()
         self._ref.header.frame_id = topics.WORLD_FRAME
         self._odoms: dict[int, tuple] = {}
+        self._odom_rejected: dict[str, int] = {}     # reason -> rejected /odom count
         self._joys: dict[int, JoyInput] = {}
         self._core: UnifiedCoordinator | None = None
         self._last_out = None
@@ -248,14 +250,19 @@ class CoordinatorNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         po, o, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        bad = (V.pose_problem(V.xyz(po), V.xyzw(o), msg.header.frame_id, topics.WORLD_FRAME)
+               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        if bad is not None:
+            # not stored, no epoch, no due step: another publisher's bad sample changes nothing
+            self._odom_rejected[bad] = self._odom_rejected.get(bad, 0) + 1
+            return
         yaw = quat_to_yaw(o)
         c, s_ = math.cos(yaw), math.sin(yaw)
         vx, vy = tw.linear.x, tw.linear.y
         pose = np.array([po.x, po.y, yaw])
         world_twist = np.array([c * vx - s_ * vy, s_ * vx + c * vy, tw.angular.z])
         t_ns = stamp_to_ns(msg.header.stamp)
-        if np.all(np.isfinite(pose)) and np.all(np.isfinite(world_twist)):
-            self._new_epoch('odom', t_ns)
+        self._new_epoch('odom', t_ns)
         self._keep(self._odoms, t_ns, (pose, world_twist))
         if self._js_reader is not None:
             self._due_ns = max(self._due_ns, t_ns)
@@ -459,7 +466,9 @@ class CoordinatorNode(Node):
                                               'manipulability_ratio': out.ratio,
                                               'input_waits_expired': self._waits_expired,
                                               **self._estop.diagnostics(),
-                                              **self._epochs.diagnostics()})
+                                              **self._epochs.diagnostics(),
+                                              **{f'rejected.odom.{k}': n for k, n in
+                                                 self._odom_rejected.items()}})
 
     def _publish_targets(self, stamp, smp) -> None:
         """/ee_target/twist, /ee_target/accel, then /ee_target (the one the lockstep bridge

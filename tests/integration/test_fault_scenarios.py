@@ -15,6 +15,8 @@
   every joint state meanwhile.
 * fault_coordinator_reset: the simulation reset mid mm_multi_task; the coordinator, the arm and
   the platform start over and the second pass repeats the first.
+* fault_platform_malformed: malformed /odom, /base_target, /base_target/twist at 100 Hz during a
+  unified mm_multi_task run; rejected and counted, never answered, no deadline miss.
 * fault_cart_drop: cart_straight with 10 % of /scan and /wrist_ft dropped at the bridge; its
   checks pass, the dropped shares are near 10 %, no deadline miss after the first step.
 
@@ -62,6 +64,10 @@ KEY_CHECKS = {
                                 'coordinator_counts_reset', 'arm_controller_counts_reset',
                                 'platform_controller_counts_reset', 'deadline_misses',
                                 'coordinator_exit_status'],
+    'fault_platform_malformed': ['malformed_published_odom', 'platform_rejected_total',
+                                 'deadline_misses', 'base_moves_mps',
+                                 'commands_finite_within_limits',
+                                 'platform_controller_exit_status'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
                                   'restart_target_from_measured_m', 'arm_deadline_misses',
                                   'coordinator_exit_status', 'commands_finite_within_limits'],
@@ -75,7 +81,7 @@ MISSES_ALLOWED = {'fault_cart_drop': 1}
 
 #: over ~30 s of wall time under load: run by make test-slow / make paper
 SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop',
-        'fault_coordinator_reset')
+        'fault_coordinator_reset', 'fault_platform_malformed')
 
 
 @pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW

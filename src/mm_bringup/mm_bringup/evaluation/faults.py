@@ -127,6 +127,34 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
 
 
 
+def evaluate_platform_malformed(run: RunData) -> Evaluation:
+    """Malformed /odom, /base_target, /base_target/twist during a unified run: published on
+    every listed topic, counted by the platform controller, no bridge deadline miss (a reply to
+    a rejected /odom would be taken for the step's /cmd_vel), commands finite and within
+    limits, every node exits 0."""
+    ev = Evaluation()
+    rec = load_record(run)
+    topics = sorted({t for f in rec['faults'] for t in f['malformed']})
+    for t in topics:
+        ev.checks[f'malformed_published{t.replace("/", "_")}'] = Check(
+            rec['malformed_published'].get(t, 0), 1, '>=')
+    plat = rec['diagnostics_last'].get('platform_controller', {})
+    ev.checks['platform_rejected_total'] = Check(int(plat.get('rejected_total', 0)), 1, '>=',
+                                                 note='the last /diagnostics of platform_controller')
+    ev.metrics['platform_rejections'] = {k: int(v) for k, v in plat.items()
+                                         if k.startswith('rejected.')}
+    bridge = rec['diagnostics_last'].get('sim_bridge', {})
+    misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
+    ev.checks['deadline_misses'] = Check(misses, 0, '==', note='the bridge')
+    _t, v = _base_speed(run)
+    v = v[np.isfinite(v) & (v < 10.0)]      # the bridge's /odom, not the injected samples
+    ev.checks['base_moves_mps'] = Check(float(np.max(v)) if v.size else 0.0, 0.05, '>=',
+                                        note='the task goes on: max base speed (valid /odom)')
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
+
+
 #: The e-stop nodes of a run and their command topic.
 ESTOP_NODES = ('arm_controller', 'platform_controller', 'sim_bridge', 'coordinator')
 

@@ -21,8 +21,11 @@ settings:
   speed_mps: 0.2
   accel_mps2: 0.2
   goal_dwell_s: 1.5
-  # tool point at (0.6, -0.15, -0.3) in arm_base, pointing down (IK, q4 within its limits)
-  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, -3.1415]
+  # tool point at (0.6, -0.15, -0.3) in arm_base, pointing down (IK, q4 within its limits); q6 at
+  # the middle of its +-266 deg range: the goal orientation is fixed in odom, so the wrist winds by
+  # the base's turn (from -180 deg the stop is 86 deg away: an untuned set turning the base
+  # -1.7 rad put q6 at its stop)
+  initial_arm_q: [0.0001, 0.5678, -3.0851, 0.0, -0.6243, 0.0]
   alpha1: 0.4
   alpha2: 0.8
   gamma_min_b: 0.33
@@ -53,7 +56,7 @@ parameters:
   coordinator:
     task: goals
     goals_xyz_m: "${goals_xyz_m}"
-    orientation_rpy_rad: [3.141592653589793, 0.0, 0.0]
+    orientation_rpy_rad: [3.141592653589793, 0.0, 3.141592653589793]   # the start's (q6 = 0)
     speed_mps: "${speed_mps}"
     accel_mps2: "${accel_mps2}"
     goal_dwell_s: "${goal_dwell_s}"

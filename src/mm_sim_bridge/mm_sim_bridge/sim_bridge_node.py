@@ -559,7 +559,7 @@ class SimBridgeNode(Node):
                   'arm_holding': sim.arm_holding, 'grasp_engaged': sim.grasp_engaged,
                   'estop': sim.estop, 'resets': self._resets,
                   'events_applied': len(sim.event_log)}
-        if self._started.is_set() and not self._finished:
+        if self._started.is_set():     # after the end: the state of the last step
             self._health.set_stale('arm_effort', sim.arm_command_stale)
             self._health.set_stale('cmd_vel', sim.cmd_vel_stale)
         values.update(self._health.diagnostics())

@@ -226,11 +226,21 @@ def evaluate_replay_teleop(run: RunData) -> Evaluation:
     src = _source_data(run)
     res = _match(run, ev, EE_GT, ee_path_channels(src), ee_path_channels(run), tol)
     until_ns = int(round(float(run.scenario.get('duration_s', 0.0)) * 1e9))
+    # The player sends the first follow_clock_lead_s of /joy at once, before the bridge's first
+    # step; on a loaded machine the recorder can match the player's publisher after that burst,
+    # so the check counts the stamps played on the followed clock and the burst is a metric.
+    lead_ns = int(round(float((run.params.get('bag_player') or {})
+                              .get('follow_clock_lead_s', 0.0)) * 1e9))
     joy = [set(k for k in (int(round(t * 1e9)) for t, _ in r.messages('/joy')) if k <= until_ns)
            for r in (src, run)]
-    ev.checks['joy_share'] = Check(len(joy[0] & joy[1]) / len(joy[0]) if joy[0] else float('nan'),
+    followed = {k for k in joy[0] if k > lead_ns}
+    burst = joy[0] - followed
+    ev.checks['joy_share'] = Check(len(followed & joy[1]) / len(followed) if followed
+                                   else float('nan'),
                                    float(s.get('min_joy_share', 1.0)), '>=',
-                                   note='source /joy stamps the replay played (and recorded)')
+                                   note='source /joy stamps after the first lead the replay played '
+                                        '(and recorded)')
+    ev.metrics['joy_burst_recorded'] = {'source': len(burst), 'replay': len(burst & joy[1])}
     for where, key in (('source', 'source'), ('replay', 'replay')):
         p = res[key]
         ev.metrics[f'{where}_ee_path_m'] = float(np.sum(np.linalg.norm(np.diff(p, axis=0),

@@ -26,7 +26,11 @@ def test_replay_teleop_reproduces_the_recorded_ee_path(tmp_path):
     assert p.returncode == 0 and mb['ok'], p.stdout + p.stderr
     m = mb['metrics']
     assert m['n_source'] == 401 and m['n_matched'] == 401 and m['n_extra'] == 0
-    assert m['n_joy'] == {'source': 201, 'replay': 201}
+    # every /joy after the player's first 0.2 s lead was played and recorded (joy_share 1.0);
+    # the lead's 11 go out at once before the first step and a recorder matching the player
+    # later may miss them (joy_burst_recorded)
+    assert m['n_joy']['source'] == 201 and m['joy_burst_recorded']['source'] == 11
+    assert m['n_joy']['replay'] == 190 + m['joy_burst_recorded']['replay']
     assert m['source_ee_path_m'] > 0.5
     assert abs(m['replay_ee_path_m'] - m['source_ee_path_m']) < 1e-3
     assert (b / 'plots' / 'replay_ee_path.png').is_file()

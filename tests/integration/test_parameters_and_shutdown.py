@@ -197,10 +197,10 @@ def test_signal_under_1khz_traffic_exits_0_without_traceback(sig, ros_processes,
     finally:
         probe.close()
     # The arm controller answers each state it takes with one command, so its commands prove
-    # the 1 kHz states reach it; the probe (a Python reader in the test process, behind on a
-    # loaded machine) only has to see states flow.
-    assert (counts['joint_states'] > 0
-            and counts['effort'] >= MIN_STATES_PER_S * FLOW_S), counts
+    # the 1 kHz states reach it (the probe's own /joint_states reader, a Python reader in the
+    # test process, once counted 0 in the window while the arm answered 1664: it is reported,
+    # not required).
+    assert counts['effort'] >= MIN_STATES_PER_S * FLOW_S, counts
     for name in GRAPH:
         p = procs[name]
         assert p.poll() is None, f'{name} exited before the signal:\n{p.log_tail()}'

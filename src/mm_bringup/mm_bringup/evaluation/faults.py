@@ -108,19 +108,27 @@ def evaluate_kill(run: RunData) -> Evaluation:
     return ev
 
 
-def evaluate_arm_malformed(run: RunData) -> Evaluation:
-    from .arm import evaluate_arm
-    ev = evaluate_arm(run)
-    rec = load_record(run)
+def _malformed_checks(ev: Evaluation, rec: dict, node: str, short: str) -> dict:
+    """Every malformed topic was published at least once and ``node`` rejected some (its last
+    /diagnostics: ``<short>_rejected_total``, metrics ``<short>_rejections``); returns that
+    node's last diagnostics."""
     topics = sorted({t for f in rec['faults'] for t in f['malformed']})
     for t in topics:
         ev.checks[f'malformed_published{t.replace("/", "_")}'] = Check(
             rec['malformed_published'].get(t, 0), 1, '>=')
-    arm = rec['diagnostics_last'].get('arm_controller', {})
-    ev.checks['arm_rejected_total'] = Check(int(arm.get('rejected_total', 0)), 1, '>=',
-                                            note='the last /diagnostics of arm_controller')
-    ev.metrics['arm_rejections'] = {k: int(v) for k, v in arm.items()
-                                    if k.startswith('rejected.')}
+    diag = rec['diagnostics_last'].get(node, {})
+    ev.checks[f'{short}_rejected_total'] = Check(int(diag.get('rejected_total', 0)), 1, '>=',
+                                                 note=f'the last /diagnostics of {node}')
+    ev.metrics[f'{short}_rejections'] = {k: int(v) for k, v in diag.items()
+                                         if k.startswith('rejected.')}
+    return diag
+
+
+def evaluate_arm_malformed(run: RunData) -> Evaluation:
+    from .arm import evaluate_arm
+    ev = evaluate_arm(run)
+    rec = load_record(run)
+    _malformed_checks(ev, rec, 'arm_controller', 'arm')
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
     return ev
@@ -134,15 +142,7 @@ def evaluate_platform_malformed(run: RunData) -> Evaluation:
     limits, every node exits 0."""
     ev = Evaluation()
     rec = load_record(run)
-    topics = sorted({t for f in rec['faults'] for t in f['malformed']})
-    for t in topics:
-        ev.checks[f'malformed_published{t.replace("/", "_")}'] = Check(
-            rec['malformed_published'].get(t, 0), 1, '>=')
-    plat = rec['diagnostics_last'].get('platform_controller', {})
-    ev.checks['platform_rejected_total'] = Check(int(plat.get('rejected_total', 0)), 1, '>=',
-                                                 note='the last /diagnostics of platform_controller')
-    ev.metrics['platform_rejections'] = {k: int(v) for k, v in plat.items()
-                                         if k.startswith('rejected.')}
+    _malformed_checks(ev, rec, 'platform_controller', 'platform')
     bridge = rec['diagnostics_last'].get('sim_bridge', {})
     misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
     ev.checks['deadline_misses'] = Check(misses, 0, '==', note='the bridge')

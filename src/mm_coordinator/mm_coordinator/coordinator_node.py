@@ -55,6 +55,7 @@ from mm_common.ros.cdr import CdrError, JointStateParser, header_stamp_ns
 from mm_common.ros.conversions import ns_to_stamp, quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
+from mm_common.ros.input_health import InputHealth
 from mm_common.ros import validation as V
 from mm_common.ros.stamp_epochs import StampEpochs
 from mm_common.ros.node_main import main_for
@@ -64,7 +65,7 @@ from mm_common.ros.polled import PolledSubscription
 from .motion_reference import MotionReferenceParams
 from .params import WORLD_TASKS, CoordinatorParams
 from .path_task import PathTask, line_task, rpy_to_matrix
-from .teleop import JoyInput
+from .teleop import JoyInput, TeleopParams, joy_problem
 from .unified_coordinator import UnifiedCoordinator, measured_tool_pose
 from .world_tasks import GoalSequenceTask, TeleopTask, flat_goals
 
@@ -93,6 +94,20 @@ class CoordStatus(Status):
     COORDINATING = ('OK', 'world task: publishing EE and base references')
     ESTOP = ('WARN', 'emergency stop: s frozen, the held target published (until /estop false '
              'and /coordinator/rearm)')
+
+
+def joint_state_needs_check(stamp_ns: int, last_valid_ns: int, period: int,
+                            last_period: int) -> bool:
+    """Whether a /joint_states sample can change the node's state, so it must pass the input
+    checks (:func:`mm_common.ros.validation.joint_state_problem`) first: it is due (the first of
+    a new target period, ``period`` > ``last_period``) or stamped before the last valid sample
+    (a jump back of the clock, if it is valid). Any other sample is skipped unread.
+
+    Only a checked sample moves the period or starts a new epoch: a malformed sample of another
+    publisher (the fault injector stamps its messages with the sim time it has seen, a few steps
+    behind the bridge) is rejected, not taken for a reset of the sim clock.
+    """
+    return period > last_period or stamp_ns < last_valid_ns
 
 
 def resume_speed_scale(ds: float, elapsed_s: float, accel: float) -> float:
@@ -164,14 +179,20 @@ class CoordinatorNode(Node):
         self._resumed_s: float | None = None
         # The sim clock jumping back (a bridge reset): the task starts over (_new_epoch).
         self._epochs = StampEpochs()
+        # Rejected inputs by reason (rejected.<input>.<reason>, logged once per burst) and the
+        # stale world inputs (docs/fault_handling.md).
+        self._health = InputHealth(self.get_logger())
+        self._health.add('joint_states', topics.JOINT_STATES)
+        self._js_valid_ns = -1     # stamp of the newest /joint_states that passed the checks
         self._js_reader: PolledSubscription | None = None
         if self._world and p.lockstep_odom_period_s > 0.0:
             # Lockstep world task: the joint state of a due step is taken when that step's
             # /odom arrives (both are published by the bridge in the same step, which then
             # waits for this node's /ee_target), so the executor never wakes for the 1 kHz
-            # stream (module docstring).
+            # stream (module docstring). Keep-last LOCKSTEP_CONTROL_DEPTH, every sample read in
+            # order: another publisher's sample right after the bridge's cannot displace it.
             self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES,
-                                                 topics.control_qos(), raw=True)
+                                                 topics.control_qos(lockstep=True), raw=True)
         elif not self._world and p.joint_states_poll_period_s > 0.0:
             # Realtime path task: the newest joint state at the node's own (steady) rate.
             self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES,
@@ -179,9 +200,13 @@ class CoordinatorNode(Node):
             self.create_timer(p.joint_states_poll_period_s, self._poll_newest_joint_state,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
-            # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed in full.
+            # Raw: only the stamp of each 1 kHz sample is read; the due ones are parsed and
+            # checked in full (joint_state_needs_check). A path task here is event-driven on
+            # the exact due steps (lockstep): keep-last LOCKSTEP_CONTROL_DEPTH, so a sample of
+            # another publisher right after the bridge's due one cannot displace it; a realtime
+            # world task keeps the newest only.
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                     topics.control_qos(), raw=True)
+                                     topics.control_qos(lockstep=not self._world), raw=True)
         if self._world:
             self._init_world(p)
 
@@ -201,8 +226,12 @@ class CoordinatorNode(Node):
         self._ref = Vector3Stamped()
         self._ref.header.frame_id = topics.WORLD_FRAME
         self._odoms: dict[int, tuple] = {}
-        self._odom_rejected: dict[str, int] = {}     # reason -> rejected /odom count
         self._joys: dict[int, JoyInput] = {}
+        self._health.add('odom', topics.ODOM, 'no target published (the controllers hold)')
+        self._teleop: TeleopParams | None = p.teleop() if p.task == 'teleop' else None
+        if self._teleop is not None:
+            self._health.add('joy', topics.JOY, 'the last valid /joy until joy_timeout_s, then '
+                             'the target comes to rest')
         self._core: UnifiedCoordinator | None = None
         self._last_out = None
         self._pending = None
@@ -223,14 +252,15 @@ class CoordinatorNode(Node):
             self._js_retry = self.create_timer(0.0005, self._poll_joint_states, clock=steady)
             self._js_retry.cancel()
 
-    def _new_epoch(self, name: str, stamp_ns: int) -> None:
+    def _new_epoch(self, name: str, stamp_ns: int) -> bool:
         """A sample of ``name`` stamped ``stamp_ns``: when it is older than the last one of that
         input (the sim clock jumped back, a bridge reset), the old timeline's state goes (the
         task and its s, the stamped /odom and /joy, a pending tick, an e-stop hold) and the
         task starts over from the measured state of the next due joint state, as at start-up."""
         if not self._epochs.observe(name, stamp_ns):
-            return
+            return False
         self._last_period = -1
+        self._js_valid_ns = -1
         self._task, self._t0 = None, None
         self._held, self._held_since_s, self._resumed_s = None, None, None
         if self._world:
@@ -241,6 +271,7 @@ class CoordinatorNode(Node):
         self.get_logger().warning(
             f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
             f'{stamp_ns / 1e9:.3f} s): the task starts over from the measured state')
+        return True
 
     @staticmethod
     def _keep(d: dict, key: int, value) -> None:
@@ -254,7 +285,7 @@ class CoordinatorNode(Node):
                or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
         if bad is not None:
             # not stored, no epoch, no due step: another publisher's bad sample changes nothing
-            self._odom_rejected[bad] = self._odom_rejected.get(bad, 0) + 1
+            self._health.rejected('odom', bad)
             return
         yaw = quat_to_yaw(o)
         c, s_ = math.cos(yaw), math.sin(yaw)
@@ -270,21 +301,23 @@ class CoordinatorNode(Node):
         self._try_pending()
 
     def _poll_joint_states(self) -> None:
-        """Lockstep world task: take the newest joint state; until the one stamped with the
-        newest /odom is there, poll again every 0.5 ms (wall)."""
-        data = self._js_reader.take_newest()
-        if data is not None:
-            self._world_js(data)
-            try:
-                self._js_stamp_ns = header_stamp_ns(data)
-            except CdrError:
-                pass
+        """Lockstep world task: take the waiting joint states in order; until a valid one
+        stamped at or after the newest /odom is there, poll again every 0.5 ms (wall)."""
+        for data in self._js_reader.take_all(topics.LOCKSTEP_CONTROL_DEPTH):
+            stamp_ns = self._world_js(data, check_all=True)
+            if stamp_ns is not None:
+                self._js_stamp_ns = max(self._js_stamp_ns, stamp_ns)
         if self._js_stamp_ns >= self._due_ns:
             self._js_retry.cancel()
         elif self._js_retry.is_canceled():
             self._js_retry.reset()
 
     def _on_joy(self, msg: Joy) -> None:
+        bad = joy_problem(msg.axes, msg.buttons, self._teleop)
+        if bad is not None:
+            # not stored, no epoch: the tick goes on with the last valid /joy until it is stale
+            self._health.rejected('joy', bad, f'{len(msg.axes)} axes, {len(msg.buttons)} buttons')
+            return
         t_ns = stamp_to_ns(msg.header.stamp)
         self._new_epoch('joy', t_ns)
         self._keep(self._joys, t_ns, JoyInput(t_ns / 1e9, list(msg.axes), list(msg.buttons)))
@@ -319,26 +352,53 @@ class CoordinatorNode(Node):
                 time.monotonic() - self._pending_wall > self._params.value.lockstep_input_wait_s:
             self._try_pending(expired=True)
 
-    def _world_js(self, data) -> None:
+    def _js_period(self, stamp_ns: int) -> int:
         p = self._params.value
+        return round(_stamp_s(stamp_ns) / p.joint_state_period_s) // p.publish_every_n
+
+    def _checked_joint_state(self, data, check_all: bool = False):
+        """(stamp_ns, the parsed sample or None) of a serialized /joint_states sample. The
+        sample is parsed and checked when it can change the node's state
+        (:func:`joint_state_needs_check`; ``check_all``: always); a rejected one is counted
+        (``rejected.joint_states.<reason>``) and given as (None, None), a skipped one as
+        (stamp_ns, None). A valid sample is noted for the clock-jump detection, which may
+        reset the task (:meth:`_new_epoch`)."""
         try:
             stamp_ns = header_stamp_ns(data)
         except CdrError:
-            return
-        self._new_epoch('joint_states', stamp_ns)
-        period = round(_stamp_s(stamp_ns) / p.joint_state_period_s) // p.publish_every_n
-        if period <= self._last_period:
-            return
-        self._last_period = period
+            self._health.rejected('joint_states', 'unreadable')
+            return None, None
+        if not check_all and not joint_state_needs_check(
+                stamp_ns, self._js_valid_ns, self._js_period(stamp_ns), self._last_period):
+            return stamp_ns, None
         try:
             msg = self._parser.parse(data)
         except CdrError:
-            self._status = CoordStatus.BAD_JOINT_STATE
-            return
+            self._health.rejected('joint_states', 'unreadable')
+            return None, None
+        bad = V.joint_state_problem(msg.name, msg.position, msg.velocity,
+                                    topics.ARM_JOINT_NAMES)
+        if bad is not None:
+            self._health.rejected('joint_states', bad)
+            return None, None
+        self._new_epoch('joint_states', stamp_ns)
+        self._js_valid_ns = stamp_ns
+        return stamp_ns, msg
+
+    def _world_js(self, data, check_all: bool = False) -> int | None:
+        """A /joint_states sample of a world task; its stamp unless it was rejected."""
+        stamp_ns, msg = self._checked_joint_state(data, check_all)
+        if msg is None:
+            return stamp_ns
+        period = self._js_period(stamp_ns)
+        if period <= self._last_period:
+            return stamp_ns
+        self._last_period = period
         if self._pending is not None:
             self._try_pending(expired=True)
         self._pending, self._pending_wall = msg, time.monotonic()
         self._try_pending()
+        return stamp_ns
 
     def _joint_arrays(self, msg):
         names = list(msg.name)
@@ -376,13 +436,20 @@ class CoordinatorNode(Node):
         q, dq = self._joint_arrays(msg)
         if q is None:
             self._status = CoordStatus.BAD_JOINT_STATE
-            self._diag.publish(self._status, {}) if self._diag.due() else None
+            self._diag.publish(self._status, self._health.diagnostics()) \
+                if self._diag.due() else None
             return
-        if odom is None or (stamp_ns - odom[0]) / 1e9 > p.odom_timeout_s or \
-                not (np.all(np.isfinite(odom[1])) and np.all(np.isfinite(odom[2]))):
+        if self._teleop is not None:
+            self._health.set_stale('joy', joy is None or
+                                   t - joy.stamp_s > self._teleop.joy_timeout_s)
+        if self._health.set_stale('odom', odom is None or
+                                  (stamp_ns - odom[0]) / 1e9 > p.odom_timeout_s or
+                                  not (np.all(np.isfinite(odom[1])) and
+                                       np.all(np.isfinite(odom[2])))):
             self._status = CoordStatus.WAITING_FOR_ODOM
             if self._diag.due():
-                self._diag.publish(self._status, {'input_waits_expired': self._waits_expired})
+                self._diag.publish(self._status, {'input_waits_expired': self._waits_expired,
+                                                  **self._health.diagnostics()})
             return
         _, pose, twist = odom
         base_pose = pose + twist * ((stamp_ns - odom[0]) / 1e9)
@@ -467,8 +534,7 @@ class CoordinatorNode(Node):
                                               'input_waits_expired': self._waits_expired,
                                               **self._estop.diagnostics(),
                                               **self._epochs.diagnostics(),
-                                              **{f'rejected.odom.{k}': n for k, n in
-                                                 self._odom_rejected.items()}})
+                                              **self._health.diagnostics()})
 
     def _publish_targets(self, stamp, smp) -> None:
         """/ee_target/twist, /ee_target/accel, then /ee_target (the one the lockstep bridge
@@ -498,22 +564,16 @@ class CoordinatorNode(Node):
         return super().destroy_node()
 
     # ------------------------------------------------------------------ path tasks (Ch. 4)
-    def _start(self, data) -> bool:
+    def _start(self, msg) -> None:
+        """The path task from the measured pose of ``msg``, a checked joint state."""
         p = self._params.value
-        try:
-            msg = self._parser.parse(data)
-            names = list(msg.name)
-            q = np.array([msg.position[names.index(n)] for n in topics.ARM_JOINT_NAMES])
-        except (CdrError, ValueError, IndexError):
-            return False
-        if not np.all(np.isfinite(q)):
-            return False
+        names = list(msg.name)
+        q = np.array([msg.position[names.index(n)] for n in topics.ARM_JOINT_NAMES])
         M = self._arm.frame_pose(q, 'tool')
         self._task = build_task(p, (M.translation.copy(), M.rotation.copy()))
         self._t0 = _stamp_s(msg.stamp_ns)
         self.get_logger().info(f'EE task {p.task}: {len(self._task.segments)} segment(s), '
                                f'{self._task.duration:.2f} s')
-        return True
 
     def _poll_newest_joint_state(self) -> None:
         """Realtime path task (``joint_states_poll_period_s`` > 0): tick on the newest sample."""
@@ -528,26 +588,22 @@ class CoordinatorNode(Node):
         if self._world:
             self._world_js(data)
             return
-        try:
-            self._new_epoch('joint_states', header_stamp_ns(data))
-        except CdrError:
+        stamp_ns, msg = self._checked_joint_state(data)
+        if msg is None:
+            if stamp_ns is None and self._task is None:
+                self._status = CoordStatus.BAD_JOINT_STATE
+                if self._diag.due():
+                    self._diag.publish(self._status, self._health.diagnostics())
             return
-        if self._task is None and not self._start(data):
-            self._status = CoordStatus.BAD_JOINT_STATE
-            self._diag.publish(self._status, {})
-            return
-        p = self._params.value
-        try:
-            stamp_ns = header_stamp_ns(data)
-        except CdrError:
-            return
-        t = _stamp_s(stamp_ns)
         # By stamp, not by count: the same steps in every run (and the steps the lockstep bridge
         # waits for with its ee_target input), whichever joint states this node happened to see.
-        period = round(t / p.joint_state_period_s) // p.publish_every_n
+        period = self._js_period(stamp_ns)
         if period <= self._last_period:
             return
+        if self._task is None:
+            self._start(msg)
         self._last_period = period
+        t = _stamp_s(stamp_ns)
         self._count += 1
         s = self._task.sample(t - self._t0)
         stamp = ns_to_stamp(stamp_ns)
@@ -558,7 +614,8 @@ class CoordinatorNode(Node):
         if self._diag.due():
             self._diag.publish(self._status, {'elapsed_s': t - self._t0,
                                               'task_duration_s': self._task.duration,
-                                              **self._epochs.diagnostics()})
+                                              **self._epochs.diagnostics(),
+                                              **self._health.diagnostics()})
 
 
 main = main_for(CoordinatorNode)

@@ -105,6 +105,38 @@ class TeleopParams:
         return cls(**kw)
 
 
+#: |axis| above this is not a joystick reading (sensor_msgs/Joy axes are normalised to [−1, 1]).
+MAX_JOY_AXIS = 1.0
+
+
+def joy_problem(axes: Sequence[float], buttons: Sequence[int], params: TeleopParams | None = None
+                ) -> str | None:
+    """Reason to reject a /joy message, or None (the input check of the teleop task, §5.4.2).
+
+    ``unreadable``: a value that is not a number; ``non_finite``: an axis is NaN or Inf; ``out_of_range``: an axis beyond ±:data:`MAX_JOY_AXIS`
+    (a huge axis would ask for a huge EE velocity); ``wrong_size``: fewer axes or buttons than
+    the mapping of ``params`` reads (its ``axis_linear`` indices, ``enable_button`` when
+    required, ``enable_turbo_button`` when set). A rejected message is not used: the task goes
+    on with the last valid one until that is older than ``joy_timeout_s`` (then v = 0).
+    """
+    try:
+        ax = [float(a) for a in axes]
+        bt = [int(b) for b in buttons]
+    except (TypeError, ValueError, OverflowError):
+        return 'unreadable'
+    if not all(math.isfinite(a) for a in ax):
+        return 'non_finite'
+    if any(abs(a) > MAX_JOY_AXIS for a in ax):
+        return 'out_of_range'
+    if params is not None:
+        need_axes = max(params.axis_linear) + 1
+        need_buttons = max([params.enable_button + 1 if params.require_enable_button else 0,
+                            params.enable_turbo_button + 1])
+        if len(ax) < need_axes or len(bt) < need_buttons:
+            return 'wrong_size'
+    return None
+
+
 def _button(buttons: Sequence[int], index: int) -> bool:
     return 0 <= index < len(buttons) and bool(buttons[index])
 

@@ -157,10 +157,11 @@ def test_window_drops_the_environment_beside_the_cart():
 
 def test_update_with_a_mujoco_scan_corrects_the_pose():
     """Five EKF scan updates (50 ms apart) with the simulator's noisy, quantised scans of a cart at
-    rest correct a (4 cm, -3 cm, 0.05 rad) prior error along the rear face's normal and in heading
-    (to < 1.5 cm, 0.03 rad; the quantisation errors of a cart at rest repeat from scan to scan);
-    one face does not fix the lateral position, the handle position from kinematics does (the
-    estimated handle within 5 mm)."""
+    rest correct a (4 cm, -3 cm, 0.05 rad) prior error of the rear face's position along its
+    normal and of the heading (to < 1.5 cm, 0.03 rad; the quantisation errors of a cart at rest
+    repeat from scan to scan); the face alone does not fix the axle (the rear face's offset o_r
+    behind the handle is a state) nor the lateral position: the handle position from kinematics
+    does (the estimated handle within 5 mm, o_r within 1.5 cm of the simulated 0.05 m)."""
     sp = SimBridgeParams(cart_enabled=True, initial_cart_pose=(1.8, -0.1, 0.1), seed=3)
     sim = Simulation(sp)
     truth = sim.cart_pose()
@@ -172,9 +173,12 @@ def test_update_with_a_mujoco_scan_corrects_the_pose():
         assert len(sel.indices) >= 10 and set(sel.faces) == {0}
         sim.step(50)
     e1 = np.array([math.cos(truth[2]), math.sin(truth[2])])
-    assert abs(e1 @ (ekf.x[:2] - truth[:2])) < 0.015 and abs(ekf.x[2] - truth[2]) < 0.03
-    ekf.update_handle(handle_position(truth, 0.89))
+    rear = e1 @ ekf.x[:2] - 0.89 - ekf.rear_overhang[0]          # the rear face along e1
+    assert abs(rear - (e1 @ truth[:2] - 0.89 - 0.05)) < 0.015 and abs(ekf.x[2] - truth[2]) < 0.03
+    for _ in range(3):
+        ekf.update_handle(handle_position(truth, 0.89))
     assert np.linalg.norm(handle_position(ekf.x, 0.89) - handle_position(truth, 0.89)) < 0.005
+    assert abs(ekf.rear_overhang[0] - 0.05) < 0.015
 
 
 def _straight_push_run(seed, x0_error, seconds=6.0, disturb=True, params=None):

@@ -1,8 +1,14 @@
-"""motion_reference.py: the speed law of s (ramp, end, held back, retry)."""
+"""motion_reference.py: the speed law of s (ramp, end, breakaway, held back, retry, e-stop)."""
 import pytest
 
 from mm_cart_pushing.errors import InvalidCartParameter
-from mm_cart_pushing.motion_reference import CartSpeedLaw, SpeedLawParams
+from mm_cart_pushing.motion_reference import CartSpeedLaw, SpeedLawParams, breakaway_boost
+
+
+def _to_hold(p):
+    """Sim time from the first resisted tick of a resting cart to the hold: the boost's ramp to
+    the ceiling, then hold_time_s at it."""
+    return p.breakaway_margin_n / p.breakaway_ramp_nps + p.hold_time_s + 0.011
 
 
 def _run(law, t0, t1, s, v1, f, dt=0.005):
@@ -24,14 +30,18 @@ def test_ramps_to_the_nominal_rate_under_the_acceleration_bound():
 
 
 def test_held_back_ramps_to_zero_and_retries():
-    """An external force resisting the push by more than hold_force_n while s does not advance,
-    for hold_time_s: held, s_dot reaches 0 within 0.5 s after that; after retry_after_s it rises
-    again."""
+    """An external force resisting the push by more than hold_force_n while s does not advance:
+    the boost ramps to the ceiling, and after hold_time_s there the cart is held (boost 0), s_dot
+    reaches 0 within 0.5 s after that; after retry_after_s it rises again."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
     _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)          # cruising
-    _run(law, 2.0, 2.0 + p.hold_time_s + 0.01, 0.6, 0.0, 40.0)
-    assert law.held
+    assert law.boost_n == 0.0
+    _run(law, 2.0, 2.0 + p.breakaway_margin_n / p.breakaway_ramp_nps + 0.5 * p.hold_time_s,
+         0.6, 0.0, 40.0)
+    assert not law.held and law.boost_n == p.breakaway_margin_n
+    _run(law, law._t, 2.0 + _to_hold(p), 0.6, 0.0, 40.0)
+    assert law.held and law.boost_n == 0.0
     _run(law, law._t, law._t + 0.5, 0.6, 0.0, 40.0)
     assert law.s_dot == 0.0
     _run(law, law._t, 2.0 + p.hold_time_s + p.retry_after_s + 0.2, 0.6, 0.0, 0.0)
@@ -40,17 +50,18 @@ def test_held_back_ramps_to_zero_and_retries():
 
 def test_a_retry_is_slow_and_is_held_again_as_soon_as_it_is_resisted():
     """After retry_after_s held, a resistance above hold_force_n without progress holds it again
-    while s_dot is still below a fifth of the nominal rate (the retry's first 0.11 s); the next
+    (after the boost's ramp and hold_time_s at the ceiling) while s_dot is still below a fifth of
+    the nominal rate (the retry's first 0.24 s); the next
     retry, unresisted, rises only to retry_rate_mps until s has gained retry_free_m, then the
     retry ends and s_dot goes on to the nominal rate."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
     _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)
-    _run(law, 2.0, 2.0 + p.hold_time_s + 0.01, 0.6, 0.0, 40.0)
+    _run(law, 2.0, 2.0 + _to_hold(p), 0.6, 0.0, 40.0)
     assert law.held
     _run(law, law._t, law._held_at + p.retry_after_s + 0.005, 0.6, 0.0, 0.0)
     assert law.retrying and not law.held
-    _run(law, law._t, law._t + p.hold_time_s + 0.01, 0.6, 0.0, 1.5 * p.hold_force_n)
+    _run(law, law._t, law._t + _to_hold(p), 0.6, 0.0, 1.5 * p.hold_force_n)
     assert law.held and law.s_dot < 0.2 * p.nominal_rate_mps
     _run(law, law._t, law._held_at + p.retry_after_s + 0.005, 0.6, 0.0, 0.0)
     assert law.retrying
@@ -79,6 +90,54 @@ def test_a_resisted_cart_that_advances_is_not_held():
         law.update(t, s, 0.1, 60.0)
         assert not law.held
     assert law.s_dot == pytest.approx(p.nominal_rate_mps)
+
+
+def test_breakaway_boost_ramps_to_the_margin_and_back():
+    """b rises at the ramp rate to the margin and falls at it to zero (pure law)."""
+    b = 0.0
+    for _ in range(10):
+        b = breakaway_boost(b, 0.01, True, 25.0, 200.0)
+    assert b == pytest.approx(20.0)
+    b = breakaway_boost(b, 0.1, True, 25.0, 200.0)
+    assert b == 25.0
+    b = breakaway_boost(b, 0.1, False, 25.0, 200.0)
+    assert b == pytest.approx(5.0)
+    assert breakaway_boost(b, 0.1, False, 25.0, 200.0) == 0.0
+
+
+def test_a_sticky_cart_gets_the_boost_and_is_not_held_when_it_breaks_away():
+    """A resting cart resisted by more than breakaway_force_n (static friction above the model's)
+    is not held while the boost ramps; when it moves (v1 >= hold_speed_mps) before the ceiling,
+    the boost falls back to zero and the cart is never held. An unresisted resting cart, or a
+    resisted one whose reference does not run yet, gets no boost."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    law.update(0.005, 0.0, 0.0, 3.0 * p.breakaway_force_n)
+    assert law.boost_n == 0.0                    # s_dot still below a fifth of the nominal rate
+    _run(law, 0.005, 0.5, 0.0, 0.0, 0.5 * p.breakaway_force_n)
+    assert law.boost_n == 0.0 and law.s_dot > 0.2 * p.nominal_rate_mps
+    t = law._t
+    _run(law, t, t + 0.06, 0.0, 0.0, 2.0 * p.breakaway_force_n)   # sticky: resisted at rest
+    assert 0.0 < law.boost_n < p.breakaway_margin_n and not law.held
+    t, s = law._t, 0.0
+    while t < 1.0:                               # it broke away: moving, still resisted
+        t += 0.005
+        s += law.s_dot * 0.005
+        law.update(t, s, law.s_dot, 2.0 * p.hold_force_n)
+        assert not law.held
+    assert law.boost_n == 0.0
+
+
+def test_estop_stops_the_reference_at_once_and_ramps_from_rest():
+    """stop(): s_dot = s_ddot = 0, boost 0, no hold; the next updates ramp s_dot from rest."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 2.0, 0.5, 0.0, 40.0)
+    assert law.held or law.boost_n > 0.0 or law.s_dot > 0.0
+    assert law.stop(2.005) == (0.0, 0.0)
+    assert (law.s_dot, law.boost_n, law.held, law.retrying) == (0.0, 0.0, False, False)
+    law.update(2.01, 0.5, 0.0, 0.0)
+    assert law.s_dot == pytest.approx(p.accel_mps2 * 0.005)
 
 
 def test_slows_to_zero_at_the_end():

@@ -41,6 +41,17 @@ uses (:mod:`.motion_reference`). Their random walks are fast only while the hand
 say so (:func:`disturbance_statistic`, :attr:`CartEkf.disturbed`); otherwise they hold their
 values and v1 keeps leaning on the measured force instead of on the handle's track alone.
 
+The grasp and the laser outline (a ninth, internal state o_r). The arm's kinematics give the
+grasped point, which the filter takes as the handle, L behind the axle (L = ``handle_to_axle_m``
+is assumed: with the rear face and the grasp alone the axle's distance ahead of them is not
+observable in a straight push). Where the deck's rear face, the only face the laser sees from
+behind, lies relative to that grasp is not assumed: o_r, the rear face's distance behind the
+grasped handle (:attr:`~.cart_model.CartModelParams.rear_overhang_m`), is a state with the prior
+``cart.box_x_range_m`` gives (0.05 m for the default cart) and ``rear_face_std_m``, a slow random
+walk (``rear_face_density``). The first scans fix it against the kinematic handle; a cart whose
+deck sits differently on its handle (another handle length with the same grasp) no longer pulls
+the pose estimate by the difference. :attr:`CartEkf.rear_overhang` is (o_r, sigma).
+
 filterpy's :class:`~filterpy.kalman.ExtendedKalmanFilter` carries x, P and the update; its
 ``predict_x`` is replaced by the nonlinear model.
 """
@@ -59,8 +70,10 @@ from .motion_planning import wrap_angle
 
 STATE_DIM = 5
 #: The filter's own state: the cart's five, the laser's heading bias b [rad], the external force
-#: d on the cart along its heading [N] and the external yaw torque tau_e about the axle [N m].
-FILTER_DIM = 8
+#: d on the cart along its heading [N], the external yaw torque tau_e about the axle [N m] and the
+#: rear face's distance o_r behind the grasped handle [m].
+FILTER_DIM = 9
+REAR = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -107,6 +120,9 @@ class CartEkfParams:
             detection comes later and a stale obstacle force outlives the obstacle).
         disturbance_time_s: time constant of the exponentially weighted mean of the normalised
             handle innovations [s].
+        rear_face_std_m: prior sigma of o_r, the deck's rear face behind the grasped handle [m]
+            (the prior mean is the cart numbers'; 0.1 m covers a handle 9 cm off).
+        rear_face_density: q of o_r's random walk [m^2/s] (the grasp's slow settling).
         disturbance_threshold_sigma: the external states take the high densities while the
             mean normalised innovation (along the heading or across it) exceeds this many of its
             standard deviations under white innovations, sqrt(alpha / (2 - alpha)) with
@@ -135,6 +151,8 @@ class CartEkfParams:
     external_torque_quiet_density: float = 100.0 ** 2
     disturbance_time_s: float = 0.05
     disturbance_threshold_sigma: float = 3.0
+    rear_face_std_m: float = 0.1
+    rear_face_density: float = 1e-5
 
     def __post_init__(self):
         if len(self.laser_xy_in_base_m) != 2:
@@ -145,11 +163,11 @@ class CartEkfParams:
                      'max_substep_s', 'laser_heading_bias_std_rad', 'laser_heading_bias_time_s',
                      'external_force_density', 'external_torque_density',
                      'external_force_quiet_density', 'external_torque_quiet_density',
-                     'disturbance_time_s', 'disturbance_threshold_sigma'):
+                     'disturbance_time_s', 'disturbance_threshold_sigma', 'rear_face_std_m'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
-        for name in ('lateral_slip_density', 'edge_margin_m'):
+        for name in ('lateral_slip_density', 'edge_margin_m', 'rear_face_density'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number >= 0, got {v}')
@@ -383,6 +401,25 @@ def select_cart_beams(ranges, angles, base_pose, cart_pose, cart_cov, cart: Cart
     return BeamSelection(idx, ranges[idx], r_f, face, J, (lo, hi), int(in_window.sum()))
 
 
+def rear_face_range_derivative(directions, faces, theta: float) -> np.ndarray:
+    """d r / d o_r of beams on the outline's faces (o_r: the rear face behind the handle).
+
+    The rear face is n . q = c with n = -e1 and c = L + o_r (:func:`_box_faces`), so for its
+    beams d r / d o_r = 1 / (n . u) (negative for a beam from behind: the face comes closer);
+    the other faces do not move with o_r.
+
+    Returns:
+        (k,) derivatives [m/m].
+    """
+    u = np.asarray(directions, float)
+    n = -np.array([math.cos(theta), math.sin(theta)])
+    nu = u @ n
+    rear = np.asarray(faces) == 0
+    out = np.zeros(len(u))
+    out[rear] = 1.0 / nu[rear]
+    return out
+
+
 # ---------------------------------------------------------------------------- models
 def handle_measurement(x, handle_to_axle_m: float) -> np.ndarray:
     """h(X) = (x_c - L cos theta_c, y_c - L sin theta_c): the handle position [m], (2,)."""
@@ -506,12 +543,14 @@ class CartEkf:
         if x0.shape != (STATE_DIM,) or not np.all(np.isfinite(x0)):
             raise InvalidCartParameter(f'x0 must be 5 finite numbers, got {x0}')
         self._kf = _model_predict_ekf_class()(FILTER_DIM, 2)
-        self._kf.x = np.append(x0, [0.0, 0.0, 0.0]).reshape(-1, 1)
+        rear0 = -cart.box_x_range_m[0] - cart.handle_to_axle_m
+        self._kf.x = np.append(x0, [0.0, 0.0, 0.0, rear0]).reshape(-1, 1)
         P = np.zeros((FILTER_DIM, FILTER_DIM))
         P[:STATE_DIM, :STATE_DIM] = P0
         P[5, 5] = params.laser_heading_bias_std_rad ** 2
         P[6, 6] = initial_external_force_std_n ** 2
         P[7, 7] = (initial_external_force_std_n * cart.handle_to_axle_m) ** 2
+        P[REAR, REAR] = params.rear_face_std_m ** 2
         self._kf.P = P
         self._disturbance = np.zeros(2)
         self._disturbance_std = 1.0
@@ -532,6 +571,19 @@ class CartEkf:
     def laser_heading_bias(self) -> tuple[float, float]:
         """(b, its standard deviation) [rad]: the laser's face-orientation error."""
         return float(self._kf.x[5, 0]), math.sqrt(max(float(self._kf.P[5, 5]), 0.0))
+
+    @property
+    def rear_overhang(self) -> tuple[float, float]:
+        """(o_r, its standard deviation) [m]: the deck's rear face behind the grasped handle."""
+        return float(self._kf.x[REAR, 0]), math.sqrt(max(float(self._kf.P[REAR, REAR]), 0.0))
+
+    def outline(self, x=None) -> CartModelParams:
+        """The cart numbers with the rear face at o_r (of ``x``, default the estimate): the
+        outline the laser model uses."""
+        o_r = float((self._kf.x if x is None else x).reshape(-1)[REAR])
+        L = self.cart.handle_to_axle_m
+        o_r = min(max(o_r, -0.999 * L), L)   # inside the range CartModelParams accepts
+        return dataclasses.replace(self.cart, rear_overhang_m=o_r)
 
     @property
     def external_force(self) -> tuple[float, float]:
@@ -573,8 +625,9 @@ class CartEkf:
         F[:STATE_DIM, :STATE_DIM] = Phi5
         F[:STATE_DIM, 6:8] = gamma
         F[5, 5] = a
-        F[6, 6] = F[7, 7] = 1.0
+        F[6, 6] = F[7, 7] = F[REAR, REAR] = 1.0
         Q = np.zeros((FILTER_DIM, FILTER_DIM))
+        Q[REAR, REAR] = p.rear_face_density * dt
         Q[:STATE_DIM, :STATE_DIM] = process_noise(x, dt, p)
         Q[5, 5] = p.laser_heading_bias_std_rad ** 2 * (1.0 - a * a)
         disturbed = self.disturbed
@@ -592,7 +645,7 @@ class CartEkf:
         self._since_handle_s += dt
         self._was_disturbed = disturbed
         kf.F, kf.Q = F, Q
-        kf.next_x = np.concatenate([x_new, [a * x[5], x[6], x[7]]])
+        kf.next_x = np.concatenate([x_new, [a * x[5], x[6], x[7], x[REAR]]])
         kf.predict()
         kf.x[2, 0] = wrap_angle(kf.x[2, 0])
 
@@ -630,7 +683,8 @@ class CartEkf:
         (the update is skipped when fewer than ``min_beams`` remain)."""
         kf = self._kf
         pose, cov = self.laser_pose()
-        sel = select_cart_beams(ranges, angles, base_pose, pose, cov, self.cart, self.params,
+        outline = self.outline()
+        sel = select_cart_beams(ranges, angles, base_pose, pose, cov, outline, self.params,
                                 handle_xy)
         if len(sel.indices) < self.params.min_beams:
             return sel
@@ -645,13 +699,16 @@ class CartEkf:
             return np.array([x[0], x[1], x[2] + x[5]])
 
         def hx(x):
-            return face_ranges_and_jacobian(o, dirs, faces, seen(x), self.cart)[0].reshape(-1, 1)
+            return face_ranges_and_jacobian(o, dirs, faces, seen(x), self.outline(x)
+                                            )[0].reshape(-1, 1)
 
         def H(x):
-            J3 = face_ranges_and_jacobian(o, dirs, faces, seen(x), self.cart)[1]
+            sx = seen(x)
+            J3 = face_ranges_and_jacobian(o, dirs, faces, sx, self.outline(x))[1]
             J = np.zeros((len(faces), FILTER_DIM))
             J[:, :3] = J3
             J[:, 5] = J3[:, 2]
+            J[:, REAR] = rear_face_range_derivative(dirs, faces, float(sx[2]))
             return J
         R = np.eye(len(faces)) * self.params.beam_range_std_m ** 2
         kf.update(sel.measured.reshape(-1, 1), H, hx, R=R)

@@ -56,6 +56,9 @@ class CartModelParams:
         handle_to_axle_m: L, axle midpoint to handle, 0.89 m (§6.4).
         width_m: deck width (assumption, 0.60 m).
         deck_overhang_m: the deck reaches this far behind the handle and ahead of the axle [m].
+        rear_overhang_m: the deck's rear face (the face the laser sees) this far behind the
+            handle [m]; None: ``deck_overhang_m``. The EKF estimates it from the grasp
+            (:mod:`.cart_ekf`, its ninth state), so it can differ from the prior.
         com_behind_axle_m: d, COM distance behind the axle midpoint (uniform deck: 0.445 m).
         yaw_inertia_com_kgm2: I_com, yaw inertia about the COM (uniform deck: 5.03 kg m^2).
         rolling_coeff: rolling resistance / normal load (0.02).
@@ -69,6 +72,7 @@ class CartModelParams:
     handle_to_axle_m: float = 0.89
     width_m: float = 0.60
     deck_overhang_m: float = 0.05
+    rear_overhang_m: float | None = None
     com_behind_axle_m: float = 0.445
     yaw_inertia_com_kgm2: float = 45.0 * (0.99 ** 2 + 0.60 ** 2) / 12.0
     rolling_coeff: float = 0.02
@@ -83,6 +87,12 @@ class CartModelParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{name} must be a finite number > 0, got {v}')
+        if self.rear_overhang_m is not None and not (
+                math.isfinite(self.rear_overhang_m)
+                and -self.handle_to_axle_m < self.rear_overhang_m <= self.handle_to_axle_m):
+            raise InvalidCartParameter(
+                f'rear_overhang_m must lie in (-L, L] = (-{self.handle_to_axle_m}, '
+                f'{self.handle_to_axle_m}] m, got {self.rear_overhang_m}')
         for name in ('deck_overhang_m', 'rolling_coeff', 'static_coeff', 'lateral_mu'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
@@ -114,7 +124,8 @@ class CartModelParams:
     @property
     def box_x_range_m(self) -> tuple[float, float]:
         """The deck's (rear, front) x in the cart frame [m]: the outline the laser sees."""
-        return (-self.handle_to_axle_m - self.deck_overhang_m, self.deck_overhang_m)
+        rear = self.deck_overhang_m if self.rear_overhang_m is None else self.rear_overhang_m
+        return (-self.handle_to_axle_m - rear, self.deck_overhang_m)
 
 
 def cart_params_from_simulator(scene, bridge=None, **overrides) -> CartModelParams:

@@ -24,7 +24,15 @@ through the rigid grasp: the base turns the handle, the cart turns, the estimate
 yaw-rate feed-forward follow, and nothing (no steering law any more) stops a rotation once it
 has started.
 
+A resting cart that resists more than modelled (static friction above the model's) gets the speed
+law's breakaway boost along the heading (:func:`~.motion_reference.breakaway_boost`): F^d =
+F_plan + b e1, b ramping up to ``breakaway_margin_n``, the whole bounded by ``max_force_n``; held
+at that ceiling without progress, the cart is blocked (``HELD``).
+
 An input older than its timeout (or a non-finite one) sets F^d = 0 and the status says which.
+/estop (``estop=True``, ``ESTOP``): from that tick on F^d = 0, s_dot = s_ddot = 0, the base target
+at rest at the base pose of the engagement (zero twist and acceleration) and the arm's handle pose
+held; the EKF keeps estimating. After the re-arm s_dot ramps up from rest.
 """
 from __future__ import annotations
 
@@ -46,7 +54,8 @@ from .motion_reference import CartSpeedLaw, SpeedLawParams
 STATE_CHANNELS = ('s', 's_dot', 's_ddot', 'held', 'x_c', 'y_c', 'theta_c', 'v1', 'omega',
                   'xd_c', 'yd_c', 'thetad_c', 'f1_d', 'f2_d', 'fd_x', 'fd_y', 'f_x', 'f_y',
                   'tau_z', 'f1', 'f2', 'handle_x', 'handle_y', 'beams', 'window_lo',
-                  'window_hi', 'scan_used', 'pivot', 'saturated', 'status', 'f_ext')
+                  'window_hi', 'scan_used', 'pivot', 'saturated', 'status', 'f_ext', 'boost',
+                  'rear_overhang')
 
 
 class PusherStatus(enum.IntEnum):
@@ -55,6 +64,7 @@ class PusherStatus(enum.IntEnum):
     HELD = 2
     STALE_INPUT = 3
     BAD_INPUT = 4
+    ESTOP = 5
 
 
 @dataclasses.dataclass
@@ -120,6 +130,7 @@ class CartPusher:
         self.handle_in_base = None
         self._t = None
         self._yaw_hold: float | None = None
+        self._estop_base: np.ndarray | None = None
         self._ft_sum = np.zeros(6)
         self._ft_n = 0
         self._ft_last = np.zeros(6)
@@ -151,13 +162,15 @@ class CartPusher:
         return T_w_tool[:3, 3], p_sensor, T_w_fl[:3, :3], T_tool
 
     # ------------------------------------------------------------------ the tick
-    def tick(self, t: float, q, base_pose, ages_s: dict, scan=None) -> PusherOutput:
+    def tick(self, t: float, q, base_pose, ages_s: dict, scan=None,
+             estop: bool = False) -> PusherOutput:
         """One tick at sim time t [s].
 
         Args:
             q: arm joint angles (6,) [rad]; base_pose: (x_b, y_b, theta_b) in ``odom``.
             ages_s: sim-time age of each input {'ft', 'scan', 'odom', 'joint_states'} [s].
             scan: (ranges (n,), angles (n,)) of a scan not used before, or None.
+            estop: the e-stop is engaged (module docstring: ``ESTOP``).
         """
         q = np.asarray(q, float)
         base_pose = np.asarray(base_pose, float)
@@ -165,6 +178,8 @@ class CartPusher:
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(base_pose))):
+            if estop:
+                self.speed.stop(t)
             return self._safe(t, PusherStatus.BAD_INPUT, 'non-finite joint state or odometry')
         p_h, p_s, R_ws, T_tool = self.kinematics(q, base_pose)
         F, tau = handle_wrench_from_wrist_ft(ft[:3], ft[3:], R_ws, p_s[:2], p_h[:2])
@@ -180,13 +195,21 @@ class CartPusher:
         s = self.projector.update(x[:3])
         e1 = np.array([math.cos(x[2]), math.sin(x[2])])
         d_ext, _ = ekf.external_force
-        s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext)
+        if estop:
+            s_dot, s_ddot = self.speed.stop(t)
+        else:
+            s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext)
         ref = reference_at(self.path, s, s_dot, s_ddot)
         plan = self.planner.plan(x, ref, tau)
         status, detail = PusherStatus.OK, ''
         stale = [k for k, v in ages_s.items() if v > self.timeouts_s.get(k, math.inf)]
-        fd = plan.force_world
-        if stale:
+        boost = self.speed.boost_n
+        fd, _ = limit_force(plan.force_world + boost * e1, self.planner.params.max_force_n)
+        if estop:
+            status, detail, fd = PusherStatus.ESTOP, '/estop', np.zeros(2)
+            if self._estop_base is None:
+                self._estop_base = base_pose.copy()
+        elif stale:
             status, detail, fd = PusherStatus.STALE_INPUT, ', '.join(sorted(stale)), np.zeros(2)
         elif self.projector.done(1e-3) and s_dot == 0.0:
             status, fd = PusherStatus.COMPLETE, np.zeros(2)   # at the end: hold, don't push
@@ -195,6 +218,8 @@ class CartPusher:
             fd, _ = limit_force(held_force(float(x[2]), float(x[3]), self.cart.mass_kg,
                                            self.planner.params.hold_damping_per_s),
                                 self.planner.params.max_force_n)
+        if not estop:
+            self._estop_base = None
         out = self._targets(t, x, ekf.P, s, s_dot, s_ddot, fd, F, plan, status, detail, p_h)
         ch = out.channels
         ch.update({'tau_z': tau, 'f1': float(F @ e1),
@@ -203,7 +228,8 @@ class CartPusher:
                    # the components of the force published (zero when stale, held, complete)
                    'f1_d': float(fd @ e1), 'f2_d': float(-fd @ np.array([-e1[1], e1[0]])),
                    'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated),
-                   'f_ext': d_ext})
+                   'f_ext': d_ext, 'boost': boost if status is PusherStatus.OK else 0.0,
+                   'rear_overhang': ekf.rear_overhang[0]})
         if sel is not None:
             ch.update({'beams': float(len(sel.indices)), 'window_lo': sel.window_rad[0],
                        'window_hi': sel.window_rad[1],
@@ -248,6 +274,9 @@ class CartPusher:
         c, sn = math.cos(yaw_b), math.sin(yaw_b)
         h_est = np.array([x[0], x[1]]) - L * e1
         base_xy = h_est - np.array([c * hb[0] - sn * hb[1], sn * hb[0] + c * hb[1]])
+        if status is PusherStatus.ESTOP:       # at rest where the base was at the engagement
+            base_xy, yaw_b = self._estop_base[:2], float(self._estop_base[2])
+            v_h, a_h, yaw_rate_b, om_dot = np.zeros(2), np.zeros(2), 0.0, 0.0
         ch = {n: 0.0 for n in STATE_CHANNELS}
         ch.update({'s': s, 's_dot': s_dot, 's_ddot': s_ddot, 'held': float(self.speed.held),
                    'x_c': x[0], 'y_c': x[1], 'theta_c': th, 'v1': v1, 'omega': om,

@@ -35,6 +35,12 @@ Outputs, all stamped with the tick:
   lockstep the bridge waits for it);
 * /cart_pusher/state (named vector, :data:`mm_cart_pushing.cart_pusher.STATE_CHANNELS`),
   /diagnostics.
+
+/estop true (:class:`mm_common.ros.estop.Estop`, as the arm controller): from the next tick on
+(within one 5 ms control period) /wrench_target is zero, s and ds/dt are frozen (ds/dt = 0), the
+base target is at rest at the base pose of the engagement and the handle pose is held, until
+/estop false and then ``/cart_pusher/rearm`` (std_srvs/Trigger); the push then resumes from the
+estimated cart with ds/dt ramped up from rest.
 """
 from __future__ import annotations
 
@@ -54,6 +60,7 @@ from mm_common.frames import quat_xyzw_from_matrix
 from mm_common.ros.cdr import CdrError, JointStateParser
 from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
+from mm_common.ros.estop import Estop
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 from mm_common.ros.polled import PolledSubscription
@@ -74,11 +81,13 @@ class NodeStatus(Status):
     HELD = ('WARN', 'cart held back: s frozen, ds/dt ramped to zero')
     STALE_INPUT = ('ERROR', 'an input is stale: desired force zero')
     BAD_INPUT = ('ERROR', 'non-finite input: desired force zero')
+    ESTOP = ('WARN', '/estop engaged: desired force zero, s frozen, base target at rest until '
+             '/estop false and ~/rearm')
 
 
 _STATUS = {PusherStatus.OK: NodeStatus.OK, PusherStatus.COMPLETE: NodeStatus.COMPLETE,
            PusherStatus.HELD: NodeStatus.HELD, PusherStatus.STALE_INPUT: NodeStatus.STALE_INPUT,
-           PusherStatus.BAD_INPUT: NodeStatus.BAD_INPUT}
+           PusherStatus.BAD_INPUT: NodeStatus.BAD_INPUT, PusherStatus.ESTOP: NodeStatus.ESTOP}
 
 
 def parse_wrench_stamped(data) -> tuple[int, np.ndarray]:
@@ -134,6 +143,7 @@ class CartPusherNode(Node):
         self._state = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
+        self._estop = Estop(self)
         self._parser = JointStateParser()
         self._ft: dict[int, np.ndarray] = {}
         self._odom: dict[int, tuple] = {}
@@ -290,7 +300,8 @@ class CartPusherNode(Node):
                 'scan': inf if sc_s is None and self._last_scan_used < 0
                 else (t_ns - max(sc_s or 0, self._last_scan_used)) / 1e9}
         q = self._joint_positions(v)
-        out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan)
+        out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan,
+                              estop=self._estop.engaged)
         tick_ns = int(round(p.publish_every_n * p.joint_state_period_s * 1e9))
         # Every output_every_n-th tick, the one just before each multiple of n ticks (2: the
         # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses).
@@ -391,7 +402,7 @@ class CartPusherNode(Node):
             'ticks': self._ticks, 'waits_expired': self._waits_expired,
             's': float(self._core.projector.s), 'held': bool(self._core.speed.held),
             'tick_p50_us': self._timer.percentile_us(50),
-            'tick_p99_us': self._timer.percentile_us(99)})
+            'tick_p99_us': self._timer.percentile_us(99), **self._estop.diagnostics()})
 
 
 main = main_for(CartPusherNode)

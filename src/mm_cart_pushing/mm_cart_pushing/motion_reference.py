@@ -8,13 +8,21 @@ v(d, t) of §3.3.3):
 * s_dot follows the nominal rate ``nominal_rate_mps`` with the acceleration bound
   ``accel_mps2`` (s_ddot), and slows down to reach zero at the path's end
   (s_dot <= sqrt(2 a (s_end - s)));
-* **held back**: the reference runs (s_dot at least a fifth of the nominal rate), the EKF's external
-  force on the cart (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push
-  that the cart's motion does not show) resists it by more than ``hold_force_n``, and the cart
-  does not advance (s, the largest projection so far, gains less than ``hold_speed_mps`` x
-  ``hold_time_s``; a cart rebounding from an obstacle does not gain s) for ``hold_time_s``: the
-  cart is held. s_dot ramps to zero at ``stop_decel_mps2``, and the cart pusher sets the desired
-  force to zero (Fig. 6.9; docs/mm_cart_pushing.md#hold-back);
+* **breakaway** (a cart at rest that resists more than modelled: static friction above the
+  model's): while the reference runs, the estimated forward speed is below ``hold_speed_mps`` and
+  the EKF's external force resists the push by more than ``breakaway_force_n``, a force boost
+  along the heading ramps up at ``breakaway_ramp_nps`` (:func:`breakaway_boost`) to
+  ``breakaway_margin_n``: the desired force rises to the ceiling, the planned force plus that
+  margin (bounded by ``max_force_n`` in the cart pusher). Otherwise the boost falls back at the
+  same rate. A cart that breaks away before the ceiling was only sticky;
+* **held back** (blocked): the reference runs (s_dot at least a fifth of the nominal rate), the
+  boost is at the ceiling, the EKF's external force on the cart
+  (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push that the cart's
+  motion does not show) resists it by more than ``hold_force_n``, and the cart does not advance
+  (s, the largest projection so far, gains less than ``hold_speed_mps`` x ``hold_time_s``; a cart
+  rebounding from an obstacle does not gain s) for ``hold_time_s``: the cart is held. s_dot ramps
+  to zero at ``stop_decel_mps2``, the boost is dropped and the cart pusher sets the desired force
+  to zero (Fig. 6.9; docs/mm_cart_pushing.md#hold-back);
 * after ``retry_after_s`` held, s_dot ramps up again (the reference "starts evolving again"),
   first only to ``retry_rate_mps``: a **retry** approaches the obstacle slowly instead of
   hitting it at the nominal rate, and during it the hold needs only the resistance and no
@@ -45,12 +53,28 @@ class SpeedLawParams:
     retry_after_s: float = 1.0
     retry_rate_mps: float = 0.03
     retry_free_m: float = 0.01
+    breakaway_margin_n: float = 25.0
+    breakaway_ramp_nps: float = 200.0
+    breakaway_force_n: float = 5.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if not (math.isfinite(v) and v > 0.0):
                 raise InvalidCartParameter(f'{f.name} must be a finite number > 0, got {v}')
+
+
+def breakaway_boost(boost_n: float, dt: float, ramp: bool, margin_n: float,
+                    ramp_nps: float) -> float:
+    """The breakaway force boost along the heading [N] (§6.3.2's singular case: a cart at rest).
+
+    b <- min(b + r dt, margin) while ``ramp`` (a resting cart resists more than modelled),
+    b <- max(b - r dt, 0) otherwise; r = ``ramp_nps`` [N/s]. The desired force is the planned
+    one plus b e1, so it rises at most to the ceiling F_plan + margin.
+    """
+    if ramp:
+        return min(margin_n, boost_n + ramp_nps * dt)
+    return max(0.0, boost_n - ramp_nps * dt)
 
 
 class CartSpeedLaw:
@@ -67,25 +91,42 @@ class CartSpeedLaw:
         self.s_ddot = 0.0
         self.held = False
         self.retrying = False
+        #: the breakaway boost along the heading [N] (:func:`breakaway_boost`)
+        self.boost_n = 0.0
         self._retry_s0 = 0.0
         self._hold_since: float | None = None
         self._hold_s0 = 0.0
         self._held_at: float | None = None
         self._t: float | None = None
 
+    def stop(self, t: float) -> tuple[float, float]:
+        """The e-stop at sim time t [s]: s_dot = s_ddot = 0 and no boost at once, the hold test
+        and a retry start over. The next :meth:`update` ramps s_dot up from rest again."""
+        self.s_dot = self.s_ddot = 0.0
+        self.boost_n = 0.0
+        self.held = self.retrying = False
+        self._hold_since = self._held_at = None
+        self._t = t
+        return 0.0, 0.0
+
     def update(self, t: float, s: float, v1: float, resistance_n: float) -> tuple[float, float]:
         """One tick at sim time t [s]: s [m] (the projection, never decreasing), the estimated
-        forward speed v1 [m/s] (kept for callers; the progress test uses s), the estimated
-        external force resisting the push along the cart's heading (minus the EKF's d) [N].
-        Returns (s_dot, s_ddot)."""
-        del v1
+        forward speed v1 [m/s] (the breakaway test; the hold's progress test uses s), the
+        estimated external force resisting the push along the cart's heading (minus the EKF's
+        d) [N]. Returns (s_dot, s_ddot); :attr:`boost_n` is the breakaway boost of this tick."""
         p = self.params
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
         if self.retrying and s - self._retry_s0 >= p.retry_free_m:
             self.retrying = False               # the cart advances: it was freed
         running = self.retrying or self.s_dot >= 0.2 * p.nominal_rate_mps
-        pushed = resistance_n > p.hold_force_n and running
+        at_rest = v1 < p.hold_speed_mps
+        ramp = (running and at_rest and resistance_n > p.breakaway_force_n
+                and not self.held)
+        self.boost_n = breakaway_boost(self.boost_n, dt, ramp, p.breakaway_margin_n,
+                                       p.breakaway_ramp_nps)
+        at_ceiling = self.boost_n >= p.breakaway_margin_n
+        pushed = resistance_n > p.hold_force_n and running and at_ceiling
         if not self.held:
             if pushed and self._hold_since is None:
                 self._hold_since, self._hold_s0 = t, s
@@ -94,6 +135,7 @@ class CartSpeedLaw:
             elif t - self._hold_since >= p.hold_time_s:
                 if s - self._hold_s0 < p.hold_speed_mps * (t - self._hold_since):
                     self.held, self._held_at = True, t
+                    self.boost_n = 0.0      # blocked: the desired force goes to zero
                 else:                       # it advances: a hard push, not a hold
                     self._hold_since, self._hold_s0 = t, s
         elif t - self._held_at >= p.retry_after_s:

@@ -80,6 +80,16 @@ class CartPusherParams:
                                'has gained retry_free_m [m/s]', 1e-4, 10.0)
     retry_free_m: float = _f(_SL.retry_free_m, 'a retry ends (the cart is free) when s has '
                              'gained this [m]', 1e-4, 1.0)
+    breakaway_margin_n: float = _f(_SL.breakaway_margin_n, 'breakaway: a cart at rest that resists '
+                                   'more than modelled is pushed with up to the planned force '
+                                   'plus this (the ceiling, bounded by max_force_n); blocked = '
+                                   'held at the ceiling for hold_time_s [N]', 1e-3, 1000.0)
+    breakaway_ramp_nps: float = _f(_SL.breakaway_ramp_nps, 'breakaway: the boost ramps up (and '
+                                   'back down once the cart moves) at this rate [N/s]',
+                                   1e-3, 1e5)
+    breakaway_force_n: float = _f(_SL.breakaway_force_n, "breakaway: the boost ramps while the "
+                                  "EKF's external force resists a resting cart by more than "
+                                  'this [N]', 1e-3, 1000.0)
     # --- force planning (§6.3.2) -----------------------------------------------------------------
     kp_per_s2: float = _f(_FP.kp_per_s2, 'PD on (x_c, y_c): k_p [1/s^2]', 1e-6, 1e4)
     kd_per_s: float = _f(_FP.kd_per_s, 'PD on (x_c, y_c): k_d [1/s]', 1e-6, 1e3)
@@ -156,6 +166,11 @@ class CartPusherParams:
     disturbance_threshold_sigma: float = _f(
         _EK.disturbance_threshold_sigma, 'the external states take their high densities while '
         "that mean exceeds this many of its standard deviations", 0.5, 100.0)
+    rear_face_std_m: float = _f(_EK.rear_face_std_m, "prior sigma of o_r, the deck's rear face "
+                                'behind the grasped handle (a filter state; prior mean: the '
+                                'cart numbers, 0.05 m) [m]', 1e-4, 1.0)
+    rear_face_density: float = _f(_EK.rear_face_density, "q of o_r's random walk [m^2/s]",
+                                  0.0, 1.0)
     # --- kinematics --------------------------------------------------------------------------------
     tool_offset_m: float = _f(puma560.DEFAULT_TOOL_OFFSET_M, 'tool point (the grasped handle) '
                               'along the flange z [m]', 0.0, 1.0, read_only=True)

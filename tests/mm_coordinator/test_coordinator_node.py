@@ -4,8 +4,8 @@ A malformed /joint_states of another publisher, stamped a few steps behind the b
 fault injector stamps them, with the sim time it has seen), is rejected and counted: it is not
 a jump back of the sim clock (the path task is not restarted) and, sent right after the bridge's
 due sample, it does not displace that sample (every due step gets its /ee_target). A malformed
-/joy (NaN, Inf, huge, too few axes or buttons) is rejected, counted by reason in /diagnostics
-and not used.
+/joy (NaN, Inf, huge, too few axes or buttons; an empty one is valid: no input yet) is
+rejected, counted by reason in /diagnostics and not used.
 """
 import time
 
@@ -163,8 +163,8 @@ def _joy(t_ns, axes, buttons):
 
 def test_malformed_joy_is_rejected_counted_and_not_used(ctx):
     """teleop (axis_linear [1, 0, 4], dead-man button 0): NaN, Inf, huge, 4 axes, no buttons
-    are rejected by reason, stored nowhere and start no epoch; a valid /joy is stored; the
-    counts are in the coordinator's /diagnostics."""
+    are rejected by reason, stored nowhere and start no epoch; an empty /joy and a valid one
+    are stored; the counts are in the coordinator's /diagnostics."""
     node, pubs, ex, got = _setup(ctx, task='teleop')
     bad = [([float('nan'), 0, 0, 0, 0], [1], 'non_finite'),
            ([0, float('inf'), 0, 0, 0], [1], 'non_finite'),
@@ -179,6 +179,9 @@ def test_malformed_joy_is_rejected_counted_and_not_used(ctx):
     for reason in ('non_finite', 'out_of_range', 'wrong_size'):
         assert h.rejected_count('joy', reason) == sum(1 for b in bad if b[2] == reason)
     assert node._joys == {} and node._epochs.resets == 0
+    # an empty /joy is no input yet (the bridge's script before its first event): valid, v = 0
+    pubs['joy'].publish(_joy(150_000_000, [], []))
+    assert _spin_until(ex, lambda: 150_000_000 in node._joys)
     pubs['joy'].publish(_joy(200_000_000, [0, 0.5, 0, 0, 0], [1]))
     assert _spin_until(ex, lambda: 200_000_000 in node._joys)
     # a joint state makes a tick (no /odom: WAITING_FOR_ODOM), which publishes /diagnostics

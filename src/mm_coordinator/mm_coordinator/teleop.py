@@ -8,7 +8,9 @@ teleop_twist_joy's ``teleop_node`` does it, with its parameter names:
 * else: v = 0 (the dead-man is released).
 
 ``axis_linear.{x,y,z}`` pick the axis for each component (−1, or an index the message does not
-have: that component is 0); a button index the message does not have counts as released. v is in
+have: that component is 0); a button index the message does not have counts as released. The
+coordinator checks each /joy first (:func:`joy_problem`): a message with NaN, Inf or |axis| > 1,
+or (unless it is empty) fewer axes or buttons than this mapping reads, is rejected. v is in
 the ``frame`` parameter's frame: ``world`` (odom) or ``base`` (base_link, rotated to the world by
 the measured base yaw).
 
@@ -118,6 +120,8 @@ def joy_problem(axes: Sequence[float], buttons: Sequence[int], params: TeleopPar
     the mapping of ``params`` reads (its ``axis_linear`` indices, ``enable_button`` when
     required, ``enable_turbo_button`` when set). A rejected message is not used: the task goes
     on with the last valid one until that is older than ``joy_timeout_s`` (then v = 0).
+    A message with no axes and no buttons is valid: no input yet (the bridge's scripted
+    joystick before its first event, a driver before the device opened), v = 0.
     """
     try:
         ax = [float(a) for a in axes]
@@ -128,7 +132,7 @@ def joy_problem(axes: Sequence[float], buttons: Sequence[int], params: TeleopPar
         return 'non_finite'
     if any(abs(a) > MAX_JOY_AXIS for a in ax):
         return 'out_of_range'
-    if params is not None:
+    if params is not None and (ax or bt):
         need_axes = max(params.axis_linear) + 1
         need_buttons = max([params.enable_button + 1 if params.require_enable_button else 0,
                             params.enable_turbo_button + 1])

@@ -99,3 +99,34 @@ def test_dropped_share_counts_the_missing_multiples_of_the_period():
     # duplicates and samples outside the window do not count
     assert dropped_share(stamps + [0.55, 5.0], 0.05, 0.5, 2.0) == (3, 31)
     assert dropped_share([], 0.05, 0.5, 1.0) == (11, 11)
+
+
+def test_cart_dropout_checks_fail_with_a_note_on_an_empty_window():
+    """cart_straight's laser-dropout checks (evaluation.cart.dropout_checks): with no estimate
+    and no cart_pusher state inside the window (a realtime run where cart_pusher ticked 3
+    times), every check fails with a note, nothing raises; with a full window they are judged."""
+    import numpy as np
+    from mm_bringup.evaluation.cart import dropout_checks
+    te = np.array([0.0, 0.01, 0.02])                 # three estimates, all before the window
+    e = np.zeros((3, 3))
+    cov = np.tile(np.eye(3) * 1e-4, (3, 1, 1))
+    checks, metrics = dropout_checks(te, e, cov, te, np.ones(3), 2.0, 3.0, 0.05)
+    assert set(checks) == {'dropout_scan_updates', 'dropout_estimates_fraction',
+                           'dropout_position_error_max_m'}
+    assert not any(c.ok for c in checks.values())
+    assert all(c.note for c in checks.values())
+    assert 'no /cart/estimate inside the dropout' in checks['dropout_estimates_fraction'].note
+    assert math.isnan(metrics['dropout_position_std_end_m'])
+    # a single estimate: no rate to expect from, still no exception
+    checks, _ = dropout_checks(te[:1], e[:1], cov[:1], te[:1], np.ones(1), 2.0, 3.0, 0.05)
+    assert not checks['dropout_estimates_fraction'].ok
+    # the nominal case: estimates at 100 Hz through the window, no scan used inside it
+    te = np.arange(0, 400) * 0.01
+    e = np.zeros((te.size, 3))
+    e[:, 0] = 0.01
+    cov = np.tile(np.eye(3) * 1e-4, (te.size, 1, 1))
+    used = ((te < 2.0) | (te >= 3.0)).astype(float)
+    checks, metrics = dropout_checks(te, e, cov, te, used, 2.0, 3.0, 0.05)
+    assert all(c.ok for c in checks.values()), checks
+    assert checks['dropout_position_error_max_m'].value == pytest.approx(0.01)
+    assert metrics['dropout_position_std_end_m'] == pytest.approx(math.sqrt(2e-4))

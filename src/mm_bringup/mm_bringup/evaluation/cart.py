@@ -133,6 +133,47 @@ def _estimate_errors(truth, est):
                      np.remainder(thi - xe[:, 2] + math.pi, 2 * math.pi) - math.pi], axis=1)
 
 
+def dropout_checks(te, e, cov, st, scan_used, t0d: float, t1d: float, error_limit_m: float
+                   ) -> tuple[dict[str, Check], dict[str, float]]:
+    """The laser-dropout checks of cart_straight over [t0d, t1d): no scan update in it (from
+    0.06 s after its start: the scan in flight), /cart/estimate kept coming (>= 95 % of its
+    median rate) and the estimate's position error stayed below ``error_limit_m``.
+
+    ``te``, ``e`` (N, 3), ``cov`` (N, 3, 3): the estimate's stamps, errors against the ground
+    truth and pose covariances; ``st``, ``scan_used``: /cart_pusher/state's stamps and its
+    ``scan_used`` channel. A window with no estimate or no state in it (a cart_pusher that
+    hardly ticked) gives failing checks with a note saying so, not an exception.
+    """
+    checks: dict[str, Check] = {}
+    te, st, scan_used = np.asarray(te, float), np.asarray(st, float), np.asarray(scan_used)
+    in_state = (st >= t0d + 0.06) & (st < t1d)
+    if in_state.any():
+        checks['dropout_scan_updates'] = Check(float(np.sum(scan_used[in_state] > 0)), 0.0,
+                                               '<=', 'scan updates during the laser dropout')
+    else:
+        checks['dropout_scan_updates'] = Check(
+            math.nan, 0.0, '<=', f'no /cart_pusher/state inside the dropout [{t0d:g}, {t1d:g}) s '
+            f'({st.size} in the run): not evaluated')
+    inside = (te >= t0d) & (te < t1d)
+    n_in = int(inside.sum())
+    dt = np.diff(te)
+    rate = 1.0 / float(np.median(dt)) if dt.size and np.median(dt) > 0.0 else math.nan
+    n_exp = (t1d - t0d) * rate
+    checks['dropout_estimates_fraction'] = Check(
+        float(n_in / n_exp) if n_exp > 0.0 else 0.0, 0.95, '>=',
+        '/cart/estimate messages during the dropout' if n_in else
+        f'no /cart/estimate inside the dropout [{t0d:g}, {t1d:g}) s ({te.size} in the run)')
+    if n_in == 0:
+        checks['dropout_position_error_max_m'] = Check(
+            math.nan, error_limit_m, '<', 'no /cart/estimate inside the dropout: not evaluated')
+        return checks, {'dropout_position_std_end_m': math.nan}
+    e, cov = np.asarray(e, float), np.asarray(cov, float)
+    checks['dropout_position_error_max_m'] = Check(
+        float(np.hypot(e[inside, 0], e[inside, 1]).max()), error_limit_m, '<')
+    sd = np.sqrt(cov[inside][:, 0, 0] + cov[inside][:, 1, 1])
+    return checks, {'dropout_position_std_end_m': float(sd[-1])}
+
+
 def evaluate_cart_straight(run: RunData) -> Evaluation:
     """cart_straight: lateral error, breakaway, force tracking, the EKF against ground truth."""
     s = run.settings
@@ -170,18 +211,11 @@ def evaluate_cart_straight(run: RunData) -> Evaluation:
                                                           s['nees_inside_fraction'], '>=',
                                                           f'pose NEES <= {bound:.2f} (chi^2, 3 dof)')
     if 'dropout_start_s' in s and te[-1] > s['dropout_end_s']:
-        t0d, t1d = float(s['dropout_start_s']), float(s['dropout_end_s'])
-        inside = (te >= t0d) & (te < t1d)
-        used = float(np.sum(ch['scan_used'][(st >= t0d + 0.06) & (st < t1d)] > 0))
-        ev.checks['dropout_scan_updates'] = Check(used, 0.0, '<=',
-                                                  'scan updates during the laser dropout')
-        n_exp = (t1d - t0d) * (1.0 / np.median(np.diff(te)))
-        ev.checks['dropout_estimates_fraction'] = Check(float(inside.sum() / n_exp), 0.95, '>=',
-                                                        '/cart/estimate messages during the dropout')
-        ev.checks['dropout_position_error_max_m'] = Check(
-            float(np.hypot(e[inside, 0], e[inside, 1]).max()), s['dropout_error_limit_m'], '<')
-        sd = np.sqrt(cov[inside][:, 0, 0] + cov[inside][:, 1, 1])
-        ev.metrics['dropout_position_std_end_m'] = float(sd[-1])
+        checks, metrics = dropout_checks(te, e, cov, st, ch['scan_used'],
+                                         float(s['dropout_start_s']), float(s['dropout_end_s']),
+                                         s['dropout_error_limit_m'])
+        ev.checks.update(checks)
+        ev.metrics.update(metrics)
     y_end = float(path.sample(path.s_end).p[1])
     ev.metrics.update({'final_cart_y_m': float(yt[-1]), 'path_end_y_m': y_end,
                        'final_s_m': float(ch['s'][-1]), 'breakaway_s': t_break,

@@ -105,6 +105,21 @@ def test_breakaway_boost_ramps_to_the_margin_and_back():
     assert breakaway_boost(b, 0.1, False, 25.0, 200.0) == 0.0
 
 
+def test_an_impact_above_the_ceiling_is_held_after_hold_time():
+    """A measured push above the planned one by at least breakaway_margin_n (an impact on an
+    obstacle) counts as pushed at the ceiling: held hold_time_s after it, before the boost's
+    ramp would have reached the ceiling."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    _run(law, 0.0, 2.0, 0.5, 0.1, 10.0)
+    t = law._t
+    while t < 2.0 + p.hold_time_s + 0.011:
+        t += 0.005
+        law.update(t, 0.6, 0.0, 150.0, push_excess_n=p.breakaway_margin_n + 100.0)
+    assert law.held
+    assert p.hold_time_s + 0.011 < p.breakaway_margin_n / p.breakaway_ramp_nps + p.hold_time_s
+
+
 def test_a_sticky_cart_gets_the_boost_and_is_not_held_when_it_breaks_away():
     """A resting cart resisted by more than breakaway_force_n (static friction above the model's)
     is not held while the boost ramps; when it moves (v1 >= hold_speed_mps) before the ceiling,

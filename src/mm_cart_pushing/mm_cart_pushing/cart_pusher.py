@@ -131,6 +131,7 @@ class CartPusher:
         self._t = None
         self._yaw_hold: float | None = None
         self._estop_base: np.ndarray | None = None
+        self._f1_plan = 0.0          # the previous tick's planned push along the heading [N]
         self._ft_sum = np.zeros(6)
         self._ft_n = 0
         self._ft_last = np.zeros(6)
@@ -198,9 +199,11 @@ class CartPusher:
         if estop:
             s_dot, s_ddot = self.speed.stop(t)
         else:
-            s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext)
+            s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext,
+                                              float(F @ e1) - self._f1_plan)
         ref = reference_at(self.path, s, s_dot, s_ddot)
         plan = self.planner.plan(x, ref, tau)
+        self._f1_plan = float(plan.force_world @ e1)
         status, detail = PusherStatus.OK, ''
         stale = [k for k, v in ages_s.items() if v > self.timeouts_s.get(k, math.inf)]
         boost = self.speed.boost_n

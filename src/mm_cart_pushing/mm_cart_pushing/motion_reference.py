@@ -9,7 +9,8 @@ v(d, t) of §3.3.3):
   ``accel_mps2`` (s_ddot), and slows down to reach zero at the path's end
   (s_dot <= sqrt(2 a (s_end - s)));
 * **breakaway** (a cart at rest that resists more than modelled: static friction above the
-  model's): while the reference runs, the estimated forward speed is below ``hold_speed_mps`` and
+  model's): while the reference runs, the estimated |v1| is below ``hold_speed_mps`` (a cart
+  rebounding from an obstacle is not at rest) and
   the EKF's external force resists the push by more than ``breakaway_force_n``, a force boost
   along the heading ramps up at ``breakaway_ramp_nps`` (:func:`breakaway_boost`) to
   ``breakaway_margin_n``: the desired force rises to the ceiling, the planned force plus that
@@ -18,7 +19,9 @@ v(d, t) of §3.3.3):
 * **held back** (blocked): the reference runs (s_dot at least a fifth of the nominal rate), the
   boost is at the ceiling, the EKF's external force on the cart
   (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push that the cart's
-  motion does not show) resists it by more than ``hold_force_n``, and the cart does not advance
+  motion does not show) resists it by more than ``hold_force_n`` (the boost at its ceiling, or the
+  measured push already above it, as at an impact, when the episode starts; it goes on while
+  the resistance lasts), and the cart does not advance
   (s, the largest projection so far, gains less than ``hold_speed_mps`` x ``hold_time_s``; a cart
   rebounding from an obstacle does not gain s) for ``hold_time_s``: the cart is held. s_dot ramps
   to zero at ``stop_decel_mps2``, the boost is dropped and the cart pusher sets the desired force
@@ -109,24 +112,31 @@ class CartSpeedLaw:
         self._t = t
         return 0.0, 0.0
 
-    def update(self, t: float, s: float, v1: float, resistance_n: float) -> tuple[float, float]:
+    def update(self, t: float, s: float, v1: float, resistance_n: float,
+               push_excess_n: float = 0.0) -> tuple[float, float]:
         """One tick at sim time t [s]: s [m] (the projection, never decreasing), the estimated
         forward speed v1 [m/s] (the breakaway test; the hold's progress test uses s), the
         estimated external force resisting the push along the cart's heading (minus the EKF's
-        d) [N]. Returns (s_dot, s_ddot); :attr:`boost_n` is the breakaway boost of this tick."""
+        d) [N], and the measured push along the heading minus the planned one (without the
+        boost) [N]: at least ``breakaway_margin_n`` means the cart was pushed at the ceiling
+        (an impact's push, before the boost got there). Returns (s_dot, s_ddot);
+        :attr:`boost_n` is the breakaway boost of this tick."""
         p = self.params
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)
         self._t = t
         if self.retrying and s - self._retry_s0 >= p.retry_free_m:
             self.retrying = False               # the cart advances: it was freed
         running = self.retrying or self.s_dot >= 0.2 * p.nominal_rate_mps
-        at_rest = v1 < p.hold_speed_mps
+        at_rest = abs(v1) < p.hold_speed_mps     # not a cart rebounding from an obstacle
         ramp = (running and at_rest and resistance_n > p.breakaway_force_n
                 and not self.held)
         self.boost_n = breakaway_boost(self.boost_n, dt, ramp, p.breakaway_margin_n,
                                        p.breakaway_ramp_nps)
-        at_ceiling = self.boost_n >= p.breakaway_margin_n
-        pushed = resistance_n > p.hold_force_n and running and at_ceiling
+        at_ceiling = (self.boost_n >= p.breakaway_margin_n
+                      or push_excess_n >= p.breakaway_margin_n)
+        # an episode starts at the ceiling and goes on while the push is resisted
+        pushed = (resistance_n > p.hold_force_n and running
+                  and (at_ceiling or self._hold_since is not None))
         if not self.held:
             if pushed and self._hold_since is None:
                 self._hold_since, self._hold_s0 = t, s

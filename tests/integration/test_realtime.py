@@ -20,15 +20,30 @@ MAX_DEVIATION_M = 0.25
 MAX_AT_LIMIT_SHARE = 0.02
 
 
-@pytest.mark.xfail(reason='not met yet on a 2-core machine: with two hogs the arm drifted 0.26 m '
-                   'and 7 % of joint states had a joint at its torque limit (safe hold after a '
-                   'late echo, 20 ms drive watchdog); see the realtime issue', strict=False)
-def test_realtime_arm_loop_under_cpu_load_degrades_safely(tmp_path):
-    """arm_wrist for 3 s in realtime mode with two busy processes at the same priority."""
+#: The loop's scheduling: mm-scenario's realtime default (the bridge, the arm controller and the
+#: coordinator under SCHED_FIFO where permitted, docs/mm_bringup.md "Thread priority"), and opted
+#: out, the loop at the hogs' own priority (a machine that cannot keep up).
+SCHEDULING = {
+    'default': [],
+    'sched_other': [a for n in ('sim_bridge', 'arm_controller', 'coordinator')
+                    for a in ('--thread-priority', f'{n}=0')],
+}
+
+
+@pytest.mark.parametrize('scheduling', [
+    'default',
+    pytest.param('sched_other', marks=pytest.mark.xfail(
+        reason='not always met on a 2-core machine: with two hogs at the loop\'s priority the arm '
+               'drifted 0.26 m and 7 % of joint states had a joint at its torque limit (safe hold '
+               'after a late echo, 20 ms drive watchdog); see the realtime issue', strict=False)),
+])
+def test_realtime_arm_loop_under_cpu_load_degrades_safely(scheduling, tmp_path):
+    """arm_wrist for 3 s in realtime mode with two busy processes at SCHED_OTHER."""
     out = tmp_path / 'rt'
     with cpu_load(2):
         p = run_scenario(['run', 'arm_wrist', '--set', 'sim_bridge.mode=realtime',
-                          '--duration', '3', '--out', str(out), '--no-progress'], timeout=300)
+                          '--duration', '3', '--out', str(out), '--no-progress',
+                          *SCHEDULING[scheduling]], timeout=300)
     m = json.loads((out / 'metrics.json').read_text())
     checks = m['checks']
     assert checks['torques_finite']['ok'] and checks['torques_within_limits']['ok'], p.stdout

@@ -71,3 +71,55 @@ def test_scenario_key_is_validated():
         validate_scenario(dict(sc, thread_priority={'arm_controller': 20}))
     with pytest.raises(ScenarioError, match='out of range'):
         validate_scenario(dict(sc, thread_priority={'sim_bridge': 100}))
+
+
+# --------------------------------------------------------------- the realtime loop's default
+from mm_bringup.scenario_cli import REALTIME_LOOP_PRIORITY, _process_plan, realtime_loop_priorities  # noqa: E402
+
+
+def _rt(nodes, realtime=True, compose=False, scenario=None, cli=None):
+    return realtime_loop_priorities(nodes, compose, realtime, {'thread_priority': scenario},
+                                    {'thread_priority': cli or {}})
+
+
+def test_realtime_loop_gets_sched_fifo_by_default(permitted):
+    maps, note = _rt(NODES)
+    loop = {'sim_bridge': 50, 'arm_controller': 49, 'coordinator': 47}
+    assert maps['thread_priority'] == loop
+    assert 'realtime loop under SCHED_FIFO: sim_bridge=50  arm_controller=49  coordinator=47' in note
+    plan = _process_plan(NODES, False, {'thread_priority': None}, {}, quiet=True, realtime=True)
+    assert plan['thread_priority'] == loop
+    # the bridge above the 1 kHz controller above the 100 Hz one above the target sources
+    p = REALTIME_LOOP_PRIORITY
+    assert p['sim_bridge'] > p['arm_controller'] > p['platform_controller'] > p['coordinator'] \
+        > p['cart_pusher']
+    assert 'recorder' not in p and 'runner' not in p
+
+
+def test_realtime_default_only_fills_what_the_run_leaves_unset(permitted):
+    maps, _ = _rt(NODES, scenario={'arm_controller': 30}, cli={'sim_bridge': '0'})
+    assert maps['thread_priority'] == {'coordinator': 47, 'arm_controller': 30}
+    off = {n: '0' for n in NODES}
+    plan = _process_plan(NODES, False, {'thread_priority': None}, {'thread_priority': off},
+                         quiet=True, realtime=True)
+    assert plan['thread_priority'] == {n: 0 for n in NODES}     # opted out
+    maps, _ = _rt(['sim_bridge', 'platform_controller'], scenario={'sim_bridge': 40})
+    assert maps['thread_priority'] == {'platform_controller': 48, 'sim_bridge': 40}
+
+
+def test_no_default_in_lockstep_composed_or_without_a_loop(permitted):
+    for kw in ({'realtime': False}, {'compose': True}):
+        maps, note = _rt(NODES, **kw)
+        assert maps['thread_priority'] is None and note is None
+    maps, note = _rt(['sim_bridge'])                # the bridge alone (smoke): no loop
+    assert maps['thread_priority'] is None and note is None
+
+
+def test_realtime_default_not_permitted_runs_at_sched_other_with_a_note(monkeypatch):
+    def deny(*_a, **_k):
+        raise PermissionError(1, 'Operation not permitted')
+    monkeypatch.setattr(tp.os, 'sched_setscheduler', deny)
+    maps, note = _rt(NODES)
+    assert maps['thread_priority'] is None
+    assert note.startswith('realtime loop at SCHED_OTHER (the default SCHED_FIFO priorities are '
+                           'not permitted here: ')

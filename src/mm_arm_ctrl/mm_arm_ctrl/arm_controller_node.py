@@ -57,6 +57,7 @@ from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
 from mm_common.ros.stamp_epochs import StampEpochs
+from mm_common.ros.tick_span import TickSpan
 from mm_common.ros.input_health import InputHealth
 from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
@@ -143,6 +144,7 @@ class ArmControllerNode(Node):
         self._last_js_wall: float | None = None
         self._status = NodeStatus.WAITING_FOR_JOINT_STATES
         self._ticks = 0
+        self._span = TickSpan()
         self._bad_joint_states = 0
         self._bad_targets = 0
         self._saturated = 0
@@ -219,6 +221,7 @@ class ArmControllerNode(Node):
         self._target, self._target_key = None, None
         self._pending_js = None
         self._ages = CommandAgeTracker()
+        self._span.reset()
         self._loop_late = False
         self._last_event = None
         self.get_logger().warning(
@@ -473,7 +476,8 @@ class ArmControllerNode(Node):
         t = stamp_ns / 1e9
         q, dq = self._state_arrays(msg)
         self._echo(msg, stamp_ns)
-        stale = self._loop_late or self._late(stamp_ns, p.joint_state_timeout_s)
+        now_ns = self.get_clock().now().nanoseconds      # once per tick (staleness, diagnostics)
+        stale = self._loop_late or self._late(stamp_ns, p.joint_state_timeout_s, now_ns)
         h = self._health
         fresh = target is None or (t - target.stamp_s) <= p.target_timeout_s
         h.set_stale('ee_target', target is None or not fresh)
@@ -499,7 +503,7 @@ class ArmControllerNode(Node):
         self._cmd_pub.publish(self._cmd_layout.pack(None, data))
         self._ages.sent(data, stamp_ns)
         dt = self._timer.stop()
-        self._after_tick(msg, dt, stale)
+        self._after_tick(msg, dt, stale, now_ns)
 
     def _gravity_fallback(self):
         """The command guard's replacement for a bad command: gravity at the last good q."""
@@ -516,15 +520,18 @@ class ArmControllerNode(Node):
                                         p.hold_damping_nms_per_rad, self._core.limits)
         return tau
 
-    def _late(self, stamp_ns: int, timeout_s: float) -> bool:
+    def _late(self, stamp_ns: int, timeout_s: float, now_ns: int | None = None) -> bool:
         """True when the state of ``stamp_ns`` is older than ``timeout_s`` on this node's clock
         (sim time from /clock, or a robot's wall clock) when it is processed: a loaded machine in
         realtime mode. Stamps more than a day away from the clock (a test's made-up stamps on
         the wall clock) are not judged."""
-        age_s = (self.get_clock().now().nanoseconds - stamp_ns) / 1e9
+        if now_ns is None:
+            now_ns = self.get_clock().now().nanoseconds
+        age_s = (now_ns - stamp_ns) / 1e9
         return timeout_s < age_s < 86400.0
 
-    def _after_tick(self, msg: JointStateView, dt: float, stale: bool) -> None:
+    def _after_tick(self, msg: JointStateView, dt: float, stale: bool,
+                    now_ns: int | None = None) -> None:
         """Status, counters, the decimated state vector and diagnostics after a tick."""
         p = self._params.value
         core_status = self._core.status
@@ -543,6 +550,7 @@ class ArmControllerNode(Node):
         elif core_status is ControllerStatus.SATURATED:
             self._saturated += 1
         self._ticks += 1
+        self._span.tick(msg.stamp_ns)
         st = self._core.state
         # Decimated, but every tick where a switching variable, the region or the status
         # changes is published, so switch times and the gammas at each switch stay exact.
@@ -553,7 +561,7 @@ class ArmControllerNode(Node):
             self._state_pub.publish(st, stamp_ns=msg.stamp_ns)
             if self._unified:
                 self._unified_pub.publish(self._unified.state, stamp_ns=msg.stamp_ns)
-        if self._diag.due():
+        if self._diag.due(now_ns):
             self._publish_diagnostics()
 
     def _watchdog(self) -> None:
@@ -583,6 +591,7 @@ class ArmControllerNode(Node):
             'stale_states': self._stale_states, **self._ages.summary_ms(),
             **self._health.diagnostics(), **self._estop.diagnostics(),
             **self._cmd_guard.diagnostics(), **self._epochs.diagnostics(),
+            **self._span.diagnostics(),
         }, force=force)
 
 

@@ -178,10 +178,58 @@ def _scenario_maps(sc: dict) -> dict[str, dict | None]:
     return {k: sc.get(k) for k in PROCESS_SETTINGS}
 
 
+#: SCHED_FIFO priorities of the realtime loop's processes when a realtime run sets none for them
+#: itself (docs/mm_bringup.md "Thread priority"): the bridge (the drives) above the controllers,
+#: the 1 kHz arm controller above the 100 Hz platform controller, and the target sources the
+#: controllers track (coordinator, cart pusher) below them: a starved target source leaves the
+#: task unfinished even when the loop keeps its rate. ros2_control's controller_manager runs its
+#: loop at 50 likewise. The recorder and the runner only read and stay at SCHED_OTHER.
+#: ``--thread-priority NAME=0`` opts a process out.
+REALTIME_LOOP_PRIORITY = {'sim_bridge': 50, 'arm_controller': 49, 'platform_controller': 48,
+                          'coordinator': 47, 'cart_pusher': 46}
+#: Controllers that make a loop with the bridge (the bridge alone has no loop to protect).
+_LOOP_CONTROLLERS = ('arm_controller', 'platform_controller')
+
+
+def realtime_loop_priorities(nodes, compose: bool, realtime: bool, scenario_maps: dict,
+                             overrides: dict) -> tuple[dict, str | None]:
+    """The scenario maps with :data:`REALTIME_LOOP_PRIORITY` added below them for a realtime
+    run of separate processes with a controller in the loop, for each loop process neither the
+    scenario (or the recorded run) nor ``--thread-priority`` sets; and the note to print
+    (None: nothing added). Where this machine does not permit SCHED_FIFO the maps are returned
+    as they are and the note says so: the run goes on at SCHED_OTHER (an explicit
+    ``--thread-priority`` that is not permitted is refused instead)."""
+    if not realtime or compose or not any(n in nodes for n in _LOOP_CONTROLLERS):
+        return scenario_maps, None
+    given = {**(scenario_maps.get('thread_priority') or {}),
+             **(overrides.get('thread_priority') or {})}
+    add = {n: p for n, p in REALTIME_LOOP_PRIORITY.items() if n in nodes and n not in given}
+    if not add:
+        return scenario_maps, None
+    from mm_common.thread_priority import refusal
+    why = refusal(max(add.values()))
+    if why is not None:
+        return scenario_maps, ('realtime loop at SCHED_OTHER (the default SCHED_FIFO '
+                               f'priorities are not permitted here: {why.splitlines()[0]})')
+    maps = dict(scenario_maps)
+    maps['thread_priority'] = {**add, **(scenario_maps.get('thread_priority') or {})}
+    return maps, ('realtime loop under SCHED_FIFO: ' + '  '.join(f'{n}={p}' for n, p in add.items())
+                  + ' (--thread-priority NAME=0 opts out)')
+
+
+def _is_realtime(run: ResolvedRun) -> bool:
+    return (run.params.get('sim_bridge') or {}).get('mode') == 'realtime'
+
+
 def _process_plan(nodes, compose: bool, scenario_maps: dict, overrides: dict,
-                  quiet: bool = False) -> dict[str, dict]:
+                  quiet: bool = False, realtime: bool = False) -> dict[str, dict]:
     """:meth:`ProcessSetting.resolve` of each per-process setting, with its notes printed
-    (checks everything, so a bad value stops the run before anything starts)."""
+    (checks everything, so a bad value stops the run before anything starts); ``realtime``:
+    the run's bridge is in realtime mode (:func:`realtime_loop_priorities`)."""
+    scenario_maps, note = realtime_loop_priorities(nodes, compose, realtime, scenario_maps,
+                                                   overrides)
+    if note and not quiet:
+        print(f'[mm-scenario] note: {note}', flush=True)
     plan = {}
     for key, kind in PROCESS_SETTINGS.items():
         plan[key], notes = kind.resolve(nodes, compose, scenario_maps.get(key),
@@ -207,7 +255,7 @@ def cmd_run(a) -> int:
         # the recorded run's applied cpu affinity and thread priority, each entry
         # overridable by --cpu-affinity / --thread-priority
         plan = _process_plan(run.nodes, a.compose, recorded_process_settings(a.from_file),
-                             overrides)
+                             overrides, realtime=_is_realtime(run))
         return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
     if not a.name:
         raise ScenarioError('run needs a scenario NAME (or --from FILE)')
@@ -220,7 +268,8 @@ def cmd_run(a) -> int:
         return run_variants(sc, a.out, sets, duration, a.seed, a.compose, not a.no_progress,
                             overrides)
     run = resolve(sc, a.variant, sets, duration, a.seed)
-    plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), overrides)
+    plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), overrides,
+                         realtime=_is_realtime(run))
     return 0 if run_one(run, a.out, a.compose, not a.no_progress, plan)['ok'] else 1
 
 
@@ -242,7 +291,7 @@ def run_variants(sc: dict, out: Path, sets, duration, seed, compose, progress,
     if base:
         _check_comparable(runs, base)
     plan = _process_plan(runs[order[0]].nodes, compose, _scenario_maps(sc),
-                         process_overrides or {})
+                         process_overrides or {}, realtime=_is_realtime(runs[order[0]]))
     allm: dict[str, dict] = {}
     baseline = None
     for v, run in runs.items():
@@ -306,7 +355,8 @@ def cmd_paper(a) -> int:
                               own[n])
         else:
             run = resolve(sc)
-            plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), own[n])
+            plan = _process_plan(run.nodes, a.compose, _scenario_maps(sc), own[n],
+                                 realtime=_is_realtime(run))
             rc = 0 if run_one(run, out, a.compose, not a.no_progress, plan)['ok'] else 1
         if rc:
             failed.append(n)

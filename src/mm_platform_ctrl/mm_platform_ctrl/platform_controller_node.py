@@ -49,6 +49,7 @@ from mm_common.ros.command_guard import CommandGuard
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
 from mm_common.ros.stamp_epochs import StampEpochs
+from mm_common.ros.tick_span import TickSpan
 from mm_common.ros.input_health import InputHealth
 from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
@@ -108,6 +109,7 @@ class PlatformControllerNode(Node):
         self._stale_stopped = False
         self._status = NodeStatus.WAITING_FOR_ODOM
         self._ticks = 0
+        self._span = TickSpan()
         self._faults = 0
         self._last_channels: dict = {}
         self._estop = Estop(self)
@@ -168,6 +170,7 @@ class PlatformControllerNode(Node):
         if not self._epochs.observe(name, stamp_ns):
             return
         self._core = self._new_core(self._params.value)
+        self._span.reset()
         self._scans = StampedInputs(('scan',), keep=8)
         self._last_channels = {}
         if self._unified:
@@ -264,6 +267,7 @@ class PlatformControllerNode(Node):
         self._state_pub.publish([ch[n] for n in FORCE_CHANNELS], msg.header.stamp)
         self._last_channels = ch
         self._ticks += 1
+        self._span.tick(stamp_to_ns(msg.header.stamp))
         self._set_status(NodeStatus.FORCE if target is not None else NodeStatus.NO_FORCE_TARGET)
         self._timer.stop()
 
@@ -303,6 +307,7 @@ class PlatformControllerNode(Node):
         self._state_pub.publish([ch[n] for n in UNIFIED_CHANNELS], msg.header.stamp)
         self._last_channels = ch
         self._ticks += 1
+        self._span.tick(stamp_to_ns(msg.header.stamp))
         self._set_status(NodeStatus.UNIFIED if target is not None else NodeStatus.NO_BASE_TARGET)
         self._timer.stop()
 
@@ -420,6 +425,7 @@ class PlatformControllerNode(Node):
         self._state_pub.publish([ch[n] for n in STATE_CHANNELS], msg.header.stamp)
         self._last_channels = ch
         self._ticks += 1
+        self._span.tick(stamp_to_ns(msg.header.stamp))
         if scan_stale:
             self._set_status(NodeStatus.SCAN_STALE)
         else:
@@ -445,7 +451,7 @@ class PlatformControllerNode(Node):
         ch = self._last_channels
         self._diag.publish(self._status, {
             'mode': p.mode, 'variant': p.variant, 'path_type': p.path_type, 'ticks': self._ticks,
-            'faults': self._faults, 'odom_age_wall_s': age,
+            'faults': self._faults, 'odom_age_wall_s': age, **self._span.diagnostics(),
             's': ch.get('s', float('nan')), 'speed_scale': ch.get('speed_scale', float('nan')),
             'cross_track_m': ch.get('cross_track_m', float('nan')),
             'tick_p50_us': self._timer.percentile_us(50), 'tick_p99_us': self._timer.percentile_us(99),

@@ -378,8 +378,38 @@ class SimBridgeNode(Node):
                 for name in late():
                     self.misses[name] += 1
 
+    def _close_the_loop(self) -> None:
+        """Realtime start: publish the sensors of the first step and wait until every
+        synchronous input has answered them (re-publishing them every 0.1 s, for a controller
+        whose reader matched late), at most ``lockstep_timeout_s``; only then does the wall
+        clock start. A drive is enabled once its controller is up: the first seconds of a run
+        are not spent with the arm held by the drive watchdog because a controller had not been
+        matched yet (seen under load: the arm controller's first tick 1.1 s after the start)."""
+        self._wait_for_peers()
+        due = self._due_inputs(self.sim.step_count)
+        if not due:
+            return
+        with self._cv:
+            marks = (self._arm_count, self._cmd_count, self._ee_count)
+        deadline = time.monotonic() + self.params.lockstep_timeout_s
+
+        def answered():
+            counts = (self._arm_count, self._cmd_count, self._ee_count)
+            return all(c > m for name, c, m in zip(LOCKSTEP_INPUTS, counts, marks)
+                       if name in due)
+        while not self._stop.is_set() and time.monotonic() < deadline:
+            self._publish_due(self.sim.step_count)
+            with self._cv:
+                if self._cv.wait_for(answered, 0.1):
+                    return
+        if not self._stop.is_set():
+            self.get_logger().warning(f'realtime start: no answer to the first step from '
+                                      f'{", ".join(due)} within lockstep_timeout_s; stepping '
+                                      'anyway (the drive watchdog holds the arm meanwhile)')
+
     def _run_realtime(self) -> None:
         sim = self.sim
+        self._close_the_loop()
         wall0 = time.perf_counter()
         k0 = sim.step_count
         while not self._stop.is_set():

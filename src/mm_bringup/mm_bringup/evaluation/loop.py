@@ -2,8 +2,13 @@
 
 From the recording alone:
 
-* ``ticks_answered``: commands per synchronous sensor message (arm: /arm_effort_controller/commands
-  per /joint_states; base: /cmd_vel per /odom). 1 in lockstep by construction.
+* ``ticks_answered``: the share of the synchronous sensor messages (arm: /joint_states; base:
+  /odom) the controller answered, from its first tick on, as the controller counts them itself
+  on /diagnostics (``span_*``, :mod:`mm_common.ros.tick_span`): a recorder that loses samples on a
+  loaded machine does not change it. 1 in lockstep by construction. ``first_tick_s``: the stamp of
+  its first tick (how long the bridge ran before the controller answered). Without those keys
+  (an older recording), commands per sensor message in the recording;
+  ``ticks_answered_recorded`` is that ratio in any case.
 * command age (arm): the arm controller's own measurement on /diagnostics
   (:mod:`mm_arm_ctrl.command_age`: the joint-state stamp a command answers to the step the bridge
   applied it, from the applied-effort echo), p50 / p99 / max over the run; 0 in lockstep, one
@@ -35,6 +40,9 @@ AT_LIMIT = 0.999
 #: (command topic, sensor topic it answers) per controller.
 LOOPS = {'arm_controller': ('/arm_effort_controller/commands', '/joint_states'),
          'platform_controller': ('/cmd_vel', '/odom')}
+#: The bridge's rate parameter [Hz] of each controller's sensor topic, and its default.
+SENSOR_RATE = {'arm_controller': ('joint_states_rate_hz', 1000.0),
+               'platform_controller': ('odom_rate_hz', 100.0)}
 
 
 def _last_diagnostics(run: RunData, node: str) -> dict[str, float]:
@@ -56,12 +64,24 @@ def _last_diagnostics(run: RunData, node: str) -> dict[str, float]:
 
 def loop_metrics(run: RunData) -> dict[str, float]:
     """The loop's numbers (see the module docstring) for the controllers of this run."""
+    from mm_common.ros.tick_span import answered_share
     m: dict[str, float] = {}
+    bridge = run.params.get('sim_bridge') or {}
     for node, (cmd, sensor) in LOOPS.items():
         if node not in run.params:
             continue
         n_cmd, n_sensor = run.count(cmd), run.count(sensor)
         if n_sensor:
+            m[f'{node}.ticks_answered_recorded'] = n_cmd / n_sensor
+        d = _last_diagnostics(run, node)
+        key, default = SENSOR_RATE[node]
+        share = answered_share(d.get('span_ticks', 0.0), d.get('span_first_stamp_s', -1.0),
+                               d.get('span_last_stamp_s', -1.0),
+                               1.0 / float(bridge.get(key, default)))
+        if share is not None:
+            m[f'{node}.ticks_answered'] = share
+            m[f'{node}.first_tick_s'] = d['span_first_stamp_s']
+        elif n_sensor:
             m[f'{node}.ticks_answered'] = n_cmd / n_sensor
     diag = _last_diagnostics(run, 'arm_controller') if 'arm_controller' in run.params else {}
     for k in ('command_age_p50_ms', 'command_age_p99_ms', 'command_age_max_ms',
@@ -104,7 +124,8 @@ def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:
         if key in m:
             checks[f'realtime_{node}_ticks_answered'] = Check(
                 m[key], lim['ticks_answered'], '>=',
-                f'{LOOPS[node][0]} messages per {LOOPS[node][1]} message')
+                f'share of {LOOPS[node][1]} answered from the first tick on, as {node} counts '
+                'them')
     if 'arm_controller.command_age_p99_ms' in m:
         checks['realtime_command_age_p99_ms'] = Check(
             m['arm_controller.command_age_p99_ms'], lim['command_age_p99_ms'], '<=',

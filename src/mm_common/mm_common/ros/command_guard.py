@@ -24,6 +24,13 @@ def guard_command(values, limits: Sequence[float], fallback=None) -> tuple[np.nd
     then) or ``clamped``. The returned command
     always has ``len(limits)`` finite entries within the limits.
     """
+    if isinstance(values, np.ndarray) and isinstance(limits, np.ndarray) and \
+            values.shape == limits.shape and values.ndim == 1:
+        # the 1 kHz case (a law's float array against the node's limits): the same rule on
+        # Python floats, a few microseconds instead of a dozen NumPy calls
+        vals, lims = values.tolist(), limits.tolist()
+        if all(-b <= x <= b for x, b in zip(vals, lims)):   # False for NaN, too
+            return values.astype(float, copy=False), None
     lim = np.asarray(limits, dtype=float)
     try:
         v = np.asarray(values, dtype=float).reshape(-1)

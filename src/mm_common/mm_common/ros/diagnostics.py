@@ -47,9 +47,10 @@ class DiagnosticsPublisher:
         self._period_ns = int(1e9 / rate_hz)
         self._last_ns = -1
 
-    def due(self) -> bool:
-        """True when the next publication is due (sim or wall time as the node's clock says)."""
-        now = self._node.get_clock().now().nanoseconds
+    def due(self, now_ns: int | None = None) -> bool:
+        """True when the next publication is due (sim or wall time as the node's clock says;
+        ``now_ns``: that clock's time when the caller has just read it [ns])."""
+        now = self._node.get_clock().now().nanoseconds if now_ns is None else now_ns
         return self._last_ns < 0 or now - self._last_ns >= self._period_ns or now < self._last_ns
 
     def publish(self, status: Status, values: Mapping[str, object], force: bool = False,

@@ -18,6 +18,7 @@ See docs/architecture.md "Parameters and shutdown".
 """
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -165,6 +166,7 @@ def _run(node_factories, args, started_message, stop: StopRequest) -> int:
             executor.add_node(node)
         if started_message and not stop.is_set():
             print(started_message, flush=True)
+        freeze_startup_heap()
         spin_until_shutdown(executor, stop=stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -177,6 +179,22 @@ def _run(node_factories, args, started_message, stop: StopRequest) -> int:
         _teardown(executor, nodes)
         rclpy.try_shutdown()
     return status
+
+
+def freeze_startup_heap() -> None:
+    """Collect once, then move every object alive after start-up (modules, messages types,
+    the models, the nodes) into the garbage collector's permanent generation (``gc.freeze``).
+
+    A node of the 1 kHz loop allocates a few hundred short-lived objects per tick, so CPython's
+    cyclic collector runs its generation-0 pass every few ticks and a full pass every few
+    hundred; without the freeze, each full pass walks the whole start-up heap (rclpy, NumPy,
+    Pinocchio, MuJoCo bindings: some 10^5 objects), tens of milliseconds in which no message is
+    answered. After it, the collector only walks what was allocated since. Nothing is leaked:
+    frozen objects are still freed by reference counting; only cycles among them are never
+    collected, and start-up makes none that matter.
+    """
+    gc.collect()
+    gc.freeze()
 
 
 def _teardown(executor, nodes) -> None:

@@ -15,6 +15,8 @@ Parts (``-k`` runs those whose name contains SUBSTRING):
   (dls and hybrid) as separate processes and with ``--compose``;
 * ``realtime_arm``: arm_wrist with ``--set sim_bridge.mode=realtime``, during which py-spy
   samples the arm controller's process for 4 s (the profile of the hottest node);
+* ``realtime_arm_other``: the same with the loop opted out of mm-scenario's realtime SCHED_FIFO
+  default (``--thread-priority sim_bridge=0 ...``), side by side with it;
 * ``realtime_base``: base_circle in realtime;
 * ``quality_base``: ``mm-scenario run base_sine_block --variant all`` (non_time, time_based,
   pure_pursuit);
@@ -55,6 +57,7 @@ sys.path.insert(0, str(HERE))
 import compute  # noqa: E402  (bench/compute.py, next to this file)
 
 PARTS = ('compute', 'bridge_alone', 'lockstep_processes', 'lockstep_compose', 'realtime_arm',
+         'realtime_arm_other',
          'realtime_base', 'quality_base', 'variations')
 #: the scenarios the runs use (their --ci durations are printed)
 SCENARIOS = ('smoke', 'arm_wrist', 'base_circle', 'base_sine_block')
@@ -327,6 +330,17 @@ def part_realtime_arm(a, res: dict) -> None:
         res['profile'] = prof.result()
 
 
+#: --thread-priority items that opt the realtime arm loop out of mm-scenario's SCHED_FIFO default
+SCHED_OTHER_LOOP = [x for n in ('sim_bridge', 'arm_controller', 'coordinator')
+                    for x in ('--thread-priority', f'{n}=0')]
+
+
+def part_realtime_arm_other(a, res: dict) -> None:
+    res['runs']['realtime_arm_other'] = run_scenario(
+        'realtime_arm_other', a.out, 'arm_wrist',
+        ['--set', 'sim_bridge.mode=realtime', *SCHED_OTHER_LOOP], a.timeout)
+
+
 def part_realtime_base(a, res: dict) -> None:
     res['runs']['realtime_base'] = run_scenario('realtime_base', a.out, 'base_circle',
                                                 ['--set', 'sim_bridge.mode=realtime'], a.timeout)
@@ -518,24 +532,29 @@ def build_table(res: dict) -> list[list[str]]:
                     'µs')
 
     ra, rb = runs.get('realtime_arm'), runs.get('realtime_base')
-    if ra or rb:
+    if ra or rb or runs.get('realtime_arm_other'):
         sec('realtime (sim_bridge.mode=realtime)')
-    if ra:
-        m = variant_metrics(ra)
+    for tag, label in (('realtime_arm', 'arm_wrist, default scheduling'),
+                       ('realtime_arm_other', 'arm_wrist, loop at SCHED_OTHER')):
+        if not runs.get(tag):
+            continue
+        m = variant_metrics(runs[tag])
         lm = (m.get('metrics') or {}).get('loop') or {}
-        row('arm_wrist: real-time factor', _f(m.get('real_time_factor'), '{:.3f}'), '×')
-        row('arm_wrist: command age p50 / p99 / max', ' / '.join(
+        row(f'{label}: real-time factor', _f(m.get('real_time_factor'), '{:.3f}'), '×',
+            'thread priority ' + (' '.join(f'{n}={p}' for n, p in
+                                           (m.get('thread_priority') or {}).items()) or 'none'))
+        row(f'{label}: command age p50 / p99 / max', ' / '.join(
             _f(lm.get(f'arm_controller.command_age_{k}_ms'), '{:.2f}')
             for k in ('p50', 'p99', 'max')), 'ms',
             'joint-state stamp a command answers to the step it is applied')
-        row('arm_wrist: ticks answered', _f(lm.get('arm_controller.ticks_answered'), '{:.3f}'),
-            'share', 'commands per /joint_states')
-        row('arm_wrist: bridge deadline misses', _f(lm.get('sim_bridge.deadline_misses'), '{:g}'))
-        row('arm_wrist: arm held by the watchdog', _f(lm.get('sim_bridge.arm_held_share'),
-                                                       '{:.4f}'), 'share', 'of the steps')
-        row('arm_wrist: stale states', _f(lm.get('arm_controller.stale_states'), '{:g}'))
+        row(f'{label}: ticks answered', _f(lm.get('arm_controller.ticks_answered'), '{:.3f}'),
+            'share', '/joint_states answered from the first tick, as the controller counts them')
+        row(f'{label}: bridge deadline misses', _f(lm.get('sim_bridge.deadline_misses'), '{:g}'))
+        row(f'{label}: arm held by the watchdog', _f(lm.get('sim_bridge.arm_held_share'),
+                                                      '{:.4f}'), 'share', 'of the steps')
+        row(f'{label}: stale states', _f(lm.get('arm_controller.stale_states'), '{:g}'))
         ok, note = _checks_text(m)
-        row('arm_wrist: checks', ok, '', note)
+        row(f'{label}: checks', ok, '', note)
     if rb:
         m = variant_metrics(rb)
         lm = (m.get('metrics') or {}).get('loop') or {}
@@ -552,6 +571,7 @@ def build_table(res: dict) -> list[list[str]]:
                 ('lockstep_processes', 'hybrid', 'arm_wrist lockstep separate, hybrid'),
                 ('lockstep_compose', 'hybrid', 'arm_wrist lockstep composed, hybrid'),
                 ('realtime_arm', None, 'arm_wrist realtime'),
+                ('realtime_arm_other', None, 'arm_wrist realtime, SCHED_OTHER'),
                 ('realtime_base', None, 'base_circle realtime'),
                 ('quality_base', 'non_time', 'base_sine_block lockstep, non_time')]
     if any(runs.get(t) for t, _, _ in res_rows):

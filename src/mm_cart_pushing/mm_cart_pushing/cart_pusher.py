@@ -88,6 +88,18 @@ class PusherOutput:
     channels: dict
 
 
+def rest_push_n(cart, planner: ForcePlannerParams, speed: SpeedLawParams) -> float:
+    """The planned push on a resting cart at the nominal rate [N]: the PD's m_c k_d s_dot_nom
+    (w = k_d (s_dot - v1) at v1 = 0) plus the modelled breakaway c_s m_c g (the friction
+    feed-forward). A measured push above the larger of this and the current plan by the
+    breakaway margin was not commanded by the plan's start-up (the platform's force loop
+    overshoots a resting cart by up to ~30 N): the cart resisted a push beyond the ceiling (an
+    impact), which starts the hold test (:mod:`.motion_reference`)."""
+    from .cart_model import GRAVITY_MPS2
+    return (cart.mass_kg * planner.kd_per_s * speed.nominal_rate_mps
+            + cart.static_coeff * cart.mass_kg * GRAVITY_MPS2)
+
+
 def _se2(x, y, yaw):
     c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, 0.0], [0, 0, 0, 1.0]])
@@ -132,6 +144,7 @@ class CartPusher:
         self._yaw_hold: float | None = None
         self._estop_base: np.ndarray | None = None
         self._f1_plan = 0.0          # the previous tick's planned push along the heading [N]
+        self._f1_rest = rest_push_n(cart, planner, speed)
         self._ft_sum = np.zeros(6)
         self._ft_n = 0
         self._ft_last = np.zeros(6)
@@ -200,7 +213,7 @@ class CartPusher:
             s_dot, s_ddot = self.speed.stop(t)
         else:
             s_dot, s_ddot = self.speed.update(t, s, float(x[3]), -d_ext,
-                                              float(F @ e1) - self._f1_plan)
+                                              float(F @ e1) - max(self._f1_plan, self._f1_rest))
         ref = reference_at(self.path, s, s_dot, s_ddot)
         plan = self.planner.plan(x, ref, tau)
         self._f1_plan = float(plan.force_world @ e1)

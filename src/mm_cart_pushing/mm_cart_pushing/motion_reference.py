@@ -118,8 +118,10 @@ class CartSpeedLaw:
         forward speed v1 [m/s] (the breakaway test; the hold's progress test uses s), the
         estimated external force resisting the push along the cart's heading (minus the EKF's
         d) [N], and the measured push along the heading minus the planned one (without the
-        boost) [N]: at least ``breakaway_margin_n`` means the cart was pushed at the ceiling
-        (an impact's push, before the boost got there). Returns (s_dot, s_ddot);
+        boost; the cart pusher takes the larger of the plan and the plan for a resting cart at
+        the nominal rate, :func:`~.cart_pusher.rest_push_n`) [N]: at least
+        ``breakaway_margin_n`` means the cart was pushed beyond the ceiling (an impact's push,
+        before the boost got there). Returns (s_dot, s_ddot);
         :attr:`boost_n` is the breakaway boost of this tick."""
         p = self.params
         dt = 0.0 if self._t is None else max(t - self._t, 0.0)

@@ -1,4 +1,5 @@
 """motion_reference.py: the speed law of s (ramp, end, breakaway, held back, retry, e-stop)."""
+import numpy as np
 import pytest
 
 from mm_cart_pushing.errors import InvalidCartParameter
@@ -167,3 +168,24 @@ def test_bad_parameter_refused():
     """Non-positive values raise InvalidCartParameter."""
     with pytest.raises(InvalidCartParameter, match='hold_time_s'):
         SpeedLawParams(hold_time_s=0.0)
+
+
+def test_rest_push_is_the_planned_push_on_a_resting_cart_at_the_nominal_rate():
+    """rest_push_n (the impact test's reference push) is the PD's m_c k_d s_dot_nom plus the full
+    modelled breakaway c_s m_c g (44.5 N for the default cart): the upper bound of the planner's
+    f1 for a cart at rest on the path at the nominal rate, whose friction feed-forward takes the
+    Stribeck limit at the lookahead speed (33.2 N in all)."""
+    import math
+
+    from mm_cart_pushing.cart_model import CartModelParams
+    from mm_cart_pushing.cart_pusher import rest_push_n
+    from mm_cart_pushing.force_planning import CartForcePlanner, ForcePlannerParams
+    from mm_cart_pushing.motion_planning import reference_at, straight_path
+    cart, fp, sl = CartModelParams(), ForcePlannerParams(), SpeedLawParams()
+    path = straight_path((0.0, 0.0), (0.0, 1.0))
+    plan = CartForcePlanner(cart, fp).plan(np.array([0.0, 0.0, math.pi / 2, 0.0, 0.0]),
+                                           reference_at(path, 0.0, sl.nominal_rate_mps, 0.0))
+    assert rest_push_n(cart, fp, sl) == pytest.approx(44.487, abs=1e-3)
+    pd = cart.mass_kg * fp.kd_per_s * sl.nominal_rate_mps
+    assert pd < plan.f1 < rest_push_n(cart, fp, sl)
+    assert plan.f1 == pytest.approx(33.25, abs=0.05)

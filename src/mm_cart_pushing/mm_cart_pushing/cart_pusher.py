@@ -89,12 +89,13 @@ class PusherOutput:
 
 
 def rest_push_n(cart, planner: ForcePlannerParams, speed: SpeedLawParams) -> float:
-    """The planned push on a resting cart at the nominal rate [N]: the PD's m_c k_d s_dot_nom
-    (w = k_d (s_dot - v1) at v1 = 0) plus the modelled breakaway c_s m_c g (the friction
-    feed-forward). A measured push above the larger of this and the current plan by the
-    breakaway margin was not commanded by the plan's start-up (the platform's force loop
-    overshoots a resting cart by up to ~30 N): the cart resisted a push beyond the ceiling (an
-    impact), which starts the hold test (:mod:`.motion_reference`)."""
+    """The reference push of a resting cart at the nominal rate [N]: the PD's m_c k_d s_dot_nom
+    (w = k_d (s_dot - v1) at v1 = 0) plus the full modelled breakaway c_s m_c g (44.5 N for the
+    default cart; an upper bound of the plan there, whose friction feed-forward takes the
+    Stribeck limit at the lookahead speed: 33.2 N). A measured push above the larger of this
+    and the current plan by the breakaway margin was not commanded by the plan's start-up (the
+    platform's force loop overshoots a resting cart by up to ~30 N): the cart resisted a push
+    beyond the ceiling (an impact), which starts the hold test (:mod:`.motion_reference`)."""
     from .cart_model import GRAVITY_MPS2
     return (cart.mass_kg * planner.kd_per_s * speed.nominal_rate_mps
             + cart.static_coeff * cart.mass_kg * GRAVITY_MPS2)

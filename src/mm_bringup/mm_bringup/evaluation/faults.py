@@ -7,8 +7,11 @@
   the end: nothing crash-looped or died).
 * :func:`evaluate_arm_malformed`: the arm scenario's own checks
   (:func:`mm_bringup.evaluation.arm.evaluate_arm`) plus: malformed messages were published on
-  every listed topic, the arm controller counted rejections, every command was finite and within
-  the limits, every node exited 0.
+  every listed topic, the arm controller counted rejections, no node counted a clock reset (an
+  injected sample is stamped behind the bridge's: only a valid one may start a new epoch), the
+  bridge missed no deadline (an injected /joint_states displacing the due sample of a lockstep
+  reader would leave that step unanswered), every command was finite and within the limits,
+  every node exited 0. :func:`evaluate_platform_malformed`: the same for the platform's inputs.
 
 * :func:`evaluate_estop`: /estop true (a scenario event), a re-arm while it is still true, /estop
   false, a re-arm after it (``rearm`` faults): each node reports the e-stop, refuses the early
@@ -35,7 +38,10 @@
   the restart is within ``restart_jump_tol_m`` of the measured tool point (ground truth) at that
   stamp, i.e. the restarted task starts from the measured state, not from a stale s; the arm
   missed no /joint_states while the coordinator was down (the bridge's arm deadline misses: 0);
-  commands finite and within limits; every node, the restarted one too, exits 0.
+  with a goal task (``goals_xyz_m`` setting) the restarted coordinator goes on towards the goal
+  the killed one was approaching (``goal`` of /coordinator/state the same before and after, the
+  EE ends closer to it than at the kill); commands finite and within limits; every node, the
+  restarted one too, exits 0.
 
 * :func:`evaluate_cart_drop`: cart_straight's checks (:func:`mm_bringup.evaluation.cart.
   evaluate_cart_straight`) with a share of /scan and /wrist_ft dropped at the bridge (its
@@ -124,11 +130,35 @@ def _malformed_checks(ev: Evaluation, rec: dict, node: str, short: str) -> dict:
     return diag
 
 
+def _no_clock_reset_checks(ev: Evaluation, rec: dict) -> None:
+    """No node took a malformed sample for a jump back of the sim clock: the ``clock_resets``
+    of every node's last /diagnostics are 0 (the injector stamps its messages with the sim
+    time it has seen, behind the bridge's; only samples that pass a node's checks count)."""
+    diag = rec['diagnostics_last']
+    resets = {n: int(d['clock_resets']) for n, d in diag.items() if 'clock_resets' in d}
+    ev.checks['clock_resets'] = Check(sum(resets.values()), 0, '==',
+                                      note='sum over ' + (', '.join(sorted(resets)) or 'no node'))
+    ev.metrics['clock_resets_by_node'] = resets
+
+
+def _deadline_miss_check(ev: Evaluation, rec: dict, note: str) -> None:
+    bridge = rec['diagnostics_last'].get('sim_bridge', {})
+    misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
+    ev.checks['deadline_misses'] = Check(misses, 0, '==', note=note)
+
+
 def evaluate_arm_malformed(run: RunData) -> Evaluation:
+    """Malformed messages on the arm's four inputs during arm_wrist: arm_wrist's own checks,
+    published on every listed topic, counted by the arm controller, no node reset its clock,
+    no bridge deadline miss (an injected /joint_states displacing the bridge's due sample in a
+    lockstep reader would leave that step unanswered), commands finite and within limits,
+    every node exits 0."""
     from .arm import evaluate_arm
     ev = evaluate_arm(run)
     rec = load_record(run)
     _malformed_checks(ev, rec, 'arm_controller', 'arm')
+    _no_clock_reset_checks(ev, rec)
+    _deadline_miss_check(ev, rec, 'the bridge: every lockstep step answered')
     _command_checks(ev, rec)
     _exit_checks(ev, rec)
     return ev
@@ -137,15 +167,15 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
 
 def evaluate_platform_malformed(run: RunData) -> Evaluation:
     """Malformed /odom, /base_target, /base_target/twist during a unified run: published on
-    every listed topic, counted by the platform controller, no bridge deadline miss (a reply to
+    every listed topic, counted by the platform controller, no node reset its clock, no bridge
+    deadline miss (a reply to
     a rejected /odom would be taken for the step's /cmd_vel), commands finite and within
     limits, every node exits 0."""
     ev = Evaluation()
     rec = load_record(run)
     _malformed_checks(ev, rec, 'platform_controller', 'platform')
-    bridge = rec['diagnostics_last'].get('sim_bridge', {})
-    misses = sum(int(v) for k, v in bridge.items() if k.startswith('deadline_misses'))
-    ev.checks['deadline_misses'] = Check(misses, 0, '==', note='the bridge')
+    _no_clock_reset_checks(ev, rec)
+    _deadline_miss_check(ev, rec, 'the bridge')
     _t, v = _base_speed(run)
     v = v[np.isfinite(v) & (v < 10.0)]      # the bridge's /odom, not the injected samples
     ev.checks['base_moves_mps'] = Check(float(np.max(v)) if v.size else 0.0, 0.05, '>=',
@@ -376,6 +406,34 @@ def evaluate_reset(run: RunData) -> Evaluation:
     return ev
 
 
+def _restart_goal_checks(ev: Evaluation, run: RunData, t_kill: float, goals) -> None:
+    """A goal task's coordinator killed at ``t_kill`` and restarted goes on towards the goal
+    the killed one was approaching (recovered from the measured tool point, the non-time
+    property), not back to the first: the ``goal`` of the first /coordinator/state after the
+    kill equals the last one before it, and the measured EE ends closer to that goal than it
+    was at the kill."""
+    ts, ch = run.named('/coordinator/state')
+    before, after = np.nonzero(ts <= t_kill)[0], np.nonzero(ts > t_kill)[0]
+    if not (before.size and after.size):
+        ev.checks['restart_goal_kept'] = Check(math.nan, 0, '==',
+                                               note='no /coordinator/state before or after the kill')
+        return
+    g0, g1 = int(ch['goal'][before[-1]]), int(ch['goal'][after[0]])
+    ev.metrics['restart_goal_before_after'] = [g0, g1]
+    ev.checks['restart_goal_kept'] = Check(g1 - g0, 0, '==', note=f'goal {g0} before the kill, '
+                                           f'{g1} after the restart (1-based, goals_xyz_m)')
+    te, pe, _ = run.poses('/sim/ground_truth/ee_pose')
+    if not (1 <= g0 <= len(goals)) or te.size == 0:
+        return
+    g = goals[g0 - 1]
+    k = int(np.argmin(np.abs(te - t_kill)))
+    d_kill, d_end = float(np.linalg.norm(pe[k] - g)), float(np.linalg.norm(pe[-1] - g))
+    ev.metrics['restart_goal_distance_kill_end_m'] = [d_kill, d_end]
+    ev.checks['restart_approaches_that_goal_m'] = Check(
+        d_end - d_kill, 0.0, '<', note=f'distance of the EE to goal {g0} at the end minus at '
+        'the kill (ground truth)')
+
+
 def evaluate_restart(run: RunData) -> Evaluation:
     from importlib import import_module
     rec = load_record(run)
@@ -399,6 +457,8 @@ def evaluate_restart(run: RunData) -> Evaluation:
         ev.checks['restart_target_from_measured_m'] = Check(
             jump, float(S.get('restart_jump_tol_m', 0.02)), '<=',
             note='first /ee_target after the kill vs the measured tool point (odom)')
+        if 'goals_xyz_m' in S:
+            _restart_goal_checks(ev, run, t_back, np.asarray(S['goals_xyz_m'], float).reshape(-1, 3))
     bridge = rec['diagnostics_last'].get('sim_bridge', {})
     ev.checks['arm_deadline_misses'] = Check(
         int(bridge.get('deadline_misses_arm', -1)), 0, '==',

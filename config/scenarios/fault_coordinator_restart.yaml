@@ -1,13 +1,15 @@
 name: fault_coordinator_restart
 description: >-
-  mm_multi_task (unified arm + base) with the coordinator SIGKILLed at sim 4 s and started again
-  1 s (wall) later: meanwhile the lockstep bridge waits for its /ee_target (deadline misses of that
-  input only), the arm answers every joint state and holds on its stale target; the restarted
-  coordinator starts its goal task from the measured tool point (s from the measured state, the
-  non-time property) and the first goal is reached as in mm_multi_task's CI run.
-# the first goal is due (nominal 12.5 s, x 1.25 + hold + 1 s = 17.6 s; mm_multi_task CI)
-duration_s: 18.0
-ci_duration_s: 18.0
+  mm_multi_task (unified arm + base) with the coordinator SIGKILLed at sim 14 s, on the way from
+  the first goal to the second, and started again 1 s (wall) later: meanwhile the lockstep bridge
+  waits for its /ee_target (deadline misses of that input only), the arm answers every joint
+  state and holds on its stale target; the restarted coordinator recovers the task from the
+  measured tool point (the non-time property: the goal of the segment it is on, s by projection)
+  and goes on towards the second goal, not back to the first.
+# the first goal is reached (nominal 12.5 s, x 1.25 + hold + 1 s = 17.6 s; mm_multi_task CI:
+# 11.5 s, its dwell ends at 13 s), the kill comes 1 s later, then 6 s towards the second goal
+duration_s: 20.0
+ci_duration_s: 20.0
 nodes: [sim_bridge, coordinator, arm_controller, platform_controller]
 default_variant: unified
 # The coordinator's references every 10 steps (100 Hz, with /odom): the bridge waits for /ee_target;
@@ -75,4 +77,4 @@ parameters:
     use_laser_speed_law: false
 evaluate: mm_bringup.evaluation.faults:evaluate_restart
 faults:
-  - {t: 4.0, kill: coordinator, restart_after_s: 1.0}
+  - {t: 14.0, kill: coordinator, restart_after_s: 1.0}

@@ -128,3 +128,70 @@ def test_validation(make, match):
     """Bad parameters raise InvalidParameter saying what is valid."""
     with pytest.raises(InvalidParameter, match=match):
         make()
+
+
+# mm_multi_task (config/scenarios/mm_multi_task.yaml): the goals after the measured start
+MM_START = np.array([0.70, -0.15, 0.75])
+MM_GOALS = flat_goals([3.0, -0.15, 0.75, 3.0, 2.2, 0.85, 0.7, 2.2, 0.75, 0.7, -0.15, 0.80])
+
+
+def test_resume_goal_index_from_the_measured_tool_point():
+    """A goal task (re)started at y goes on from the goal of the segment y is on; from the
+    mm_multi_task start (5 cm from its last segment, the loop's close) it starts at goal 1."""
+    from mm_coordinator.world_tasks import RESUME_PATH_TOL_M, resume_goal_index
+    assert resume_goal_index(MM_START, MM_GOALS) == 0
+    # on the way from goal 1 to goal 2, 1 cm off the segment: goal 2 next
+    y = MM_GOALS[0] + 0.3 * (MM_GOALS[1] - MM_GOALS[0]) + np.array([0.01, 0.0, 0.0])
+    assert resume_goal_index(y, MM_GOALS) == 1
+    # at goal 2 (its dwell): the later segment, goal 3 next
+    assert resume_goal_index(MM_GOALS[1] + 0.002, MM_GOALS) == 2
+    # at the last goal: approach it (already there: done)
+    assert resume_goal_index(MM_GOALS[-1], MM_GOALS) == len(MM_GOALS) - 1
+    # on the first segment (before goal 1) or anywhere off the path: from the start
+    assert resume_goal_index(0.5 * (MM_START + MM_GOALS[0]), MM_GOALS) == 0
+    assert resume_goal_index([10.0, 10.0, 0.8], MM_GOALS) == 0
+    # just beyond the tolerance: not on the segment
+    off = np.array([0.0, 0.0, RESUME_PATH_TOL_M + 1e-3])
+    assert resume_goal_index(0.5 * (MM_GOALS[2] + MM_GOALS[3]) + off, MM_GOALS,
+                             RESUME_PATH_TOL_M) == 0
+    assert resume_goal_index(MM_GOALS[0], MM_GOALS[:1]) == 0       # a single goal
+
+
+def test_a_restarted_goal_task_goes_on_towards_the_goal_it_was_approaching():
+    """Kill the task mid-way from goal 1 to goal 2 and start a new one at the tool point, as
+    the restarted coordinator does (resume_task_goals): it approaches goal 2 (not goal 1 again)
+    with the reference the killed task had there (s on the segment by projection, the same ṡ_d:
+    not from rest while the EE moves), and reaches goal 2. time_based: from the tool point."""
+    from mm_coordinator.world_tasks import resume_task_goals
+    task = GoalSequenceTask(GOALS, DOWN, MRP, 0.2, 0.2)
+    ee, t, dt = _Ee(GOALS[0]), 0.0, 0.01
+    smp = task.update(t, ee.y)
+    while not (smp.goal == 2 and np.linalg.norm(ee.y - GOALS[1]) > 0.2):
+        t += dt
+        ee.step(smp, dt)
+        smp = task.update(t, ee.y)
+    t += dt
+    ee.step(smp, dt)
+    pts, j = resume_task_goals(ee.y, GOALS[1:])
+    assert j == 1
+    np.testing.assert_array_equal(pts, GOALS[1:])
+    again = GoalSequenceTask(pts, DOWN, MRP, 0.2, 0.2, t0=t)
+    first, killed = again.update(t, ee.y), task.update(t, ee.y)
+    assert first.goal + j == killed.goal == 2
+    np.testing.assert_allclose(first.p, killed.p, atol=1e-12)
+    np.testing.assert_allclose(first.twist, killed.twist, atol=1e-12)
+    assert first.ds > 0.1
+    smp, d0 = first, np.linalg.norm(ee.y - GOALS[2])
+    for _ in range(3000):
+        assert smp.goal + j == 2
+        t += dt
+        ee.step(smp, dt)
+        smp = again.update(t, ee.y)
+        if smp.done:
+            break
+    assert smp.done and np.linalg.norm(ee.y - GOALS[2]) < 0.005 < d0
+    pts, j = resume_task_goals(ee.y, GOALS[1:], 'time_based')
+    np.testing.assert_array_equal(pts[0], ee.y)
+    # off every segment: the task from the tool point
+    pts, j = resume_task_goals(GOALS[0], GOALS[1:])
+    assert j == 0 and np.array_equal(pts, GOALS)

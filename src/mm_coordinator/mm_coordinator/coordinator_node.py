@@ -67,7 +67,7 @@ from .params import WORLD_TASKS, CoordinatorParams
 from .path_task import PathTask, line_task, rpy_to_matrix
 from .teleop import JoyInput, TeleopParams, joy_problem
 from .unified_coordinator import UnifiedCoordinator, measured_tool_pose
-from .world_tasks import GoalSequenceTask, TeleopTask, flat_goals
+from .world_tasks import GoalSequenceTask, TeleopTask, flat_goals, resume_task_goals
 
 STATE_CHANNELS = ('elapsed_s', 'done', 'pd_x', 'pd_y', 'pd_z', 'vd_norm')
 #: /coordinator/state of the world tasks.
@@ -233,6 +233,7 @@ class CoordinatorNode(Node):
             self._health.add('joy', topics.JOY, 'the last valid /joy until joy_timeout_s, then '
                              'the target comes to rest')
         self._core: UnifiedCoordinator | None = None
+        self._goal_offset = 0        # goals skipped at the start (resume_goal_index)
         self._last_out = None
         self._pending = None
         self._pending_wall = 0.0
@@ -272,6 +273,12 @@ class CoordinatorNode(Node):
             f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
             f'{stamp_ns / 1e9:.3f} s): the task starts over from the measured state')
         return True
+
+    def _health_values(self) -> dict:
+        """The InputHealth values for /diagnostics without a stale flag of /joint_states: the
+        node ticks on them (no state, no tick), so it has no timeout of its own for them."""
+        return {k: v for k, v in self._health.diagnostics().items()
+                if not k.endswith('.joint_states') or k.startswith('rejected.')}
 
     @staticmethod
     def _keep(d: dict, key: int, value) -> None:
@@ -417,11 +424,16 @@ class CoordinatorNode(Node):
         ee, R_meas = measured_tool_pose(self._arm, q, base_pose)
         if p.task == 'goals':
             R = rpy_to_matrix(*p.orientation_rpy_rad)
-            goals = np.vstack([ee, flat_goals(p.goals_xyz_m)])
+            # started again in the middle of the task (a restart): on the segment the measured
+            # tool point is on, at its progress there (the non-time property)
+            goals, self._goal_offset = resume_task_goals(ee, flat_goals(p.goals_xyz_m),
+                                                         p.reference_law)
             mrp = MotionReferenceParams(p.speed_mps, p.accel_mps2, p.arrive_tol_m, True)
             task = GoalSequenceTask(goals, R, mrp, p.goal_dwell_s, p.base_lookahead_m,
                                     p.reference_law, t)
-            self.get_logger().info(f'goals task: {len(goals) - 1} goal(s), '
+            first = (f', from goal {self._goal_offset + 1} (the measured tool point is on the '
+                     f'segment from goal {self._goal_offset})' if self._goal_offset else '')
+            self.get_logger().info(f'goals task: {len(goals) - 1} goal(s){first}, '
                                    f'{task.ref.total_length:.2f} m, law {p.reference_law}')
         else:
             task = TeleopTask(p.teleop(), ee, R_meas, t, p.teleop_speed_law(), p.reference_law)
@@ -436,7 +448,7 @@ class CoordinatorNode(Node):
         q, dq = self._joint_arrays(msg)
         if q is None:
             self._status = CoordStatus.BAD_JOINT_STATE
-            self._diag.publish(self._status, self._health.diagnostics()) \
+            self._diag.publish(self._status, self._health_values()) \
                 if self._diag.due() else None
             return
         if self._teleop is not None:
@@ -449,7 +461,7 @@ class CoordinatorNode(Node):
             self._status = CoordStatus.WAITING_FOR_ODOM
             if self._diag.due():
                 self._diag.publish(self._status, {'input_waits_expired': self._waits_expired,
-                                                  **self._health.diagnostics()})
+                                                  **self._health_values()})
             return
         _, pose, twist = odom
         base_pose = pose + twist * ((stamp_ns - odom[0]) / 1e9)
@@ -522,8 +534,9 @@ class CoordinatorNode(Node):
         self._ref_pub.publish(ref)
         self._publish_targets(stamp, smp)
         g = out.gammas
+        goal = smp.goal + self._goal_offset if smp.goal >= 0 else smp.goal   # in goals_xyz_m
         self._state_pub.publish([smp.s, smp.ds, smp.dds, out.r, float(int(out.case)), g[0], g[1],
-                                 g[2], out.ratio, float(smp.goal), float(smp.done), smp.sigma,
+                                 g[2], out.ratio, float(goal), float(smp.done), smp.sigma,
                                  *out.ee, *smp.p, xb, yb, th, float(self._waits_expired)],
                                 stamp=stamp)
         self._count += 1
@@ -534,7 +547,7 @@ class CoordinatorNode(Node):
                                               'input_waits_expired': self._waits_expired,
                                               **self._estop.diagnostics(),
                                               **self._epochs.diagnostics(),
-                                              **self._health.diagnostics()})
+                                              **self._health_values()})
 
     def _publish_targets(self, stamp, smp) -> None:
         """/ee_target/twist, /ee_target/accel, then /ee_target (the one the lockstep bridge
@@ -593,7 +606,7 @@ class CoordinatorNode(Node):
             if stamp_ns is None and self._task is None:
                 self._status = CoordStatus.BAD_JOINT_STATE
                 if self._diag.due():
-                    self._diag.publish(self._status, self._health.diagnostics())
+                    self._diag.publish(self._status, self._health_values())
             return
         # By stamp, not by count: the same steps in every run (and the steps the lockstep bridge
         # waits for with its ee_target input), whichever joint states this node happened to see.
@@ -615,7 +628,7 @@ class CoordinatorNode(Node):
             self._diag.publish(self._status, {'elapsed_s': t - self._t0,
                                               'task_duration_s': self._task.duration,
                                               **self._epochs.diagnostics(),
-                                              **self._health.diagnostics()})
+                                              **self._health_values()})
 
 
 main = main_for(CoordinatorNode)

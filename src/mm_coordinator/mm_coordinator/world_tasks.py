@@ -233,6 +233,61 @@ class TeleopTask(WorldTask):
                           -1, False, self.sigma)
 
 
+#: A measured tool point this close to the segment between two goals is on the task's path
+#: there (:func:`resume_goal_index`) [m]: a held or tracking EE is within millimetres of its
+#: path; the mm_multi_task start is 5 cm from the last segment (its goals close the loop 5 cm
+#: above the start).
+RESUME_PATH_TOL_M = 0.02
+
+
+def resume_goal_index(ee_position, goals, tol_m: float = RESUME_PATH_TOL_M) -> int:
+    """The goal a goal task started at the measured tool point approaches first: the index j
+    into ``goals`` (N, 3), the goals after the start, so the task is y → goals[j] → ... .
+
+    The non-time property (s is the projection of the measured output on the path, (2.2)):
+    the task's progress is a function of the measured state alone, so a coordinator started
+    again in the middle of the task (killed and restarted) recovers it from the tool point y.
+    y is on the segment from goals[i] to goals[i + 1] when its distance to that segment is at
+    most ``tol_m``; goals[i] has then been reached (a goal task moves on only after reaching
+    it) and j = i + 1, the nearest such segment (ties: the later one, so a restart during the
+    dwell at a goal goes on to the next). y on no segment: j = 0 (the task from its start).
+
+    The rule cannot tell a start that happens to lie on a later segment from a restart there:
+    such a goal set starts at that segment's goal.
+    """
+    y = np.asarray(ee_position, float)
+    g = np.asarray(goals, float)
+    best, j = math.inf, 0
+    for i in range(len(g) - 1):
+        d = g[i + 1] - g[i]
+        L2 = float(d @ d)
+        u = 0.0 if L2 == 0.0 else min(max(float((y - g[i]) @ d) / L2, 0.0), 1.0)
+        dist = float(np.linalg.norm(y - (g[i] + u * d)))
+        if dist <= tol_m and dist <= best + 1e-12:
+            best, j = dist, i + 1
+    return j
+
+
+def resume_task_goals(ee_position, goals, law: str = 'non_time',
+                      tol_m: float = RESUME_PATH_TOL_M) -> tuple[np.ndarray, int]:
+    """The points of a goal task (its start, then its goals) started at the measured tool point
+    y, and the number j of ``goals`` it skips (its goal 1 is ``goals[j]``).
+
+    On no segment (:func:`resume_goal_index` 0): y, goals... (the task from its start). On the
+    segment from goals[j − 1] to goals[j] with the ``non_time`` law: goals[j − 1], goals[j], ...,
+    the task's own path, so the projection of y gives the progress σ on that segment and the
+    speed law (2.3)–(2.4) the ṡ_d of that σ: the reference goes on at the speed the killed
+    coordinator's had there, not from rest while the EE moves. ``time_based``: y, goals[j], ...
+    (s from time cannot be recovered; that reference starts from rest at y).
+    """
+    y = np.asarray(ee_position, float)
+    g = np.asarray(goals, float)
+    j = resume_goal_index(y, g, tol_m)
+    if j >= 1 and law == 'non_time':
+        return g[j - 1:].copy(), j
+    return np.vstack([y, g[j:]]), j
+
+
 def flat_goals(values, where: str = 'goals_xyz_m') -> np.ndarray:
     """(N, 3) goals from a flattened list x0, y0, z0, x1, ... [m]."""
     v = [float(x) for x in values]

@@ -89,30 +89,16 @@ def evaluate_replay_platform(run: RunData) -> Evaluation:
     s = run.settings
     tol = {**DEFAULT_TOLERANCE, **(s.get('tolerance') or {})}
     names = list(tol)
-    src_run = RunData(recording_of(Path(s['source'])), {}, {}, None, run.plots_dir)
-    t_src, ch_src = src_run.named(STATE)
+    t_src, ch_src = _source_data(run).named(STATE)
     t_rep, ch_rep = run.named(STATE)
-    if len(t_src) == 0:
-        raise EvaluationError(f'the source {s["source"]} has no {STATE}: nothing to compare')
     for where, ch in (('source', ch_src), ('replay', ch_rep)):
         missing = [n for n in names if ch and n not in ch]
         if missing:
             raise EvaluationError(f'{where} {STATE} has no channel {", ".join(missing)}; '
                                   f'channels: {", ".join(ch)}')
-    duration = float(run.scenario.get('duration_s', 0.0))
-    res = compare(by_stamp(t_src, ch_src, names), by_stamp(t_rep, ch_rep, names) if ch_rep
-                  else {}, names, int(round(duration * 1e9)))
-    ev.checks['reproduced_share'] = Check(
-        res['share'], float(s.get('min_reproduced_share', 0.95)), '>=',
-        note=f'source {STATE} stamps up to {duration:g} s that the replay published')
-    for n in names:
-        ev.checks[f'max_abs_diff_{n}'] = Check(res['channels'][n]['max'], float(tol[n]), '<=',
-                                               note='at equal stamps')
+    res = _match(run, ev, STATE, (t_src, ch_src), (t_rep, ch_rep if ch_rep else {}), tol)
     ev.metrics.update({
-        'source': s['source'], 'n_source': res['n_source'], 'n_replay': res['n_replay'],
-        'n_matched': res['n_matched'], 'missed_stamps_s': [k * 1e-9 for k in res['missed']][:50],
-        'n_missed': len(res['missed']), 'n_extra': len(res['extra']),
-        'channels': res['channels'], 'topics_played': _played(run),
+        'topics_played': _played(run),
         # below 1: the source's laser speed law acted, so /scan mattered in this replay
         'source_speed_scale_min': _min(ch_src.get('speed_scale'))})
     _plot(run, res, names)

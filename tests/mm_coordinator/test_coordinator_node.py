@@ -192,3 +192,45 @@ def test_malformed_joy_is_rejected_counted_and_not_used(ctx):
             d['rejected.joy.wrong_size']) == ('2', '1', '2')
     assert d['stale.odom'] == 'True' and d['stale.joy'] == 'False'
     node.destroy_node()
+
+
+def _odom(t_ns):
+    from nav_msgs.msg import Odometry
+    m = Odometry()
+    _stamp(m, t_ns)
+    m.header.frame_id = 'odom'
+    m.child_frame_id = 'base_link'
+    m.pose.pose.orientation.w = 1.0
+    return m
+
+
+def test_lockstep_world_task_counts_one_reset_with_old_states_queued(ctx):
+    """Lockstep goals task (a target per 10 ms /odom): the bridge resets while old-timeline
+    joint states wait in the polled reader; the new timeline's /odom and joint state then
+    start one new epoch, not two (the queued old states are dropped, not read after the
+    /odom's reset), and the due step of the new timeline is answered."""
+    from nav_msgs.msg import Odometry
+    node, pubs, ex, got = _setup(ctx, task='goals', lockstep_odom_period_s=0.01,
+                                 publish_every_n=10,
+                                 goals_xyz_m=[3.0, -0.15, 0.75, 3.0, 2.2, 0.85])
+    probe = rclpy.create_node('probe_odom', context=ctx)
+    ex.add_node(probe)
+    odom = probe.create_publisher(Odometry, topics.ODOM, topics.sensor_qos(100))
+    t0 = time.monotonic()
+    while odom.get_subscription_count() == 0:
+        ex.spin_once(timeout_sec=0.05)
+        assert time.monotonic() - t0 < 10.0
+    q = [0.0001, 0.5678, -3.0851, 0.0, -0.6243, -3.1415]
+    for k in range(0, 31):
+        pubs['js'].publish(_js(k * 1_000_000, q))
+        if k % 10 == 0:
+            odom.publish(_odom(k * 1_000_000))
+            assert _spin_until(ex, lambda: len(got['pose']) == k // 10 + 1), k
+    for k in range(31, 36):                      # the old timeline's last states, unread
+        pubs['js'].publish(_js(k * 1_000_000, q))
+    pubs['js'].publish(_js(0, q))                # the reset: the new timeline's first step
+    odom.publish(_odom(0))
+    assert _spin_until(ex, lambda: len(got['pose']) == 5)
+    assert node._epochs.resets == 1
+    assert got['pose'][-1].header.stamp.sec == 0 and got['pose'][-1].header.stamp.nanosec == 0
+    node.destroy_node()

@@ -308,12 +308,17 @@ class CoordinatorNode(Node):
         self._try_pending()
 
     def _poll_joint_states(self) -> None:
-        """Lockstep world task: take the waiting joint states in order; until a valid one
-        stamped at or after the newest /odom is there, poll again every 0.5 ms (wall)."""
-        for data in self._js_reader.take_all(topics.LOCKSTEP_CONTROL_DEPTH):
-            stamp_ns = self._world_js(data, check_all=True)
-            if stamp_ns is not None:
-                self._js_stamp_ns = max(self._js_stamp_ns, stamp_ns)
+        """Lockstep world task: take the waiting joint states and use the newest valid one
+        (the ones after it are rejected and counted, the older ones dropped unread, as a
+        keep-last-1 reader would: among them the old timeline's after a reset); until a valid
+        one stamped at or after the newest /odom is there, poll again every 0.5 ms (wall)."""
+        for data in reversed(self._js_reader.take_all(topics.LOCKSTEP_CONTROL_DEPTH)):
+            valid = self._valid_joint_state(data)
+            if valid is not None:
+                self._accept_joint_state(valid[0])
+                self._world_js_tick(*valid)
+                self._js_stamp_ns = max(self._js_stamp_ns, valid[0])
+                break
         if self._js_stamp_ns >= self._due_ns:
             self._js_retry.cancel()
         elif self._js_retry.is_canceled():
@@ -363,10 +368,10 @@ class CoordinatorNode(Node):
         p = self._params.value
         return round(_stamp_s(stamp_ns) / p.joint_state_period_s) // p.publish_every_n
 
-    def _checked_joint_state(self, data, check_all: bool = False):
+    def _checked_joint_state(self, data):
         """(stamp_ns, the parsed sample or None) of a serialized /joint_states sample. The
         sample is parsed and checked when it can change the node's state
-        (:func:`joint_state_needs_check`; ``check_all``: always); a rejected one is counted
+        (:func:`joint_state_needs_check`); a rejected one is counted
         (``rejected.joint_states.<reason>``) and given as (None, None), a skipped one as
         (stamp_ns, None). A valid sample is noted for the clock-jump detection, which may
         reset the task (:meth:`_new_epoch`)."""
@@ -375,37 +380,52 @@ class CoordinatorNode(Node):
         except CdrError:
             self._health.rejected('joint_states', 'unreadable')
             return None, None
-        if not check_all and not joint_state_needs_check(
+        if not joint_state_needs_check(
                 stamp_ns, self._js_valid_ns, self._js_period(stamp_ns), self._last_period):
             return stamp_ns, None
+        valid = self._valid_joint_state(data)
+        if valid is None:
+            return None, None
+        self._accept_joint_state(stamp_ns)
+        return valid
+
+    def _valid_joint_state(self, data):
+        """(stamp_ns, the parsed sample) of a serialized /joint_states sample that passes the
+        input checks, else None (counted as ``rejected.joint_states.<reason>``)."""
         try:
+            stamp_ns = header_stamp_ns(data)
             msg = self._parser.parse(data)
         except CdrError:
             self._health.rejected('joint_states', 'unreadable')
-            return None, None
+            return None
         bad = V.joint_state_problem(msg.name, msg.position, msg.velocity,
                                     topics.ARM_JOINT_NAMES)
         if bad is not None:
             self._health.rejected('joint_states', bad)
-            return None, None
-        self._new_epoch('joint_states', stamp_ns)
-        self._js_valid_ns = stamp_ns
+            return None
         return stamp_ns, msg
 
-    def _world_js(self, data, check_all: bool = False) -> int | None:
-        """A /joint_states sample of a world task; its stamp unless it was rejected."""
-        stamp_ns, msg = self._checked_joint_state(data, check_all)
-        if msg is None:
-            return stamp_ns
+    def _accept_joint_state(self, stamp_ns: int) -> None:
+        """A valid sample: noted for the clock-jump detection (which may reset the task)."""
+        self._new_epoch('joint_states', stamp_ns)
+        self._js_valid_ns = stamp_ns
+
+    def _world_js(self, data) -> None:
+        """A /joint_states sample of a realtime world task (the subscription)."""
+        stamp_ns, msg = self._checked_joint_state(data)
+        if msg is not None:
+            self._world_js_tick(stamp_ns, msg)
+
+    def _world_js_tick(self, stamp_ns: int, msg) -> None:
+        """A valid joint state of a world task: the pending tick of its period (if new)."""
         period = self._js_period(stamp_ns)
         if period <= self._last_period:
-            return stamp_ns
+            return
         self._last_period = period
         if self._pending is not None:
             self._try_pending(expired=True)
         self._pending, self._pending_wall = msg, time.monotonic()
         self._try_pending()
-        return stamp_ns
 
     def _joint_arrays(self, msg):
         names = list(msg.name)

@@ -37,10 +37,11 @@ Outputs, all stamped with the tick:
   /diagnostics.
 
 /estop true (:class:`mm_common.ros.estop.Estop`, as the arm controller): from the next tick on
-(within one 5 ms control period) /wrench_target is zero, s and ds/dt are frozen (ds/dt = 0), the
-base target is at rest at the base pose of the engagement and the handle pose is held, until
-/estop false and then ``/cart_pusher/rearm`` (std_srvs/Trigger); the push then resumes from the
-estimated cart with ds/dt ramped up from rest.
+(5 ms) the desired force is zero, s and ds/dt are frozen (ds/dt = 0), the base target is at rest
+at the base pose of the engagement and the handle pose is held; the next /wrench_target (every
+``output_every_n`` ticks: the one the platform's next 10 ms force tick uses) carries it. This
+lasts until /estop false and then ``/cart_pusher/rearm`` (std_srvs/Trigger); the push then
+resumes from the estimated cart with ds/dt ramped up from rest.
 """
 from __future__ import annotations
 

@@ -26,8 +26,15 @@ from bringup_helpers import run_scenario_metrics
                  marks=pytest.mark.slow),
     pytest.param(['cart_straight', '--set', 'sim_bridge.cart_mass_kg=70.0'],
                  marks=pytest.mark.slow),
+    # twice the modelled rolling and static friction: the breakaway ramp (docs/mm_cart_pushing.md)
+    pytest.param(['cart_straight', '--set', 'sim_bridge.cart_rolling_coeff=0.04', '--set',
+                  'sim_bridge.cart_static_coeff=0.12'], marks=pytest.mark.slow),
+    # a 0.8 m handle: the deck's rear face behind the grasp is an EKF state
+    pytest.param(['cart_straight', '--set', 'sim_bridge.cart_handle_length_m=0.8'],
+                 marks=pytest.mark.slow),
 ], ids=['cart_straight', 'cart_straight_mass60_untold', 'cart_straight_mass30_untold',
-        'cart_straight_mass70_untold'])
+        'cart_straight_mass70_untold', 'cart_straight_friction_doubled_untold',
+        'cart_straight_handle_0.8_untold'])
 def test_cart_scenario_checks_pass(tmp_path, args):
     """Exit 0 and every check ok: lateral error, breakaway, force RMS, EKF RMS and pose NEES,
     the laser dropout (no scan update, estimates keep coming, position error bounded)."""

@@ -27,7 +27,10 @@ has started.
 A resting cart that resists more than modelled (static friction above the model's) gets the speed
 law's breakaway boost along the heading (:func:`~.motion_reference.breakaway_boost`): F^d =
 F_plan + b e1, b ramping up to ``breakaway_margin_n``, the whole bounded by ``max_force_n``; held
-at that ceiling without progress, the cart is blocked (``HELD``).
+at that ceiling without progress, the cart is blocked (``HELD``). A moving cart that resists more
+than modelled gets the speed law's resistance feed-forward c along the heading
+(:func:`~.motion_reference.resistance_feedforward`, the EKF's -d through a lag), with b + c within
+the same margin: F^d = F_plan + (b + c) e1.
 
 An input older than its timeout (or a non-finite one) sets F^d = 0 and the status says which.
 /estop (``estop=True``, ``ESTOP``): from that tick on F^d = 0, s_dot = s_ddot = 0, the base target
@@ -55,7 +58,7 @@ STATE_CHANNELS = ('s', 's_dot', 's_ddot', 'held', 'x_c', 'y_c', 'theta_c', 'v1',
                   'xd_c', 'yd_c', 'thetad_c', 'f1_d', 'f2_d', 'fd_x', 'fd_y', 'f_x', 'f_y',
                   'tau_z', 'f1', 'f2', 'handle_x', 'handle_y', 'beams', 'window_lo',
                   'window_hi', 'scan_used', 'pivot', 'saturated', 'status', 'f_ext', 'boost',
-                  'rear_overhang')
+                  'rear_overhang', 'resistance_ff')
 
 
 class PusherStatus(enum.IntEnum):
@@ -221,7 +224,8 @@ class CartPusher:
         status, detail = PusherStatus.OK, ''
         stale = [k for k, v in ages_s.items() if v > self.timeouts_s.get(k, math.inf)]
         boost = self.speed.boost_n
-        fd, _ = limit_force(plan.force_world + boost * e1, self.planner.params.max_force_n)
+        extra = boost + self.speed.resistance_ff_n     # both along the heading, <= the margin
+        fd, _ = limit_force(plan.force_world + extra * e1, self.planner.params.max_force_n)
         if estop:
             status, detail, fd = PusherStatus.ESTOP, '/estop', np.zeros(2)
             if self._estop_base is None:
@@ -246,7 +250,9 @@ class CartPusher:
                    'f1_d': float(fd @ e1), 'f2_d': float(-fd @ np.array([-e1[1], e1[0]])),
                    'pivot': float(plan.mode == 'pivot'), 'saturated': float(plan.saturated),
                    'f_ext': d_ext, 'boost': boost if status is PusherStatus.OK else 0.0,
-                   'rear_overhang': ekf.rear_overhang[0]})
+                   'rear_overhang': ekf.rear_overhang[0],
+                   'resistance_ff': (self.speed.resistance_ff_n
+                                     if status is PusherStatus.OK else 0.0)})
         if sel is not None:
             ch.update({'beams': float(len(sel.indices)), 'window_lo': sel.window_rad[0],
                        'window_hi': sel.window_rad[1],

@@ -90,6 +90,10 @@ class CartPusherParams:
     breakaway_force_n: float = _f(_SL.breakaway_force_n, "breakaway: the boost ramps while the "
                                   "EKF's external force resists a resting cart by more than "
                                   'this [N]', 1e-3, 1000.0)
+    resistance_time_s: float = _f(_SL.resistance_time_s, "resistance feed-forward: a moving "
+                                  "cart's push carries the EKF's resistance beyond the model "
+                                  "through a first-order lag of this time constant (with the "
+                                  'boost within breakaway_margin_n) [s]', 1e-3, 100.0)
     # --- force planning (§6.3.2) -----------------------------------------------------------------
     kp_per_s2: float = _f(_FP.kp_per_s2, 'PD on (x_c, y_c): k_p [1/s^2]', 1e-6, 1e4)
     kd_per_s: float = _f(_FP.kd_per_s, 'PD on (x_c, y_c): k_d [1/s]', 1e-6, 1e3)

@@ -10,9 +10,10 @@
   re-arm.
 * fault_bridge_reset: the simulation reset mid base_sine (the sim clock jumps back to 0); the
   platform controller starts over and the second pass repeats the first.
-* fault_coordinator_restart: the coordinator SIGKILLed mid mm_multi_task and started again; the
-  new one starts from the measured tool point and the first goal is reached; the arm answered
-  every joint state meanwhile.
+* fault_coordinator_restart: the coordinator SIGKILLed on the way from the first goal to the
+  second (sim 14 s) and started again; the new one recovers the goal it was approaching and s
+  from the measured tool point and goes on towards it; the arm answered every joint state
+  meanwhile.
 * fault_coordinator_reset: the simulation reset mid mm_multi_task; the coordinator, the arm and
   the platform start over and the second pass repeats the first.
 * fault_platform_malformed: malformed /odom, /base_target, /base_target/twist at 100 Hz during a
@@ -24,7 +25,7 @@ Each scenario's CI duration is its full duration (the faults sit early in the ru
 CI run is the scenario. fault_arm_malformed and fault_estop take about a minute each on a
 loaded 2-core machine (5.5 s of arm_wrist with 400 malformed messages a second; 5 s of
 mm_multi_task), fault_cart_drop about a minute (6 s of cart_straight with 119 lost-sample
-waits of 0.1 s), fault_coordinator_restart about three (18 s of mm_multi_task): ``slow`` (make
+waits of 0.1 s), fault_coordinator_restart about three (20 s of mm_multi_task): ``slow`` (make
 test-slow, make paper); the other two stay in make test.
 """
 import json
@@ -44,7 +45,7 @@ KEY_CHECKS = {
     'fault_arm_malformed': ['completes_path', 'switches_to_joint_level',
                             'malformed_published_joint_states', 'malformed_published_ee_target',
                             'arm_rejected_total', 'commands_finite_within_limits',
-                            'arm_controller_exit_status'],
+                            'arm_controller_exit_status', 'clock_resets', 'deadline_misses'],
     'fault_estop': [f'{n}_{c}' for n in ('arm_controller', 'platform_controller', 'sim_bridge',
                                          'coordinator')
                     for c in ('refuses_rearm_while_true', 'rearmed_after_false', 'reports_estop',
@@ -65,11 +66,12 @@ KEY_CHECKS = {
                                 'platform_controller_counts_reset', 'deadline_misses',
                                 'coordinator_exit_status'],
     'fault_platform_malformed': ['malformed_published_odom', 'platform_rejected_total',
-                                 'deadline_misses', 'base_moves_mps',
+                                 'deadline_misses', 'clock_resets', 'base_moves_mps',
                                  'commands_finite_within_limits',
                                  'platform_controller_exit_status'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
-                                  'restart_target_from_measured_m', 'arm_deadline_misses',
+                                  'restart_target_from_measured_m', 'restart_goal_kept',
+                                  'restart_approaches_that_goal_m', 'arm_deadline_misses',
                                   'coordinator_exit_status', 'commands_finite_within_limits'],
 }
 #: deadline misses the fault causes by design: the bridge waits for a dead node's input

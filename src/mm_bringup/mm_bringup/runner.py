@@ -53,6 +53,8 @@ STARTUP_TIMEOUT_S = 60.0
 FIRST_CLOCK_TIMEOUT_S = 30.0
 SETTLE_S = 0.3
 START_SETTLE_S = 1.0
+#: A start request without an answer after this long is sent again (:meth:`_Watcher.start_sim`) [s, wall].
+START_RETRY_S = 2.0
 #: While the run follows /clock: how often the shared-memory janitor reads the processes'
 #: /proc maps and fds (FastDDS creates its files at start-up, which is observed at every
 #: readiness poll) and the domain is checked for a second graph [s, wall].
@@ -732,9 +734,12 @@ class _Watcher:
 
     def start_sim(self, executor, timeout_s: float,
                   service: str = '/sim_bridge/start') -> None:
-        """Call the clock source's start service (std_srvs/Trigger) once: the bridge's
+        """Call the clock source's start service (std_srvs/Trigger): the bridge's
         ``/sim_bridge/start``, the bag player's ``/bag_player/resume``
-        (:attr:`mm_bringup.graph.NodeSpec.start_service`)."""
+        (:attr:`mm_bringup.graph.NodeSpec.start_service`). Both are idempotent, so a call
+        without an answer after :data:`START_RETRY_S` is sent again: under load FastDDS can
+        drop a response when the server has not matched the client's response reader yet
+        (``service_is_ready()`` only says the request side is matched)."""
         from std_srvs.srv import Trigger
         cli = self.node.create_client(Trigger, service)
         t0 = time.monotonic()
@@ -745,12 +750,15 @@ class _Watcher:
                 raise RunFailed(f'service {service} did not appear within {timeout_s:.0f} s '
                                 '(is the clock source started with autostart false, or '
                                 'paused?)')
-        fut = cli.call_async(Trigger.Request())
+        fut, sent = cli.call_async(Trigger.Request()), time.monotonic()
         while not fut.done():
             self._check_alive()
             executor.spin_once(timeout_sec=0.1)
             if time.monotonic() - t0 > timeout_s:
                 raise RunFailed(f'{service} did not answer')
+            if not fut.done() and time.monotonic() - sent > START_RETRY_S:
+                cli.remove_pending_request(fut)
+                fut, sent = cli.call_async(Trigger.Request()), time.monotonic()
         res = fut.result()
         if not res.success:
             raise RunFailed(f'{service} refused: {res.message}')

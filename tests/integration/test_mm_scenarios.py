@@ -22,8 +22,15 @@ import pytest
 from bringup_helpers import run_scenario_metrics
 
 
+#: mm_multi_task in CI: the first goal 1.2 m ahead instead of 2.3 m (still out of the arm's reach
+#: from the start: the base must move), due within 12 s of sim instead of the 18 s of --ci; the
+#: same checks, the other goals as configured (make paper runs the scenario's four).
+MULTI_TASK_CI = ['--set', 'goals_xyz_m=[1.9, -0.15, 0.75, 3.0, 2.2, 0.85, 0.7, 2.2, 0.75, 0.7, '
+                 '-0.15, 0.80]', '--duration', '12']
+
+
 @pytest.mark.parametrize('args', [
-    ['mm_multi_task', '--ci'],
+    ['mm_multi_task', *MULTI_TASK_CI],
     # a diagonal first goal 1.8 m away at another height (due within the CI duration), then one
     # behind the start
     pytest.param(['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[1.9, 1.2, 0.8, -0.6, 1.0, 0.75]'],

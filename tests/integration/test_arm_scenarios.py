@@ -21,7 +21,8 @@ def _run(tmp_path, args, timeout=500):
 @pytest.mark.parametrize('args', [
     ['arm_boundary'],
     ['arm_interior'],
-    ['arm_interior_wrist'],
+    # arm_interior_wrist's hybrid run is the one of test_interior_wrist_side_by_side_with_dls,
+    # which requires every hybrid check too
     ['arm_wrist'],
     ['arm_boundary', '--set', 'speed_mps=0.1'],
     ['arm_wrist', '--set', 'start_xyz_m=[0.58,-0.15005,-0.3]', '--set',

@@ -21,8 +21,9 @@ v(d, t) of §3.3.3):
   ``hold_speed_mps``), a force c along the heading follows the EKF's resistance through a
   first-order lag ``resistance_time_s`` (:func:`resistance_feedforward`), so that the planned
   push carries the resistance the model lacks and the cart runs at s_dot instead of lagging it.
-  c is zero while the cart rests or is held, never negative, and the boost and c together stay
-  within ``breakaway_margin_n``: the ceiling F_plan + margin is the same as without it;
+  c decays while the cart rests, is zero when held, never negative, and the boost and c
+  together stay within ``breakaway_margin_n``: the ceiling F_plan + margin is the same as
+  without it;
 * **held back** (blocked): the reference runs (s_dot at least a fifth of the nominal rate), the
   boost is at the ceiling, the EKF's external force on the cart
   (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push that the cart's
@@ -88,8 +89,8 @@ def breakaway_boost(boost_n: float, dt: float, ramp: bool, margin_n: float,
     return max(0.0, boost_n - ramp_nps * dt)
 
 
-def resistance_feedforward(c_n: float, dt: float, resistance_n: float, moving: bool,
-                           room_n: float, time_s: float) -> float:
+def resistance_feedforward(r_n: float, dt: float, resistance_n: float, moving: bool,
+                           room_n: float, time_s: float) -> tuple[float, float]:
     """The resistance feed-forward along the heading [N] (extends §6.3.2's force planning).
 
     Along the heading the cart obeys m_c v1' = f1 + Q1 + d, with d the EKF's external force
@@ -97,21 +98,24 @@ def resistance_feedforward(c_n: float, dt: float, resistance_n: float, moving: b
     inverse dynamics of §6.3.2, f1 = m_c (e1 . w) - Q1, then give m_c (v1' - e1 . w) = d instead
     of v1' = e1 . w: with the reference at the projected s, w = s_ddot + k_d (s_dot - v1) along
     the path, so a steady resistance -d leaves the lag v1 = s_dot - (-d)/(m_c k_d). Planning
-    f1 = m_c (e1 . w) - Q1 + c with c = -d restores v1' = e1 . w. c is that estimate, bounded:
+    f1 = m_c (e1 . w) - Q1 + c with c = -d restores v1' = e1 . w. c is that estimate, filtered
+    and bounded:
 
-        c* = min(max(-d, 0), room)  while ``moving`` (the reference runs, v1 >= hold_speed_mps,
-                                    not held), else 0;
-        c <- min(c + (1 - exp(-dt / tau)) (c* - c), room),   room = b_max - b >= 0,
+        r <- r + (1 - exp(-dt / tau)) (-d - r)   while ``moving`` (the reference runs,
+                                                  v1 >= hold_speed_mps, not held),
+        r <- exp(-dt / tau) r                    otherwise;
+        c  = min(max(r, 0), room),               room = b_max - b,
 
-    tau = ``time_s`` (the lag filters the EKF's d, a fast random-walk state), b the breakaway
-    boost, b_max the breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling
-    F_plan + b_max, so an obstacle is pushed no harder than without c, and a resting cart (an
-    obstacle's hold, the breakaway) gets the boost alone.
+    tau = ``time_s``. The lag filters the EKF's d (a fast random-walk state) before the clip,
+    so that d's noise is not rectified into a push. b is the breakaway boost and b_max the
+    breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling F_plan + b_max, so an
+    obstacle is pushed no harder than without c, and a resting cart (an obstacle's hold, the
+    breakaway) gets the boost alone. A force that assists the push (d > 0) is not fed forward.
+    Returns (r, c).
     """
-    room = max(room_n, 0.0)
-    target = min(max(resistance_n, 0.0), room) if moving else 0.0
-    alpha = 1.0 - math.exp(-max(dt, 0.0) / time_s)
-    return min(c_n + alpha * (target - c_n), room)
+    decay = math.exp(-max(dt, 0.0) / time_s)
+    r = (decay * r_n + (1.0 - decay) * resistance_n) if moving else decay * r_n
+    return r, min(max(r, 0.0), max(room_n, 0.0))
 
 
 class CartSpeedLaw:
@@ -132,6 +136,7 @@ class CartSpeedLaw:
         self.boost_n = 0.0
         #: the resistance feed-forward along the heading [N] (:func:`resistance_feedforward`)
         self.resistance_ff_n = 0.0
+        self._resistance_filtered = 0.0
         self._retry_s0 = 0.0
         self._hold_since: float | None = None
         self._hold_s0 = 0.0
@@ -142,7 +147,7 @@ class CartSpeedLaw:
         """The e-stop at sim time t [s]: s_dot = s_ddot = 0 and no boost at once, the hold test
         and a retry start over. The next :meth:`update` ramps s_dot up from rest again."""
         self.s_dot = self.s_ddot = 0.0
-        self.boost_n = self.resistance_ff_n = 0.0
+        self.boost_n = self.resistance_ff_n = self._resistance_filtered = 0.0
         self.held = self.retrying = False
         self._hold_since = self._held_at = None
         self._t = t
@@ -190,11 +195,11 @@ class CartSpeedLaw:
             self.held, self._hold_since = False, None
             self.retrying, self._retry_s0 = True, s
         moving = running and not self.held and v1 >= p.hold_speed_mps
-        self.resistance_ff_n = resistance_feedforward(
-            self.resistance_ff_n, dt, resistance_n, moving,
+        self._resistance_filtered, self.resistance_ff_n = resistance_feedforward(
+            self._resistance_filtered, dt, resistance_n, moving,
             p.breakaway_margin_n - self.boost_n, p.resistance_time_s)
-        if self.held:
-            self.resistance_ff_n = 0.0          # blocked: the desired force goes to zero
+        if self.held:                           # blocked: the desired force goes to zero
+            self._resistance_filtered = self.resistance_ff_n = 0.0
         remaining = max(self.s_end - s, 0.0)
         rate = min(p.retry_rate_mps, p.nominal_rate_mps) if self.retrying else p.nominal_rate_mps
         target = 0.0 if self.held else min(rate, math.sqrt(2.0 * p.accel_mps2 * remaining))

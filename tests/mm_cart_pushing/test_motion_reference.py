@@ -193,35 +193,38 @@ def test_rest_push_is_the_planned_push_on_a_resting_cart_at_the_nominal_rate():
 
 
 def test_resistance_feedforward_follows_the_resistance_within_the_margin():
-    """The pure law: the filtered resistance r follows -d through the first-order lag (1 - e^-1
-    of a step after tau) and decays at rest; c = min(max(r, 0), room) with room = b_max - b;
-    an assisting force (d > 0) gives c = 0; a noisy d of zero mean is not rectified."""
+    """The pure law: the filtered resistance r follows min(-d, limit) through the first-order
+    lag (1 - e^-1 of a step after tau), holds while frozen and decays at rest; c = min(max(r,
+    0), room) with room = b_max - b; an assisting force (d > 0) gives c = 0; a noisy d of zero
+    mean is not rectified."""
     tau, dt = 0.5, 0.005
     r = 0.0
     for _ in range(int(round(tau / dt))):
-        r, c = resistance_feedforward(r, dt, 10.0, True, 25.0, tau)
+        r, c = resistance_feedforward(r, dt, 10.0, True, False, 25.0, 20.0, tau)
     assert c == r == pytest.approx(10.0 * (1.0 - np.exp(-1.0)), rel=1e-6)
     for _ in range(int(round(10 * tau / dt))):
-        r, c = resistance_feedforward(r, dt, 10.0, True, 25.0, tau)
+        r, c = resistance_feedforward(r, dt, 10.0, True, False, 25.0, 20.0, tau)
     assert c == pytest.approx(10.0, abs=1e-3)
-    assert resistance_feedforward(r, dt, 10.0, True, 4.0, tau)[1] == 4.0     # b + c <= b_max
-    assert resistance_feedforward(r, dt, 10.0, True, -3.0, tau)[1] == 0.0    # b at the margin
+    assert resistance_feedforward(r, dt, 10.0, True, False, 4.0, 20.0, tau)[1] == 4.0     # b + c <= b_max
+    assert resistance_feedforward(r, dt, 10.0, True, False, -3.0, 20.0, tau)[1] == 0.0    # b at the margin
     r2 = r
     for _ in range(int(round(tau / dt))):
-        r2, c2 = resistance_feedforward(r2, dt, 10.0, False, 25.0, tau)     # at rest: decays
+        r2, c2 = resistance_feedforward(r2, dt, 10.0, False, False, 25.0, 20.0, tau)     # at rest: decays
     assert c2 == pytest.approx(10.0 * np.exp(-1.0), rel=1e-3)
     r3 = 0.0
     for _ in range(100):
-        r3, c3 = resistance_feedforward(r3, dt, -30.0, True, 25.0, tau)     # d > 0 assists
+        r3, c3 = resistance_feedforward(r3, dt, -30.0, True, False, 25.0, 20.0, tau)     # d > 0 assists
     assert r3 < 0.0 and c3 == 0.0
     r4 = 0.0
     for _ in range(2000):
-        r4, c4 = resistance_feedforward(r4, dt, 200.0, True, 25.0, tau)     # an obstacle's -d
-    assert c4 == 25.0
+        r4, c4 = resistance_feedforward(r4, dt, 200.0, True, False, 25.0, 20.0, tau)     # an obstacle's -d
+    assert c4 == pytest.approx(20.0)                                     # the limit
+    r6, c6 = resistance_feedforward(5.0, dt, 200.0, True, True, 25.0, 20.0, tau)
+    assert r6 == c6 == 5.0                                  # frozen: an impact, a hold episode
     rng = np.random.default_rng(0)
     r5, cs = 0.0, []
     for d in rng.normal(0.0, 3.0, 20000):                                   # the EKF's noise
-        r5, c5 = resistance_feedforward(r5, dt, d, True, 25.0, tau)
+        r5, c5 = resistance_feedforward(r5, dt, d, True, False, 25.0, 20.0, tau)
         cs.append(c5)
     # the lagged noise's sigma is 3 sqrt(a / (2 - a)) = 0.21 N (a = 1 - exp(-dt / tau)), its
     # clipped mean 0.085 N; clipping the raw d instead would give 3 / sqrt(2 pi) = 1.2 N
@@ -251,3 +254,25 @@ def test_a_moving_resisted_cart_gets_the_feedforward_and_a_block_still_holds():
     assert t - t0 == pytest.approx(_to_hold(p) - 0.011, abs=0.011)
     law.stop(t)
     assert law.resistance_ff_n == 0.0
+
+
+def test_an_impact_does_not_raise_the_feedforward():
+    """Cruising against 9 N, then an impact on an obstacle (the measured push beyond the plan by
+    the margin, -d = 150 N, the estimate still moving): from the impact's tick on c stays at
+    its value before it (the hold episode freezes it), and it is zero once the cart is held."""
+    p = SpeedLawParams()
+    law = CartSpeedLaw(p, s_end=5.0)
+    t, s = 0.0, 0.0
+    while t < 4.0:
+        t += 0.005
+        s += law.s_dot * 0.005
+        law.update(t, s, max(law.s_dot, 0.0), 9.0)
+    c0 = law.resistance_ff_n
+    assert c0 == pytest.approx(9.0, abs=0.05)
+    t0 = t
+    while not law.held and t < t0 + 1.0:
+        t += 0.005
+        law.update(t, s, 0.1, 150.0, push_excess_n=p.breakaway_margin_n + 100.0)
+        assert law.resistance_ff_n <= c0 + 1e-12
+    assert law.held and law.resistance_ff_n == 0.0
+    assert t - t0 == pytest.approx(p.hold_time_s, abs=0.011)

@@ -21,9 +21,10 @@ v(d, t) of §3.3.3):
   ``hold_speed_mps``), a force c along the heading follows the EKF's resistance through a
   first-order lag ``resistance_time_s`` (:func:`resistance_feedforward`), so that the planned
   push carries the resistance the model lacks and the cart runs at s_dot instead of lagging it.
-  c decays while the cart rests, is zero when held, never negative, and the boost and c
-  together stay within ``breakaway_margin_n``: the ceiling F_plan + margin is the same as
-  without it;
+  c follows at most ``hold_force_n``, is frozen while a hold episode runs (from an impact or
+  the boost at the ceiling on), decays while the cart rests, is zero when held, never
+  negative, and the boost and c together stay within ``breakaway_margin_n``: the ceiling
+  F_plan + margin is the same as without it;
 * **held back** (blocked): the reference runs (s_dot at least a fifth of the nominal rate), the
   boost is at the ceiling, the EKF's external force on the cart
   (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push that the cart's
@@ -90,7 +91,8 @@ def breakaway_boost(boost_n: float, dt: float, ramp: bool, margin_n: float,
 
 
 def resistance_feedforward(r_n: float, dt: float, resistance_n: float, moving: bool,
-                           room_n: float, time_s: float) -> tuple[float, float]:
+                           frozen: bool, room_n: float, limit_n: float,
+                           time_s: float) -> tuple[float, float]:
     """The resistance feed-forward along the heading [N] (extends §6.3.2's force planning).
 
     Along the heading the cart obeys m_c v1' = f1 + Q1 + d, with d the EKF's external force
@@ -101,20 +103,27 @@ def resistance_feedforward(r_n: float, dt: float, resistance_n: float, moving: b
     f1 = m_c (e1 . w) - Q1 + c with c = -d restores v1' = e1 . w. c is that estimate, filtered
     and bounded:
 
-        r <- r + (1 - exp(-dt / tau)) (-d - r)   while ``moving`` (the reference runs,
-                                                  v1 >= hold_speed_mps, not held),
-        r <- exp(-dt / tau) r                    otherwise;
-        c  = min(max(r, 0), room),               room = b_max - b,
+        r <- r + (1 - exp(-dt / tau)) (min(-d, limit) - r)   while ``moving`` (the reference
+                                           runs, v1 >= hold_speed_mps, not held),
+        r <- r                             while ``frozen`` (a hold episode runs: an impact or
+                                           the boost at the ceiling, resisted),
+        r <- exp(-dt / tau) r              otherwise;
+        c  = min(max(r, 0), room),         room = b_max - b,
 
-    tau = ``time_s``. The lag filters the EKF's d (a fast random-walk state) before the clip,
-    so that d's noise is not rectified into a push. b is the breakaway boost and b_max the
-    breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling F_plan + b_max, so an
-    obstacle is pushed no harder than without c, and a resting cart (an obstacle's hold, the
-    breakaway) gets the boost alone. A force that assists the push (d > 0) is not fed forward.
-    Returns (r, c).
+    tau = ``time_s``, limit = ``limit_n`` (the hold test's resistance threshold). The lag
+    filters the EKF's d (a fast random-walk state) before the clip, so that d's noise is not
+    rectified into a push. b is the breakaway boost and b_max the breakaway margin: F^d =
+    F_plan + (b + c) e1 stays within the ceiling F_plan + b_max. An obstacle is pushed no harder
+    than before it was hit: from the impact on r is frozen, and it is zero once the cart is held.
+    A force that assists the push (d > 0) is not fed forward. Returns (r, c).
     """
     decay = math.exp(-max(dt, 0.0) / time_s)
-    r = (decay * r_n + (1.0 - decay) * resistance_n) if moving else decay * r_n
+    if frozen:
+        r = r_n
+    elif moving:
+        r = decay * r_n + (1.0 - decay) * min(resistance_n, limit_n)
+    else:
+        r = decay * r_n
     return r, min(max(r, 0.0), max(room_n, 0.0))
 
 
@@ -196,8 +205,8 @@ class CartSpeedLaw:
             self.retrying, self._retry_s0 = True, s
         moving = running and not self.held and v1 >= p.hold_speed_mps
         self._resistance_filtered, self.resistance_ff_n = resistance_feedforward(
-            self._resistance_filtered, dt, resistance_n, moving,
-            p.breakaway_margin_n - self.boost_n, p.resistance_time_s)
+            self._resistance_filtered, dt, resistance_n, moving, self._hold_since is not None,
+            p.breakaway_margin_n - self.boost_n, p.hold_force_n, p.resistance_time_s)
         if self.held:                           # blocked: the desired force goes to zero
             self._resistance_filtered = self.resistance_ff_n = 0.0
         remaining = max(self.s_end - s, 0.0)

@@ -193,10 +193,10 @@ def test_rest_push_is_the_planned_push_on_a_resting_cart_at_the_nominal_rate():
 
 
 def test_resistance_feedforward_follows_the_resistance_within_the_margin():
-    """The pure law: the filtered resistance r follows min(-d, limit) through the first-order
-    lag (1 - e^-1 of a step after tau), holds while frozen and decays at rest; c = min(max(r,
-    0), room) with room = b_max - b; an assisting force (d > 0) gives c = 0; a noisy d of zero
-    mean is not rectified."""
+    """The pure law: the filtered resistance r follows clip(-d, -limit, limit) through the
+    first-order lag (1 - e^-1 of a step after tau), holds while frozen and decays at rest;
+    c = min(r, room) with room = b_max - b; an assisting force (d > 0) gives c < 0 down to
+    -limit; a noisy d of zero mean gives c of zero mean and the lagged noise's sigma."""
     tau, dt = 0.5, 0.005
     r = 0.0
     for _ in range(int(round(tau / dt))):
@@ -214,7 +214,7 @@ def test_resistance_feedforward_follows_the_resistance_within_the_margin():
     r3 = 0.0
     for _ in range(100):
         r3, c3 = resistance_feedforward(r3, dt, -30.0, True, False, 25.0, 20.0, tau)     # d > 0 assists
-    assert r3 < 0.0 and c3 == 0.0
+    assert c3 == r3 == pytest.approx(-20.0 * (1.0 - np.exp(-100 * dt / tau)))  # -d clipped at -20
     r4 = 0.0
     for _ in range(2000):
         r4, c4 = resistance_feedforward(r4, dt, 200.0, True, False, 25.0, 20.0, tau)     # an obstacle's -d
@@ -226,9 +226,8 @@ def test_resistance_feedforward_follows_the_resistance_within_the_margin():
     for d in rng.normal(0.0, 3.0, 20000):                                   # the EKF's noise
         r5, c5 = resistance_feedforward(r5, dt, d, True, False, 25.0, 20.0, tau)
         cs.append(c5)
-    # the lagged noise's sigma is 3 sqrt(a / (2 - a)) = 0.21 N (a = 1 - exp(-dt / tau)), its
-    # clipped mean 0.085 N; clipping the raw d instead would give 3 / sqrt(2 pi) = 1.2 N
-    assert np.mean(cs[2000:]) < 0.2
+    # the lagged noise's sigma is 3 sqrt(a / (2 - a)) = 0.21 N (a = 1 - exp(-dt / tau))
+    assert abs(np.mean(cs[2000:])) < 0.05 and np.std(cs[2000:]) < 0.3
 
 
 def test_a_moving_resisted_cart_gets_the_feedforward_and_a_block_still_holds():

@@ -21,10 +21,10 @@ v(d, t) of §3.3.3):
   ``hold_speed_mps``), a force c along the heading follows the EKF's resistance through a
   first-order lag ``resistance_time_s`` (:func:`resistance_feedforward`), so that the planned
   push carries the resistance the model lacks and the cart runs at s_dot instead of lagging it.
-  c follows at most ``hold_force_n``, is frozen while a hold episode runs (from an impact or
-  the boost at the ceiling on), decays while the cart rests, is zero when held, never
-  negative, and the boost and c together stay within ``breakaway_margin_n``: the ceiling
-  F_plan + margin is the same as without it;
+  c follows at most ``hold_force_n`` either way (a cart freer than modelled gets c < 0), is
+  frozen while a hold episode runs (from an impact or the boost at the ceiling on), decays
+  while the cart rests, is zero when held, and the boost and c together stay within
+  ``breakaway_margin_n``: the ceiling F_plan + margin is the same as without it;
 * **held back** (blocked): the reference runs (s_dot at least a fifth of the nominal rate), the
   boost is at the ceiling, the EKF's external force on the cart
   (:attr:`~.cart_ekf.CartEkf.external_force`, the part of the measured push that the cart's
@@ -103,28 +103,28 @@ def resistance_feedforward(r_n: float, dt: float, resistance_n: float, moving: b
     f1 = m_c (e1 . w) - Q1 + c with c = -d restores v1' = e1 . w. c is that estimate, filtered
     and bounded:
 
-        r <- r + (1 - exp(-dt / tau)) (min(-d, limit) - r)   while ``moving`` (the reference
-                                           runs, v1 >= hold_speed_mps, not held),
+        r <- r + (1 - exp(-dt / tau)) (clip(-d, -limit, limit) - r)   while ``moving`` (the
+                                           reference runs, v1 >= hold_speed_mps, not held),
         r <- r                             while ``frozen`` (a hold episode runs: an impact or
                                            the boost at the ceiling, resisted),
         r <- exp(-dt / tau) r              otherwise;
-        c  = min(max(r, 0), room),         room = b_max - b,
+        c  = min(r, room),                 room = max(b_max - b, 0),
 
     tau = ``time_s``, limit = ``limit_n`` (the hold test's resistance threshold). The lag
-    filters the EKF's d (a fast random-walk state) before the clip, so that d's noise is not
-    rectified into a push. b is the breakaway boost and b_max the breakaway margin: F^d =
-    F_plan + (b + c) e1 stays within the ceiling F_plan + b_max. An obstacle is pushed no harder
+    filters the EKF's d (a fast random-walk state). b is the breakaway boost and b_max the
+    breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling F_plan + b_max. An obstacle is pushed no harder
     than before it was hit: from the impact on r is frozen, and it is zero once the cart is held.
-    A force that assists the push (d > 0) is not fed forward. Returns (r, c).
+    A force that assists the push (d > 0: a cart lighter or freer than modelled) gives c < 0, a
+    smaller push, down to -limit. Returns (r, c).
     """
     decay = math.exp(-max(dt, 0.0) / time_s)
     if frozen:
         r = r_n
     elif moving:
-        r = decay * r_n + (1.0 - decay) * min(resistance_n, limit_n)
+        r = decay * r_n + (1.0 - decay) * min(max(resistance_n, -limit_n), limit_n)
     else:
         r = decay * r_n
-    return r, min(max(r, 0.0), max(room_n, 0.0))
+    return r, min(r, max(room_n, 0.0))
 
 
 class CartSpeedLaw:

@@ -205,19 +205,24 @@ def test_resistance_feedforward_follows_the_resistance_within_the_margin():
     for _ in range(int(round(10 * tau / dt))):
         r, c = resistance_feedforward(r, dt, 10.0, True, False, 25.0, 20.0, tau)
     assert c == pytest.approx(10.0, abs=1e-3)
-    assert resistance_feedforward(r, dt, 10.0, True, False, 4.0, 20.0, tau)[1] == 4.0     # b + c <= b_max
-    assert resistance_feedforward(r, dt, 10.0, True, False, -3.0, 20.0, tau)[1] == 0.0    # b at the margin
+    # b + c <= b_max
+    assert resistance_feedforward(r, dt, 10.0, True, False, 4.0, 20.0, tau)[1] == 4.0
+    # b at the margin
+    assert resistance_feedforward(r, dt, 10.0, True, False, -3.0, 20.0, tau)[1] == 0.0
     r2 = r
     for _ in range(int(round(tau / dt))):
-        r2, c2 = resistance_feedforward(r2, dt, 10.0, False, False, 25.0, 20.0, tau)     # at rest: decays
+        # at rest: decays
+        r2, c2 = resistance_feedforward(r2, dt, 10.0, False, False, 25.0, 20.0, tau)
     assert c2 == pytest.approx(10.0 * np.exp(-1.0), rel=1e-3)
     r3 = 0.0
     for _ in range(100):
-        r3, c3 = resistance_feedforward(r3, dt, -30.0, True, False, 25.0, 20.0, tau)     # d > 0 assists
+        # d > 0 assists
+        r3, c3 = resistance_feedforward(r3, dt, -30.0, True, False, 25.0, 20.0, tau)
     assert c3 == r3 == pytest.approx(-20.0 * (1.0 - np.exp(-100 * dt / tau)))  # -d clipped at -20
     r4 = 0.0
     for _ in range(2000):
-        r4, c4 = resistance_feedforward(r4, dt, 200.0, True, False, 25.0, 20.0, tau)     # an obstacle's -d
+        # an obstacle's -d
+        r4, c4 = resistance_feedforward(r4, dt, 200.0, True, False, 25.0, 20.0, tau)
     assert c4 == pytest.approx(20.0)                                     # the limit
     r6, c6 = resistance_feedforward(5.0, dt, 200.0, True, True, 25.0, 20.0, tau)
     assert r6 == c6 == 5.0                                  # frozen: an impact, a hold episode

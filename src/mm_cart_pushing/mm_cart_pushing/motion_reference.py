@@ -112,8 +112,9 @@ def resistance_feedforward(r_n: float, dt: float, resistance_n: float, moving: b
 
     tau = ``time_s``, limit = ``limit_n`` (the hold test's resistance threshold). The lag
     filters the EKF's d (a fast random-walk state). b is the breakaway boost and b_max the
-    breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling F_plan + b_max. An obstacle is pushed no harder
-    than before it was hit: from the impact on r is frozen, and it is zero once the cart is held.
+    breakaway margin: F^d = F_plan + (b + c) e1 stays within the ceiling F_plan + b_max. An
+    obstacle is pushed no harder than before it was hit: from the impact on r is frozen, and it
+    is zero once the cart is held.
     A force that assists the push (d > 0: a cart lighter or freer than modelled) gives c < 0, a
     smaller push, down to -limit. Returns (r, c).
     """

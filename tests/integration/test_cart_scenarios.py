@@ -3,9 +3,9 @@ process): their checks pass, also for a cart the scenario was not tuned on.
 
 The untuned carts: 30, 60 and 70 kg in the simulator while cart_pusher keeps its 45 kg: the
 planner and the EKF are not told (the unknown mass enters as a force-tracking and process-model
-error, which the force loop, the EKF's external force and its noise must absorb). A doubled
-friction (the breakaway above the model's) and another handle length fail
-(docs/mm_cart_pushing.md, Results). The longer
+error, which the force loop, the EKF's external force and its noise must absorb); twice the
+modelled rolling and static friction (the breakaway ramp, the resistance feed-forward) and a
+0.8 m handle (the deck's rear face is an EKF state): docs/mm_cart_pushing.md, Results. The longer
 scenarios (cart_straight_blocked, cart_corner, cart_sine; 19-26 s of simulation) are run full length by ``mm-scenario run`` and
 ``make paper``; their measured checks are in docs/mm_cart_pushing.md. The untuned carts are marked
 ``slow``: ``make test`` (the CI suite) skips them for time, ``make paper`` and ``make test-slow``

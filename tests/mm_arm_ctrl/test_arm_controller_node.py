@@ -19,6 +19,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from mm_common import topics  # noqa: E402
 from mm_common.errors import InvalidParameter  # noqa: E402
 from mm_common.frames import quat_xyzw_from_matrix  # noqa: E402
+from spin import spin_until  # noqa: E402
 
 pytestmark = pytest.mark.node
 
@@ -86,13 +87,6 @@ def _setup(ctx, **params):
     return node, pubs, ex, got
 
 
-def _spin_until(ex, cond, timeout=10.0):
-    t0 = time.monotonic()
-    while not cond() and time.monotonic() - t0 < timeout:
-        ex.spin_once(timeout_sec=0.01)
-    return cond()
-
-
 def test_one_command_per_joint_state_and_state_channels(ctx):
     """Each /joint_states gets exactly one finite 6-torque command; state has the documented
     channels; without a target the command is the gravity hold."""
@@ -101,11 +95,11 @@ def test_one_command_per_joint_state_and_state_channels(ctx):
     node, pubs, ex, got = _setup(ctx)
     for k in range(5):
         pubs['js'].publish(_js(0.001 * k, Q0))
-        assert _spin_until(ex, lambda: len(got['cmd']) == k + 1)
+        assert spin_until(ex, lambda: len(got['cmd']) == k + 1)
     assert len(got['cmd']) == 5
     g = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082).gravity(Q0)
     np.testing.assert_allclose(got['cmd'][-1].data, g, atol=1e-6)
-    assert _spin_until(ex, lambda: len(got['state']) >= 5)
+    assert spin_until(ex, lambda: len(got['state']) >= 5)
     assert tuple(got['state'][-1].name) == STATE_CHANNELS
     node.destroy_node()
 
@@ -122,8 +116,8 @@ def test_tracks_a_target_and_rejects_wrong_frame(ctx):
     time.sleep(0.05)
     ex.spin_once(timeout_sec=0.05)
     pubs['js'].publish(_js(0.001, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 1)
-    assert _spin_until(ex, lambda: len(got['state']) >= 1)
+    assert spin_until(ex, lambda: len(got['cmd']) == 1)
+    assert spin_until(ex, lambda: len(got['state']) >= 1)
     st = dict(zip(got['state'][-1].name, got['state'][-1].position))
     assert st['task_pos_err_m'] == pytest.approx(0.001, abs=1e-6)
     tau_track = np.array(got['cmd'][-1].data)
@@ -132,7 +126,7 @@ def test_tracks_a_target_and_rejects_wrong_frame(ctx):
     time.sleep(0.05)
     ex.spin_once(timeout_sec=0.05)
     pubs['js'].publish(_js(0.003, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 2)
+    assert spin_until(ex, lambda: len(got['cmd']) == 2)
     tau = np.array(got['cmd'][-1].data)
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= P.TORQUE_LIMITS_NM)
     # rejected: the target of 0.0 is still tracked (same torque as for it at the same state)
@@ -140,7 +134,7 @@ def test_tracks_a_target_and_rejects_wrong_frame(ctx):
     assert node._status.name == 'TARGET_REJECTED'
     assert node._health.rejected_count('ee_target', 'wrong_frame') == 1
     node._publish_diagnostics(force=True)
-    assert _spin_until(ex, lambda: any(
+    assert spin_until(ex, lambda: any(
         kv.key == 'rejected.ee_target.wrong_frame' and kv.value == '1'
         for d in got['diag'] for s in d.status for kv in s.values))
     node.destroy_node()
@@ -160,7 +154,7 @@ def test_malformed_joint_states_are_counted_and_not_answered(ctx):
     valid state is answered as usual."""
     node, pubs, ex, got = _setup(ctx)
     pubs['js'].publish(_js(0.0, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 1)
+    assert spin_until(ex, lambda: len(got['cmd']) == 1)
     bad = [_js(0.001, Q0[:5], names=topics.ARM_JOINT_NAMES[:5]), _js(0.002, [np.nan] * 6),
            _js(0.003, [1e9] * 6), _js(0.004, Q0, names=['a', 'b', 'c', 'd', 'e', 'f'])]
     m = _js(0.005, Q0)
@@ -168,14 +162,14 @@ def test_malformed_joint_states_are_counted_and_not_answered(ctx):
     bad.append(m)
     for i, b in enumerate(bad):         # one by one: the node's reader keeps the newest only
         pubs['js'].publish(b)
-        assert _spin_until(ex, lambda: node._health.rejected_count('joint_states') == i + 1)
+        assert spin_until(ex, lambda: node._health.rejected_count('joint_states') == i + 1)
     ex.spin_once(timeout_sec=0.1)
     assert len(got['cmd']) == 1
     h = node._health
     assert [h.rejected_count('joint_states', r) for r in
             ('wrong_names', 'non_finite', 'out_of_range', 'wrong_size')] == [2, 1, 1, 1]
     pubs['js'].publish(_js(0.006, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 2)
+    assert spin_until(ex, lambda: len(got['cmd']) == 2)
     assert all(np.all(np.isfinite(c.data)) for c in got['cmd'])
     node.destroy_node()
 
@@ -193,7 +187,7 @@ def test_estop_holds_until_false_and_rearm(ctx):
     kin = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082)
     p, R = kin.tool_pose(Q0)
     pubs['pose'].publish(_pose(0.0, p + np.array([0.01, 0, 0]), R))
-    _spin_until(ex, lambda: node._targets.newest_complete is not None or False, 0.5)
+    spin_until(ex, lambda: node._targets.newest_complete is not None or False, 0.5)
     k = 0
 
     def tick():
@@ -201,32 +195,32 @@ def test_estop_holds_until_false_and_rearm(ctx):
         k += 1
         n = len(got['cmd'])
         pubs['js'].publish(_js(0.001 * k, Q0))
-        assert _spin_until(ex, lambda: len(got['cmd']) == n + 1)
+        assert spin_until(ex, lambda: len(got['cmd']) == n + 1)
         return np.array(got['cmd'][-1].data)
 
     tracking = tick()
     g = kin.gravity(Q0)
     assert not np.allclose(tracking, g, atol=1e-3)
     estop.publish(Bool(data=True))
-    assert _spin_until(ex, lambda: node._estop.engaged)
+    assert spin_until(ex, lambda: node._estop.engaged)
     np.testing.assert_allclose(tick(), g, atol=1e-6)    # hold at the pose (at rest: gravity)
     assert node._status.name == 'ESTOP'
 
     def call():
         fut = rearm.call_async(Trigger.Request())
-        assert _spin_until(ex, fut.done)
+        assert spin_until(ex, fut.done)
         return fut.result()
     assert rearm.wait_for_service(timeout_sec=5.0)
     r = call()
     assert not r.success and 'still true' in r.message
     np.testing.assert_allclose(tick(), g, atol=1e-6)
     estop.publish(Bool(data=False))
-    assert _spin_until(ex, lambda: node._estop.release_seen)
+    assert spin_until(ex, lambda: node._estop.release_seen)
     np.testing.assert_allclose(tick(), g, atol=1e-6)    # a false alone does not release
     assert call().success
     assert not np.allclose(tick(), g, atol=1e-3)        # tracking again
     node._publish_diagnostics(force=True)
-    assert _spin_until(ex, lambda: _diag_values(got).get('estop_rearms') == '1')
+    assert spin_until(ex, lambda: _diag_values(got).get('estop_rearms') == '1')
     assert _diag_values(got)['estop_refused_rearms'] == '1'
     node.destroy_node()
 
@@ -243,16 +237,16 @@ def test_stale_target_is_named_in_diagnostics_and_recovers(ctx):
     ex.spin_once(timeout_sec=0.05)
     for i, t in enumerate((0.01, 0.2)):
         pubs['js'].publish(_js(t, Q0))
-        assert _spin_until(ex, lambda: len(got['cmd']) == i + 1)
+        assert spin_until(ex, lambda: len(got['cmd']) == i + 1)
     assert node._status.name == 'STALE_TARGET'
     node._publish_diagnostics(force=True)
-    assert _spin_until(ex, lambda: _diag_values(got).get('stale.ee_target') == 'True')
+    assert spin_until(ex, lambda: _diag_values(got).get('stale.ee_target') == 'True')
     assert 'ee_target' in _diag_values(got)['stale_inputs'].split(',')
     pubs['pose'].publish(_pose(0.2, p + np.array([0.01, 0, 0]), R))
     time.sleep(0.05)
     ex.spin_once(timeout_sec=0.05)
     pubs['js'].publish(_js(0.201, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 3)
+    assert spin_until(ex, lambda: len(got['cmd']) == 3)
     assert not node._health.is_stale('ee_target')
     assert node._status.name in ('OK', 'SATURATED')     # tracking (the 1 cm step saturates)
     node.destroy_node()
@@ -356,15 +350,15 @@ def test_clock_jump_back_resets_the_state_and_goes_on(ctx):
     node, pubs, ex, got = _setup(ctx)
     R = np.diag([1.0, -1.0, -1.0])
     pubs['pose'].publish(_pose(0.0, [0.5, -0.15, 0.0], R))
-    assert _spin_until(ex, lambda: node._targets.newest_before('pose', 1 << 62) is not None)
+    assert spin_until(ex, lambda: node._targets.newest_before('pose', 1 << 62) is not None)
     for k in range(1, 4):
         pubs['js'].publish(_js(1.0 + 0.001 * k, Q0))
-        assert _spin_until(ex, lambda: len(got['cmd']) == k)
+        assert spin_until(ex, lambda: len(got['cmd']) == k)
     pubs['js'].publish(_js(0.5, [np.nan] * 6))      # rejected: not a jump
-    assert _spin_until(ex, lambda: node._health.rejected_count('joint_states') == 1)
+    assert spin_until(ex, lambda: node._health.rejected_count('joint_states') == 1)
     assert node._epochs.resets == 0
     pubs['js'].publish(_js(0.0, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 4)
+    assert spin_until(ex, lambda: len(got['cmd']) == 4)
     assert node._epochs.resets == 1
     assert abs(node._epochs.last_jump_ns - 1_003_000_000) < 1000
     assert node._targets.newest_before('pose', 1 << 62) is None     # the old target is gone
@@ -372,6 +366,6 @@ def test_clock_jump_back_resets_the_state_and_goes_on(ctx):
     g = ArmKinematics(payload_mass_kg=0.3, payload_com_m=0.082).gravity(Q0)
     np.testing.assert_allclose(got['cmd'][-1].data, g, atol=1e-6)
     pubs['js'].publish(_js(0.001, Q0))
-    assert _spin_until(ex, lambda: len(got['cmd']) == 5)
+    assert spin_until(ex, lambda: len(got['cmd']) == 5)
     assert node._epochs.resets == 1
     node.destroy_node()

@@ -2,7 +2,6 @@
 the next tick, the base target at rest; ~/rearm refused before /estop false; after false and the
 re-arm the push resumes (F^d nonzero again, ds/dt ramped up from rest)."""
 import math
-import time
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState, LaserScan  # noqa: E402
 
 from mm_common import topics  # noqa: E402
+from spin import spin_until  # noqa: E402
 
 # ctx: the rclpy context fixture of tests/conftest.py
 
@@ -26,13 +26,6 @@ ARM_Q = (0.0, math.pi / 4, -math.pi, 0.0, math.pi / 4, 0.0)   # the bridge's ini
 def _stamp(header, t):
     header.stamp.sec = int(t)
     header.stamp.nanosec = int(round((t - int(t)) * 1e9))
-
-
-def _spin_until(ex, cond, timeout=10.0):
-    t0 = time.monotonic()
-    while not cond() and time.monotonic() - t0 < timeout:
-        ex.spin_once(timeout_sec=0.01)
-    return cond()
 
 
 def _setup(ctx):
@@ -52,7 +45,7 @@ def _setup(ctx):
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     ex.add_node(probe)
-    assert _spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
+    assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values())
                        and probe.count_publishers(topics.WRENCH_TARGET) > 0), 'discovery'
     return node, probe, pubs, ex, got
 
@@ -98,12 +91,12 @@ def test_estop_zero_force_until_false_and_rearm(ctx):
             k[0] += 1
             t = 0.005 * k[0]
             js = _inputs(pubs, t)
-            _spin_until(ex, lambda: False, timeout=0.02)   # /odom, /scan, /wrist_ft first
+            spin_until(ex, lambda: False, timeout=0.02)   # /odom, /scan, /wrist_ft first
             n = node._ticks
             pubs['js'].publish(js)
-            assert _spin_until(ex, lambda: node._ticks > n), f'no tick at {t}'
+            assert spin_until(ex, lambda: node._ticks > n), f'no tick at {t}'
         n = len(got['wrench'])
-        _spin_until(ex, lambda: len(got['wrench']) > n and len(got['ref']) > n - 1, timeout=2.0)
+        spin_until(ex, lambda: len(got['wrench']) > n and len(got['ref']) > n - 1, timeout=2.0)
         w = got['wrench'][-1].wrench.force
         return math.hypot(w.x, w.y), got['ref'][-1].vector.y, got['base_tw'][-1].twist
 
@@ -111,7 +104,7 @@ def test_estop_zero_force_until_false_and_rearm(ctx):
         f, s_dot, _ = tick()
     assert f > 5.0 and s_dot > 0.0
     estop.publish(Bool(data=True))
-    assert _spin_until(ex, lambda: node._estop.engaged)
+    assert spin_until(ex, lambda: node._estop.engaged)
     for _ in range(3):
         f, s_dot, tw = tick()
         assert f == 0.0 and s_dot == 0.0
@@ -121,12 +114,12 @@ def test_estop_zero_force_until_false_and_rearm(ctx):
 
     def call():
         fut = rearm.call_async(Trigger.Request())
-        _spin_until(ex, fut.done)
+        spin_until(ex, fut.done)
         return fut.result()
     assert not call().success                             # /estop is still true
     assert tick()[0] == 0.0
     estop.publish(Bool(data=False))
-    assert _spin_until(ex, lambda: node._estop.release_seen)
+    assert spin_until(ex, lambda: node._estop.release_seen)
     assert tick()[0] == 0.0                               # false alone does not restart
     assert call().success
     f, s_dot, _ = tick()

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState, Joy  # noqa: E402
 
 from mm_common import topics  # noqa: E402
 from mm_coordinator.coordinator_node import joint_state_needs_check  # noqa: E402
+from spin import spin_until  # noqa: E402
 
 pytestmark = pytest.mark.node
 
@@ -77,13 +78,6 @@ def _setup(ctx, **params):
     return node, pubs, ex, got
 
 
-def _spin_until(ex, cond, timeout=10.0):
-    t0 = time.monotonic()
-    while not cond() and time.monotonic() - t0 < timeout:
-        ex.spin_once(timeout_sec=0.01)
-    return cond()
-
-
 def _diag_values(got):
     for d in reversed(got['diag']):
         for s in d.status:
@@ -120,8 +114,8 @@ def test_injected_joint_states_neither_reset_the_task_nor_displace_the_due_sampl
         if k >= N:
             pubs['js'].publish(_malformed(k, (k // N) * N * 1_000_000 - 1_000_000))
         if k % N == 0:        # the lockstep bridge waits for the due step's target
-            assert _spin_until(ex, lambda: len(got['pose']) == k // N + 1), k
-    assert _spin_until(ex, lambda: node._health.rejected_count('joint_states') == steps + 1 - N)
+            assert spin_until(ex, lambda: len(got['pose']) == k // N + 1), k
+    assert spin_until(ex, lambda: node._health.rejected_count('joint_states') == steps + 1 - N)
     assert node._epochs.resets == 0
     assert node._t0 == 0.0
     stamps = [p.header.stamp.sec * 10**9 + p.header.stamp.nanosec for p in got['pose']]
@@ -146,9 +140,9 @@ def test_a_valid_jump_back_still_restarts_the_task(ctx):
     for k in range(0, 21):
         pubs['js'].publish(_js(k * 1_000_000))
         if k % N == 0:
-            assert _spin_until(ex, lambda: len(got['pose']) == k // N + 1)
+            assert spin_until(ex, lambda: len(got['pose']) == k // N + 1)
     pubs['js'].publish(_js(0))
-    assert _spin_until(ex, lambda: len(got['pose']) == 6)
+    assert spin_until(ex, lambda: len(got['pose']) == 6)
     assert node._epochs.resets == 1 and node._t0 == 0.0
     node.destroy_node()
 
@@ -175,18 +169,18 @@ def test_malformed_joy_is_rejected_counted_and_not_used(ctx):
         # stamped backwards: a valid sample would start a new epoch
         pubs['joy'].publish(_joy((10 - i) * 10_000_000, axes, buttons))
     h = node._health
-    assert _spin_until(ex, lambda: h.rejected_count('joy') == len(bad))
+    assert spin_until(ex, lambda: h.rejected_count('joy') == len(bad))
     for reason in ('non_finite', 'out_of_range', 'wrong_size'):
         assert h.rejected_count('joy', reason) == sum(1 for b in bad if b[2] == reason)
     assert node._joys == {} and node._epochs.resets == 0
     # an empty /joy is no input yet (the bridge's script before its first event): valid, v = 0
     pubs['joy'].publish(_joy(150_000_000, [], []))
-    assert _spin_until(ex, lambda: 150_000_000 in node._joys)
+    assert spin_until(ex, lambda: 150_000_000 in node._joys)
     pubs['joy'].publish(_joy(200_000_000, [0, 0.5, 0, 0, 0], [1]))
-    assert _spin_until(ex, lambda: 200_000_000 in node._joys)
+    assert spin_until(ex, lambda: 200_000_000 in node._joys)
     # a joint state makes a tick (no /odom: WAITING_FOR_ODOM), which publishes /diagnostics
     pubs['js'].publish(_js(210_000_000))
-    assert _spin_until(ex, lambda: 'rejected.joy.wrong_size' in _diag_values(got))
+    assert spin_until(ex, lambda: 'rejected.joy.wrong_size' in _diag_values(got))
     d = _diag_values(got)
     assert (d['rejected.joy.non_finite'], d['rejected.joy.out_of_range'],
             d['rejected.joy.wrong_size']) == ('2', '1', '2')
@@ -225,12 +219,12 @@ def test_lockstep_world_task_counts_one_reset_with_old_states_queued(ctx):
         pubs['js'].publish(_js(k * 1_000_000, q))
         if k % 10 == 0:
             odom.publish(_odom(k * 1_000_000))
-            assert _spin_until(ex, lambda: len(got['pose']) == k // 10 + 1), k
+            assert spin_until(ex, lambda: len(got['pose']) == k // 10 + 1), k
     for k in range(31, 36):                      # the old timeline's last states, unread
         pubs['js'].publish(_js(k * 1_000_000, q))
     pubs['js'].publish(_js(0, q))                # the reset: the new timeline's first step
     odom.publish(_odom(0))
-    assert _spin_until(ex, lambda: len(got['pose']) == 5)
+    assert spin_until(ex, lambda: len(got['pose']) == 5)
     assert node._epochs.resets == 1
     assert got['pose'][-1].header.stamp.sec == 0 and got['pose'][-1].header.stamp.nanosec == 0
     node.destroy_node()

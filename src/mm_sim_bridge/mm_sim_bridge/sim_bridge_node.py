@@ -352,7 +352,7 @@ class SimBridgeNode(Node):
             t0 = time.perf_counter()
             due = self._due_inputs(k)
             with self._cv:
-                marks = (self._arm_count, self._cmd_count, self._ee_count)
+                marks = self._input_marks()
             self._publish_due(k)
             t1 = time.perf_counter()
             if due:
@@ -365,17 +365,22 @@ class SimBridgeNode(Node):
             t3 = time.perf_counter()
             self._record_step_time(t3 - t0, (t1 - t0, t2 - t1, t3 - t2))
 
+    def _input_marks(self) -> tuple[int, int, int]:
+        """The synchronous inputs' message counts (in :data:`LOCKSTEP_INPUTS` order); call with
+        ``self._cv`` held."""
+        return self._arm_count, self._cmd_count, self._ee_count
+
+    def _unanswered(self, due: list[str], marks: tuple[int, int, int]) -> list[str]:
+        """The inputs of ``due`` with no message since ``marks``; call with ``self._cv`` held."""
+        return [name for name, c, m in zip(LOCKSTEP_INPUTS, self._input_marks(), marks)
+                if name in due and c <= m]
+
     def _wait_for(self, due: list[str], marks: tuple[int, int, int]) -> None:
         timeout = self.params.lockstep_timeout_s
-
-        def late():
-            counts = (self._arm_count, self._cmd_count, self._ee_count)
-            return [name for name, c, m in zip(LOCKSTEP_INPUTS, counts, marks)
-                    if name in due and c <= m]
         with self._cv:
-            ok = self._cv.wait_for(lambda: not late(), timeout)
+            ok = self._cv.wait_for(lambda: not self._unanswered(due, marks), timeout)
             if not ok:
-                for name in late():
+                for name in self._unanswered(due, marks):
                     self.misses[name] += 1
 
     def _close_the_loop(self) -> None:
@@ -390,17 +395,12 @@ class SimBridgeNode(Node):
         if not due:
             return
         with self._cv:
-            marks = (self._arm_count, self._cmd_count, self._ee_count)
+            marks = self._input_marks()
         deadline = time.monotonic() + self.params.lockstep_timeout_s
-
-        def answered():
-            counts = (self._arm_count, self._cmd_count, self._ee_count)
-            return all(c > m for name, c, m in zip(LOCKSTEP_INPUTS, counts, marks)
-                       if name in due)
         while not self._stop.is_set() and time.monotonic() < deadline:
             self._publish_due(self.sim.step_count)
             with self._cv:
-                if self._cv.wait_for(answered, 0.1):
+                if self._cv.wait_for(lambda: not self._unanswered(due, marks), 0.1):
                     return
         if not self._stop.is_set():
             self.get_logger().warning(f'realtime start: no answer to the first step from '

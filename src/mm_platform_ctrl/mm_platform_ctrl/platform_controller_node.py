@@ -259,15 +259,14 @@ class PlatformControllerNode(Node):
             if not all(math.isfinite(v) for v in vals):
                 target = None
         self._health.set_stale('force_inputs', target is None)
-        if self._odom_rejected(msg) or self._estop_tick():
+        if self._odom_rejected(self._odom_problem(msg)) or self._estop_tick():
             self._timer.stop()
             return
         cmd, ch = self._core.tick(t_ns / 1e9, pose, body, target)
         self._send(*cmd)
         self._state_pub.publish([ch[n] for n in FORCE_CHANNELS], msg.header.stamp)
         self._last_channels = ch
-        self._ticks += 1
-        self._span.tick(stamp_to_ns(msg.header.stamp))
+        self._count_tick(msg)
         self._set_status(NodeStatus.FORCE if target is not None else NodeStatus.NO_FORCE_TARGET)
         self._timer.stop()
 
@@ -289,7 +288,7 @@ class PlatformControllerNode(Node):
         pos, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
         pose = (pos.x, pos.y, quat_to_yaw(q))
         body = (tw.linear.x, tw.linear.y, tw.angular.z)
-        if self._odom_rejected(msg) or self._estop_tick():
+        if self._odom_rejected(self._odom_problem(msg)) or self._estop_tick():
             self._timer.stop()
             return
         target = twist = None
@@ -306,8 +305,7 @@ class PlatformControllerNode(Node):
         self._send(*cmd)
         self._state_pub.publish([ch[n] for n in UNIFIED_CHANNELS], msg.header.stamp)
         self._last_channels = ch
-        self._ticks += 1
-        self._span.tick(stamp_to_ns(msg.header.stamp))
+        self._count_tick(msg)
         self._set_status(NodeStatus.UNIFIED if target is not None else NodeStatus.NO_BASE_TARGET)
         self._timer.stop()
 
@@ -359,16 +357,22 @@ class PlatformControllerNode(Node):
                                topics.WORLD_FRAME)
                 or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
 
-    def _odom_rejected(self, msg: Odometry) -> bool:
-        """Check an /odom; a rejected one is answered with a zero twist (ODOM_INVALID)."""
-        bad = self._odom_problem(msg)
+    def _odom_rejected(self, bad: str | None, answer: bool = True) -> bool:
+        """An /odom with problem ``bad`` (:meth:`_odom_problem`; None: valid, False returned) is
+        counted and, with ``answer``, answered with a zero twist (ODOM_INVALID)."""
         if bad is None:
             return False
         self._health.rejected('odom', bad)
-        self._publish_twist(0.0, 0.0)
+        if answer:
+            self._publish_twist(0.0, 0.0)
         self._faults += 1
         self._set_status(NodeStatus.ODOM_INVALID)
         return True
+
+    def _count_tick(self, msg: Odometry) -> None:
+        """One /odom answered by the law: the node's tick count and the epoch's span."""
+        self._ticks += 1
+        self._span.tick(stamp_to_ns(msg.header.stamp))
 
     def _estop_tick(self) -> bool:
         """/estop engaged: answer with a zero twist, the law not advanced."""
@@ -380,15 +384,11 @@ class PlatformControllerNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         t_ns = stamp_to_ns(msg.header.stamp)
-        if self._lockstep:
-            bad = self._odom_problem(msg)
-            if bad is not None:
-                # not stored, not answered: the bridge's own /odom of the step gets the reply
-                self._health.rejected('odom', bad)
-                self._faults += 1
-                self._set_status(NodeStatus.ODOM_INVALID)
-                return
-        if self._odom_problem(msg) is None:     # another publisher's bad sample starts nothing
+        bad = self._odom_problem(msg)
+        # lockstep: not stored, not answered: the bridge's own /odom of the step gets the reply
+        if self._lockstep and self._odom_rejected(bad, answer=False):
+            return
+        if bad is None:     # another publisher's bad sample starts nothing
             self._new_epoch('odom', t_ns)
         self._odom.set(t_ns, msg, time.monotonic())
         self._stale_stopped = False
@@ -401,7 +401,7 @@ class PlatformControllerNode(Node):
         t = stamp_to_s(msg.header.stamp)
         pos, q = msg.pose.pose.position, msg.pose.pose.orientation
         pose = (pos.x, pos.y, quat_to_yaw(q))
-        if self._odom_rejected(msg) or self._estop_tick():
+        if self._odom_rejected(bad) or self._estop_tick():
             self._timer.stop()
             return
         d, scan_stale = self._obstacle_distance(t_ns, p)
@@ -424,8 +424,7 @@ class PlatformControllerNode(Node):
         self._ref_pub.publish(ref)
         self._state_pub.publish([ch[n] for n in STATE_CHANNELS], msg.header.stamp)
         self._last_channels = ch
-        self._ticks += 1
-        self._span.tick(stamp_to_ns(msg.header.stamp))
+        self._count_tick(msg)
         if scan_stale:
             self._set_status(NodeStatus.SCAN_STALE)
         else:

@@ -266,6 +266,23 @@ class RunData:
         msgs = self.messages(topic)
         return np.array([m[0] for m in msgs]), np.array([list(m[1].data) for m in msgs])
 
+    def last_diagnostics(self, node: str) -> dict[str, float]:
+        """The key values of ``node``'s last /diagnostics status (its name ``/node``), numbers
+        only ({} when it published none)."""
+        out: dict[str, float] = {}
+        for _t, msg in self.messages('/diagnostics'):
+            for st in msg.status:
+                if st.name.rsplit('/', 1)[-1] != node:
+                    continue
+                vals = {}
+                for kv in st.values:
+                    try:
+                        vals[kv.key] = float(kv.value)
+                    except ValueError:
+                        continue
+                out = vals
+        return out
+
     def twists(self, topic: str) -> tuple[np.ndarray, np.ndarray]:
         """Twist / TwistStamped topic as (t, (N, 6) linear xyz + angular xyz)."""
         out_t, out = [], []

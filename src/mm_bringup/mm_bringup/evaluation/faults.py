@@ -480,15 +480,6 @@ def dropped_share(stamps_s, period_s: float, t_from: float, t_to: float) -> tupl
     return expected - have, expected
 
 
-def _last_diagnostics(run: RunData, node: str) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for _, msg in run.messages('/diagnostics'):
-        for st in msg.status:
-            if st.name.split(':')[-1].strip().lstrip('/') == node or st.name == node:
-                out = {kv.key: kv.value for kv in st.values}
-    return out
-
-
 def evaluate_cart_drop(run: RunData) -> Evaluation:
     """fault_cart_drop: cart_straight's own checks with ``drop_fraction`` of the /scan and
     /wrist_ft publications dropped at the bridge, plus: each topic's missing share within
@@ -521,7 +512,7 @@ def evaluate_cart_drop(run: RunData) -> Evaluation:
         misses = math.nan
     ev.checks['bridge_deadline_misses'] = Check(
         misses, 0, '==', note='/sim_bridge/state: misses from 0.05 s to the end of the run')
-    diag = _last_diagnostics(run, 'cart_pusher')
+    diag = run.last_diagnostics('cart_pusher')
     if 'waits_expired' in diag:
-        ev.metrics['cart_pusher_waits_expired'] = int(float(diag['waits_expired']))
+        ev.metrics['cart_pusher_waits_expired'] = int(diag['waits_expired'])
     return ev

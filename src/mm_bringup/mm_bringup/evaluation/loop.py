@@ -45,23 +45,6 @@ SENSOR_RATE = {'arm_controller': ('joint_states_rate_hz', 1000.0),
                'platform_controller': ('odom_rate_hz', 100.0)}
 
 
-def _last_diagnostics(run: RunData, node: str) -> dict[str, float]:
-    """The last /diagnostics key values of ``node`` (numbers only)."""
-    out: dict[str, float] = {}
-    for _t, msg in run.messages('/diagnostics'):
-        for st in msg.status:
-            if st.name.rsplit('/', 1)[-1] != node:
-                continue
-            vals = {}
-            for kv in st.values:
-                try:
-                    vals[kv.key] = float(kv.value)
-                except ValueError:
-                    continue
-            out = vals
-    return out
-
-
 def loop_metrics(run: RunData) -> dict[str, float]:
     """The loop's numbers (see the module docstring) for the controllers of this run."""
     from mm_common.ros.tick_span import answered_share
@@ -73,7 +56,7 @@ def loop_metrics(run: RunData) -> dict[str, float]:
         n_cmd, n_sensor = run.count(cmd), run.count(sensor)
         if n_sensor:
             m[f'{node}.ticks_answered_recorded'] = n_cmd / n_sensor
-        d = _last_diagnostics(run, node)
+        d = run.last_diagnostics(node)
         key, default = SENSOR_RATE[node]
         share = answered_share(d.get('span_ticks', 0.0), d.get('span_first_stamp_s', -1.0),
                                d.get('span_last_stamp_s', -1.0),
@@ -83,7 +66,7 @@ def loop_metrics(run: RunData) -> dict[str, float]:
             m[f'{node}.first_tick_s'] = d['span_first_stamp_s']
         elif n_sensor:
             m[f'{node}.ticks_answered'] = n_cmd / n_sensor
-    diag = _last_diagnostics(run, 'arm_controller') if 'arm_controller' in run.params else {}
+    diag = run.last_diagnostics('arm_controller') if 'arm_controller' in run.params else {}
     for k in ('command_age_p50_ms', 'command_age_p99_ms', 'command_age_max_ms',
               'command_age_matched', 'command_age_unmatched', 'stale_states'):
         if k in diag:

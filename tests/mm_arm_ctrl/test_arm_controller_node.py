@@ -19,6 +19,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from mm_common import topics  # noqa: E402
 from mm_common.errors import InvalidParameter  # noqa: E402
 from mm_common.frames import quat_xyzw_from_matrix  # noqa: E402
+from node_messages import joint_state  # noqa: E402
 from spin import spin_until  # noqa: E402
 
 pytestmark = pytest.mark.node
@@ -34,13 +35,7 @@ def _stamp(msg, t):
 
 
 def _js(t, q, names=topics.ARM_JOINT_NAMES):
-    m = JointState()
-    _stamp(m, t)
-    m.name = list(names)
-    m.position = [float(v) for v in q]
-    m.velocity = [0.0] * len(q)
-    m.effort = [0.0] * len(q)
-    return m
+    return joint_state(round(t * 1e9), q, names)
 
 
 def _command(raw):

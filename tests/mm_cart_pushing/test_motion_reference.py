@@ -235,6 +235,19 @@ def test_resistance_feedforward_follows_the_resistance_within_the_margin():
     assert abs(np.mean(cs[2000:])) < 0.05 and np.std(cs[2000:]) < 0.3
 
 
+def _cruise_against(law, resistance_n, until_s=4.0):
+    """Cruise from rest for ``until_s`` [s] at the law's own speed (the estimate moves with the
+    reference) against a steady ``resistance_n``, 5 ms ticks; returns (t, s, ticks where the
+    cart was held or boosted)."""
+    t, s, flagged = 0.0, 0.0, 0
+    while t < until_s:
+        t += 0.005
+        s += law.s_dot * 0.005
+        law.update(t, s, max(law.s_dot, 0.0), resistance_n)
+        flagged += bool(law.held or law.boost_n != 0.0)
+    return t, s, flagged
+
+
 def test_a_moving_resisted_cart_gets_the_feedforward_and_a_block_still_holds():
     """Cruising with a steady resistance of 9 N (rolling resistance above the model's): c tends
     to 9 N and the cart is not held. Then blocked at rest (-d = 60 N, s frozen): c decays while
@@ -242,12 +255,8 @@ def test_a_moving_resisted_cart_gets_the_feedforward_and_a_block_still_holds():
     is held with both zero as without the feed-forward; the e-stop clears c."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
-    t, s = 0.0, 0.0
-    while t < 4.0:
-        t += 0.005
-        s += law.s_dot * 0.005
-        law.update(t, s, max(law.s_dot, 0.0), 9.0)
-        assert not law.held and law.boost_n == 0.0
+    t, s, flagged = _cruise_against(law, 9.0)
+    assert flagged == 0               # never held, never boosted
     assert law.resistance_ff_n == pytest.approx(9.0, abs=0.05)
     t0 = t
     while not law.held and t < t0 + 1.0:
@@ -266,11 +275,7 @@ def test_an_impact_does_not_raise_the_feedforward():
     its value before it (the hold episode freezes it), and it is zero once the cart is held."""
     p = SpeedLawParams()
     law = CartSpeedLaw(p, s_end=5.0)
-    t, s = 0.0, 0.0
-    while t < 4.0:
-        t += 0.005
-        s += law.s_dot * 0.005
-        law.update(t, s, max(law.s_dot, 0.0), 9.0)
+    t, s, _ = _cruise_against(law, 9.0)
     c0 = law.resistance_ff_n
     assert c0 == pytest.approx(9.0, abs=0.05)
     t0 = t

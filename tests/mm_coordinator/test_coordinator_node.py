@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState, Joy  # noqa: E402
 
 from mm_common import topics  # noqa: E402
 from mm_coordinator.coordinator_node import joint_state_needs_check  # noqa: E402
+from node_messages import joint_state  # noqa: E402
 from spin import spin_until  # noqa: E402
 
 pytestmark = pytest.mark.node
@@ -36,13 +37,7 @@ def _stamp(msg, t_ns):
 
 
 def _js(t_ns, q=Q0, names=topics.ARM_JOINT_NAMES):
-    m = JointState()
-    _stamp(m, t_ns)
-    m.name = list(names)
-    m.position = [float(v) for v in q]
-    m.velocity = [0.0] * len(q)
-    m.effort = [0.0] * len(q)
-    return m
+    return joint_state(t_ns, q, names)
 
 
 def _malformed(k, t_ns):

@@ -2,7 +2,6 @@
 import os
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -85,10 +84,13 @@ def test_read_usage_of_an_exited_process_is_none(tmp_path):
 
 
 def test_read_usage_of_a_live_process():
-    p = subprocess.Popen([sys.executable, '-c', 'import time\nt = time.time()\n'
-                          'while time.time() - t < 0.3: pass\ntime.sleep(30)'])
+    # the child burns 0.3 s of CPU (not of wall time: on a loaded machine that was less than
+    # 0.1 s of CPU), says so, then idles
+    p = subprocess.Popen([sys.executable, '-c', 'import time\n'
+                          'while time.process_time() < 0.3: pass\nprint("done", flush=True)\n'
+                          'time.sleep(30)'], stdout=subprocess.PIPE, text=True)
     try:
-        time.sleep(0.6)
+        assert p.stdout.readline().strip() == 'done'
         u = read_usage(p.pid)
         assert u is not None and u.pids == (p.pid,)
         assert 0.1 < u.cpu_s < 5.0 and u.max_rss_kb > 1000

@@ -6,6 +6,10 @@ if [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ] && [ -z "${ROS_LOCALHOST_ONLY:-}"
   export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 fi
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# the project's Fast DDS participant profile (docs/architecture.md "Discovery") unless you set one
+if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] && [ -z "${FASTDDS_DEFAULT_PROFILES_FILE:-}" ]; then
+  export FASTRTPS_DEFAULT_PROFILES_FILE="$_mm_root/src/mm_common/mm_common/fastdds_profile.xml"
+fi
 export AMENT_PREFIX_PATH="${VIRTUAL_ENV:-$_mm_root/.venv}${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 if [ -f "$_mm_root/ros2_ws/install/setup.bash" ]; then
   # colcon's setup scripts read unset variables

@@ -62,7 +62,10 @@ later = []
 t2 = threading.Thread(target=lambda: later.append(sorted(os.sched_getaffinity(0))))
 t2.start(); t2.join()
 for tid in sorted(os.listdir('/proc/self/task')):
-    print('thread', tid, sorted(os.sched_getaffinity(int(tid))))
+    try:                                    # t2 may still be listed for a moment after join()
+        print('thread', tid, sorted(os.sched_getaffinity(int(tid))))
+    except ProcessLookupError:
+        pass
 print('later', later[0])
 stop.set(); t.join()
 '''

@@ -40,7 +40,7 @@ from mm_common.cpu_affinity import apply_cpu_affinity, format_cpu_list, set_all_
 from mm_common.thread_priority import ENV_VAR as PRIORITY_ENV
 from mm_common.thread_priority import apply_thread_priority
 from mm_common.thread_priority import set_all_threads as set_all_thread_priorities
-from mm_common.ros_env import apply_ros_env_defaults
+from mm_common.ros_env import PROFILE_ENV, apply_ros_env_defaults
 
 from mm_common.ros.conversions import s_to_stamp
 
@@ -318,7 +318,8 @@ class _Session:
         domain_id = choose_domain_id(env)
         env['ROS_DOMAIN_ID'] = str(domain_id)
         os.environ['ROS_DOMAIN_ID'] = str(domain_id)        # the runner's own participant
-        for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH'):
+        for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH',
+                  PROFILE_ENV):
             if k in env:
                 os.environ[k] = env[k]
         self.result = RunResult(self.out_dir, domain_id, self.compose,

@@ -25,7 +25,7 @@ def test_lost_or_dropped_messages_are_a_failure_that_names_them():
     msg = incomplete_recording({'lost': {'/clock': 5, '/odom': 0, '/joint_states': 2},
                                 'dropped': 3})
     assert msg.startswith('the recording is incomplete: 7 messages lost in DDS '
-                          '(/clock: 5, /joint_states: 2) and 3 dropped by the recorder')
+                          '(/clock: 5, /joint_states: 2), 3 dropped by the recorder')
     assert 'checks were computed from part of the run' in msg
     assert 'dropped by the recorder' in incomplete_recording({'lost': {}, 'dropped': 1})
 

@@ -138,18 +138,23 @@ def missing_messages(recording: dict) -> tuple[dict[str, int], int]:
     return lost, int(recording.get('dropped') or 0)
 
 
-def incomplete_recording(recording: dict) -> str | None:
-    """The failure for a recording that misses messages (lost in DDS or dropped by the
-    recorder), or None: the checks read the recording, so they would be computed from part of
-    the run."""
+def incomplete_recording(recording: dict, loop: dict | None = None) -> str | None:
+    """The failure for a recording that misses messages, or None: the checks read the
+    recording, so they would be computed from part of the run. Missing are messages lost in
+    DDS, dropped by the recorder, and (``loop``: ``metrics['loop']``) the bridge's
+    /joint_states absent from it (``recording.joint_states_missing``,
+    :func:`mm_bringup.evaluation.loop.missing_joint_states`: a starved recorder's reader history
+    overwritten, which DDS does not report)."""
     lost, dropped = missing_messages(recording)
-    if not lost and not dropped:
+    gaps = int((loop or {}).get('recording.joint_states_missing', 0) or 0)
+    if not lost and not dropped and not gaps:
         return None
     return (f'the recording is incomplete: {sum(lost.values())} messages lost in DDS '
-            f'({", ".join(f"{t}: {n}" for t, n in sorted(lost.items())) or "none"}) and '
-            f'{dropped} dropped by the recorder, so the checks were computed from part of the '
-            'run; the recorder could not keep up (machine overloaded, or processes under '
-            'SCHED_FIFO starving it: docs/mm_bringup.md "Thread priority")')
+            f'({", ".join(f"{t}: {n}" for t, n in sorted(lost.items())) or "none"}), '
+            f'{dropped} dropped by the recorder and {gaps} of the bridge\'s /joint_states '
+            'missing, so the checks were computed from part of the run; the recorder could not '
+            'keep up (machine overloaded, or processes under SCHED_FIFO starving it: '
+            'docs/mm_bringup.md "Thread priority")')
 
 
 def evaluate(run: ResolvedRun, result: RunResult, baseline: Baseline | None = None,
@@ -212,7 +217,7 @@ def build_metrics(run: ResolvedRun, result: RunResult, ev: Evaluation,
     rtf = result.sim_time_s / result.wall_time_s if result.wall_time_s > 0 else float('nan')
     failures = list(result.failures) + list(eval_errors)
     recording = recording_summary(result.out_dir)
-    missing = incomplete_recording(recording)
+    missing = incomplete_recording(recording, ev.metrics.get('loop'))
     if missing:
         failures.append(missing)
     checks = {n: c.to_json() for n, c in ev.checks.items()}

@@ -157,7 +157,7 @@ def _report(m: dict, out: Path) -> None:
               f'({"holds" if c["ok"] else "does not hold"}; reported, not a check)')
     from .metrics import incomplete_recording
     fifo = [n for n in (m.get('thread_priority') or {}) if n != 'recorder']
-    if fifo and incomplete_recording(m.get('recording') or {}):
+    if fifo and incomplete_recording(m.get('recording') or {}, (m.get('metrics') or {}).get('loop')):
         print('[mm-scenario] note: ' + ', '.join(fifo) + ' ran under SCHED_FIFO: the recorder '
               'gets only the CPU time they leave, and a lockstep bridge that does not wait for a '
               'reply every step takes a whole CPU', file=sys.stderr)

@@ -98,6 +98,17 @@ def ee_in_arm_base(run: RunData):
     return t, out_p, out_q
 
 
+def is_bridge_joint_state(m) -> bool:
+    """Whether a sensor_msgs/JointState is one the bridge could have sent: joint1..joint6 in
+    that order, six finite positions and velocities within the bounds of
+    :func:`mm_common.ros.validation.joint_state_problem`, no effort or six finite ones."""
+    from mm_common.ros.validation import joint_state_problem
+    from mm_common.topics import ARM_JOINT_NAMES
+    return (tuple(m.name) == ARM_JOINT_NAMES and len(m.effort) in (0, 6)
+            and not joint_state_problem(m.name, m.position, m.velocity, ARM_JOINT_NAMES)
+            and all(math.isfinite(v) for v in m.effort))
+
+
 def joint_states_of_bridge(run: RunData) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                    np.ndarray, int]:
     """(t, q, dq, effort, skipped) of the valid /joint_states samples only.
@@ -108,14 +119,10 @@ def joint_states_of_bridge(run: RunData) -> tuple[np.ndarray, np.ndarray, np.nda
     :func:`mm_common.ros.validation.joint_state_problem`. The others are skipped and counted,
     and of two valid samples with one stamp the first is kept.
     """
-    from mm_common.ros.validation import joint_state_problem
-    from mm_common.topics import ARM_JOINT_NAMES
     t, q, dq, e, seen = [], [], [], [], set()
     msgs = run.messages('/joint_states')
     for ts, m in msgs:
-        if tuple(m.name) != ARM_JOINT_NAMES or len(m.effort) not in (0, 6) or ts in seen or \
-                joint_state_problem(m.name, m.position, m.velocity, ARM_JOINT_NAMES) or \
-                not all(math.isfinite(v) for v in m.effort):
+        if ts in seen or not is_bridge_joint_state(m):
             continue
         seen.add(ts)
         t.append(ts)

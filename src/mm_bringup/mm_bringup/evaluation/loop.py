@@ -20,6 +20,11 @@ From the recording alone:
   ``joint_state_timeout_s`` when processed;
 * ``sim_bridge.torque_at_limit_share``: the share of /joint_states whose applied effort has a
   joint at its torque limit (a loop that lost its commands or diverged shows here).
+* ``recording.joint_states_missing``: the bridge's /joint_states the recording lacks
+  (:func:`missing_joint_states`). The bridge sends one every ``joint_states_rate_hz`` period, so a
+  gap in the stamps of its consecutive samples is samples lost on the way to the recorder,
+  including those a starved recorder's reader history overwrote, which DDS does not count as
+  lost. :func:`mm_bringup.metrics.incomplete_recording` fails a run that lacks any.
 
 In realtime mode (``sim_bridge.mode: realtime``) the first three are checks with the limits of
 :data:`REALTIME_LIMITS` when a controller is in the loop (the bridge alone, as in ``smoke``, has
@@ -73,6 +78,10 @@ def loop_metrics(run: RunData) -> dict[str, float]:
             m[f'arm_controller.{k}'] = diag[k]
     if 'arm_controller' in run.params and '/joint_states' in run.topics:
         m['sim_bridge.torque_at_limit_share'] = _at_limit_share(run)
+    if '/joint_states' in run.topics:
+        recorded, missing = missing_joint_states(run)
+        m['recording.joint_states'] = float(recorded)
+        m['recording.joint_states_missing'] = float(missing)
     t, ch = run.named('/sim_bridge/state')
     if t.size:
         m['sim_bridge.deadline_misses'] = float(ch['deadline_misses'][-1])
@@ -84,6 +93,39 @@ def loop_metrics(run: RunData) -> dict[str, float]:
         m['sim_bridge.step_time_us_p50'] = float(np.percentile(ch['step_time_us'], 50))
         m['sim_bridge.step_time_us_p99'] = float(np.percentile(ch['step_time_us'], 99))
     return m
+
+
+def missing_joint_states(run: RunData) -> tuple[int, int]:
+    """(the bridge's /joint_states in the recording, those of its samples the recording lacks).
+
+    The bridge stamps its samples at multiples of its period (``timestep_s`` times the steps per
+    ``joint_states_rate_hz``), one per period. Walking its samples in recording order
+    (:func:`mm_bringup.evaluation.arm.is_bridge_joint_state`: a fault scenario's malformed ones
+    are not the bridge's), a step forward of more than one period is the samples in between
+    missing, less those the bridge itself did not send (its seeded link-fault drops,
+    :func:`mm_sim_bridge.link_faults.dropped`). A step backwards (a bridge reset) starts over.
+    """
+    from mm_sim_bridge.link_faults import dropped
+    from .arm import is_bridge_joint_state
+    bridge = run.params.get('sim_bridge') or {}
+    dt = float(bridge.get('timestep_s', 0.001))
+    per = max(1, round(1.0 / (float(bridge.get('joint_states_rate_hz', 1000.0)) * dt)))
+    fraction = float(bridge.get('drop_fraction', 0.0) or 0.0)
+    seed = int(bridge.get('drop_seed', 0) or 0)
+    drops = fraction > 0 and 'joint_states' in tuple(bridge.get('drop_topics') or ())
+    recorded = missing = 0
+    last = None
+    for t, msg in run.messages('/joint_states'):
+        if not is_bridge_joint_state(msg) or not np.isfinite(t):
+            continue
+        k = int(round(t / dt))
+        recorded += 1
+        if last is not None and k > last + per:
+            missing += sum(1 for j in range(last + per, k, per)
+                           if not (drops and dropped(seed, 'joint_states', j, fraction)))
+        if last is None or k != last:
+            last = k
+    return recorded, missing
 
 
 def _at_limit_share(run: RunData) -> float:

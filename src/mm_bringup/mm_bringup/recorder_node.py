@@ -17,6 +17,8 @@ the wall receive time.
 
 The recorder is an observer: it lowers its own CPU priority by ``niceness`` (``os.nice``) so that on
 a loaded machine the control loop goes first; its readers' deep queues (``depth``) absorb the lag.
+mm-scenario sets ``niceness`` 0 in lockstep, where the loop has no deadline and a recorder that
+yields only falls behind (docs/mm_bringup.md "Recording").
 
 Parameters: ``output`` (the .mcap path), ``run_info`` (a JSON file whose mapping of strings is
 stored as the MCAP metadata record ``mm_run``), ``exclude_regex`` (topics not recorded),

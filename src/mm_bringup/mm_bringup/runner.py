@@ -361,9 +361,14 @@ class _Session:
         """Step 2: the recorder first, so that it records everything the nodes publish."""
         self._t_wall0 = time.monotonic()
         out = self.out_dir
+        # In lockstep nothing has a deadline: a recorder that yields (its default niceness)
+        # only lets the loop outrun it on a loaded machine, and the recording then misses
+        # samples; it yields only when the loop runs against the wall clock.
+        realtime = (self.run.params.get('sim_bridge') or {}).get('mode') == 'realtime'
         self.group.start('recorder', executable_path(RECORDER) + [
             '--ros-args', '-p', f'output:={out / "run.mcap"}',
-            '-p', f'run_info:={out / "run_info.json"}'], env=self._child_env('recorder'))
+            '-p', f'run_info:={out / "run_info.json"}'] + ([] if realtime else [
+                '-p', 'niceness:=0']), env=self._child_env('recorder'))
         for name, argv in self._node_commands():
             self.group.start(name, argv, env=self._child_env(name))
         with open(out / 'processes.json', 'w') as f:

@@ -386,6 +386,25 @@ PART_FUNCS = {n: globals()[f'part_{n}'] for n in PARTS}
 
 
 # ------------------------------------------------------------------------------ table
+#: Lockstep real-time factor targets of arm_wrist (README "Real time and timing").
+LOCKSTEP_TARGETS = {'separate': 1.5, 'composed': 3.0}
+
+
+def critical_path_cpu(m: dict, key: str) -> tuple[float | None, str]:
+    """(CPU seconds per sim second of the work a lockstep step waits for, its parts) of a run's
+    metrics. Separate processes: the bridge and the arm controller alternate every step (the
+    bridge publishes, the arm answers, the bridge steps), so their CPU time adds up along the
+    step; the coordinator and the recorder overlap with it on the other CPU. Composed: one
+    process (one GIL) does all of it in turn. The CPU share of a process over the run divided by
+    the run's real-time factor is its CPU time per sim second."""
+    procs, rtf = m.get('processes') or {}, m.get('real_time_factor')
+    names = ('sim_bridge', 'arm_controller') if key == 'separate' else ('compose',)
+    if not isinstance(rtf, (int, float)) or rtf <= 0 or not all(n in procs for n in names):
+        return None, ''
+    per = {n: float(procs[n].get('cpu_share') or 0.0) / rtf for n in names}
+    return sum(per.values()), ' + '.join(f'{n} {v:.2f}' for n, v in per.items())
+
+
 def _f(x, fmt='{:.3g}') -> str:
     if x is None:
         return 'n/a'
@@ -497,6 +516,22 @@ def build_table(res: dict) -> list[list[str]]:
         rc = variant_metrics(lc, 'hybrid').get('real_time_factor')
         if isinstance(rp, (int, float)) and isinstance(rc, (int, float)) and rc:
             row('separate / composed (hybrid)', f'{rp / rc:.2f}', '×')
+    if lp or lc:
+        sec('lockstep targets (README "Real time and timing"), arm_wrist hybrid with the '
+            'recorder, unpinned, SCHED_OTHER: what bounds each')
+        for run, key, label in ((lp, 'separate', 'separate processes'), (lc, 'composed',
+                                                                           'composed')):
+            m = variant_metrics(run, 'hybrid')
+            if not run or not isinstance(m.get('real_time_factor'), (int, float)):
+                continue
+            target, rtf = LOCKSTEP_TARGETS[key], m['real_time_factor']
+            verdict = 'met' if rtf >= target else f'missed: {rtf / target:.2f} of the target'
+            chain, parts = critical_path_cpu(m, key)
+            note = verdict
+            if chain:
+                note += (f'; CPU time per sim second on the step\'s critical path {chain:.2f} s '
+                         f'({parts}), so at most {1 / chain:.2f} without any waiting')
+            row(f'{label}: target >= {target:g}', _f(rtf, '{:.2f}'), '×', note)
     var = res.get('variations')
     if var:
         sec('lockstep variations: arm_wrist hybrid, interleaved runs (medians)')

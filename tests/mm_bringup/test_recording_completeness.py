@@ -51,9 +51,16 @@ def test_malformed_samples_of_other_publishers_are_not_the_bridges():
     assert missing_joint_states(_Run(range(100), extra=bad)) == (100, 0)
 
 
-def test_a_reset_starts_over_and_a_repeat_is_no_gap():
+def test_a_reset_and_a_repeat_are_no_gap_in_any_order():
     steps = list(range(200)) + [199] + list(range(150))
     assert missing_joint_states(_Run(steps)) == (351, 0)
+    # after a reset the recording interleaves the two timelines by stamp, and the first sample
+    # of the new one can be logged late (at the newest sim time seen)
+    old, new = list(range(400)), list(range(1, 201))
+    inter = sorted(old + new) + [0]
+    inter.insert(401, inter.pop())
+    assert missing_joint_states(_Run(inter)) == (601, 0)
+    assert missing_joint_states(_Run([k for k in inter if k != 300])) == (600, 1)
 
 
 def test_the_bridges_own_link_fault_drops_are_not_missing():

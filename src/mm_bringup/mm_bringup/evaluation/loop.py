@@ -99,11 +99,13 @@ def missing_joint_states(run: RunData) -> tuple[int, int]:
     """(the bridge's /joint_states in the recording, those of its samples the recording lacks).
 
     The bridge stamps its samples at multiples of its period (``timestep_s`` times the steps per
-    ``joint_states_rate_hz``), one per period. Walking its samples in recording order
-    (:func:`mm_bringup.evaluation.arm.is_bridge_joint_state`: a fault scenario's malformed ones
-    are not the bridge's), a step forward of more than one period is the samples in between
-    missing, less those the bridge itself did not send (its seeded link-fault drops,
-    :func:`mm_sim_bridge.link_faults.dropped`). A step backwards (a bridge reset) starts over.
+    ``joint_states_rate_hz``), one per period, from its first step on. Of its samples in the
+    recording (:func:`mm_bringup.evaluation.arm.is_bridge_joint_state`: a fault scenario's
+    malformed ones are not the bridge's), every period between the first and the last stamp
+    should be there, less those the bridge itself did not send (its seeded link-fault drops,
+    :func:`mm_sim_bridge.link_faults.dropped`). The count is independent of the recording's
+    order; after a bridge reset the two timelines share their stamps, so a sample missing from
+    one of them only is not counted.
     """
     from mm_sim_bridge.link_faults import dropped
     from .arm import is_bridge_joint_state
@@ -113,19 +115,15 @@ def missing_joint_states(run: RunData) -> tuple[int, int]:
     fraction = float(bridge.get('drop_fraction', 0.0) or 0.0)
     seed = int(bridge.get('drop_seed', 0) or 0)
     drops = fraction > 0 and 'joint_states' in tuple(bridge.get('drop_topics') or ())
-    recorded = missing = 0
-    last = None
-    for t, msg in run.messages('/joint_states'):
-        if not is_bridge_joint_state(msg) or not np.isfinite(t):
-            continue
-        k = int(round(t / dt))
-        recorded += 1
-        if last is not None and k > last + per:
-            missing += sum(1 for j in range(last + per, k, per)
-                           if not (drops and dropped(seed, 'joint_states', j, fraction)))
-        if last is None or k != last:
-            last = k
-    return recorded, missing
+    ks = [int(round(t / dt)) for t, msg in run.messages('/joint_states')
+          if np.isfinite(t) and is_bridge_joint_state(msg)]
+    if not ks:
+        return 0, 0
+    have = np.unique(np.asarray(ks, dtype=np.int64))
+    holes = np.setdiff1d(np.arange(have[0], have[-1] + 1, per, dtype=np.int64), have)
+    missing = sum(1 for j in holes.tolist()
+                  if not (drops and dropped(seed, 'joint_states', j, fraction)))
+    return len(ks), missing
 
 
 def _at_limit_share(run: RunData) -> float:

@@ -127,7 +127,7 @@ class ArmControllerNode(Node):
                          if p0.mode == 'unified' else None)
         self._core = self._unified.core if self._unified else ArmController(p0)
         self._frame = topics.WORLD_FRAME if self._unified else topics.ARM_BASE_FRAME
-        qos = topics.sensor_qos()
+        qos = topics.writer_qos()
         self._cmd_pub = self.create_publisher(Float64MultiArray, topics.ARM_EFFORT_CMD, qos)
         self._state_pub = NamedStatePublisher(self, '~/state', STATE_CHANNELS)
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)

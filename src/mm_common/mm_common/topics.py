@@ -58,6 +58,19 @@ def sensor_qos(depth: int = 100):
                       history=HistoryPolicy.KEEP_LAST)
 
 
+#: History depth of every stream publisher (:func:`writer_qos`).
+WRITER_DEPTH = 1000
+
+
+def writer_qos():
+    """QoS of a stream publisher: :func:`sensor_qos` with a history of :data:`WRITER_DEPTH`
+    samples (1 s of a 1 kHz stream). A reliable keep-last writer never blocks; a reader that fell
+    behind (the recorder on a loaded machine: its transport's queue overflowed) is repaired from
+    that history, and loses samples only when it is more than the depth behind. Memory only: a
+    thousand small samples per topic. Readers choose their own depth (:func:`control_qos`)."""
+    return sensor_qos(WRITER_DEPTH)
+
+
 #: Depth of a lockstep controller's synchronous reader (:func:`control_qos` with ``lockstep``).
 LOCKSTEP_CONTROL_DEPTH = 100
 

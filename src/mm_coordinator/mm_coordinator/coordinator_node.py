@@ -150,7 +150,7 @@ class CoordinatorNode(Node):
         super().__init__('coordinator', **kwargs)
         self._params = ParameterSnapshot(self, CoordinatorParams)
         p = self._params.value
-        qos = topics.sensor_qos()
+        qos = topics.writer_qos()
         self._pose_pub = self.create_publisher(PoseStamped, topics.EE_TARGET, qos)
         self._twist_pub = self.create_publisher(TwistStamped, topics.EE_TARGET_TWIST, qos)
         self._accel_pub = self.create_publisher(AccelStamped, topics.EE_TARGET_ACCEL, qos)
@@ -212,7 +212,7 @@ class CoordinatorNode(Node):
 
     # ------------------------------------------------------------------ world tasks (Ch. 5)
     def _init_world(self, p: CoordinatorParams) -> None:
-        qos = topics.sensor_qos()
+        qos = topics.writer_qos()
         for m in (self._pose, self._twist, self._accel):
             m.header.frame_id = topics.WORLD_FRAME
         self._base_pub = self.create_publisher(PoseStamped, topics.BASE_TARGET, qos)

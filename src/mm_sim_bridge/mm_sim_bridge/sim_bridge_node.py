@@ -58,7 +58,7 @@ from .link_faults import DelayLine, dropped
 from .params import LOCKSTEP_INPUTS, SimBridgeParams
 from .simulation import Simulation
 
-WRITER_DEPTH = 1000
+WRITER_DEPTH = T.WRITER_DEPTH
 _UNREADABLE = np.full(1, np.nan)      # an effort command that could not be parsed: refused
 STATE_CHANNELS = ('step', 'sim_time_s', 'rtf', 'step_time_us', 'deadline_misses',
                   'deadline_misses_arm', 'deadline_misses_cmd_vel', 'base_saturated',

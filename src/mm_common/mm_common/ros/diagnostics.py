@@ -80,7 +80,9 @@ def _fmt(v: object) -> str:
 class NamedStatePublisher:
     """Publishes a fixed list of named scalar channels as sensor_msgs/JointState on ``topic``."""
 
-    def __init__(self, node: Node, topic: str, names: Sequence[str], depth: int = 100):
+    def __init__(self, node: Node, topic: str, names: Sequence[str], depth: int | None = None):
+        from ..topics import WRITER_DEPTH
+        depth = WRITER_DEPTH if depth is None else depth
         self._node = node
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)

@@ -7,6 +7,7 @@ from mm_bringup.errors import ScenarioError
 from mm_bringup.faults import DEFECTS, TOPIC_TYPES, malformed_message, parse_faults
 from mm_common.ros import validation as V
 from mm_common.topics import ARM_JOINT_NAMES
+from mm_coordinator.teleop import TeleopParams, joy_problem
 
 
 def test_parse_kill_and_malformed():
@@ -81,6 +82,15 @@ def test_every_defect_is_rejected_by_the_input_checks():
             elif typ.endswith('AccelStamped'):
                 why = V.accel_problem(V.xyz(m.accel.linear), V.xyz(m.accel.angular),
                                       m.header.frame_id, 'arm_base')
+            elif typ.endswith('WrenchStamped'):
+                why = V.wrench_problem(V.xyz(m.wrench.force), V.xyz(m.wrench.torque),
+                                       m.header.frame_id, 'arm_base')
+            elif typ.endswith('LaserScan'):
+                why = V.scan_problem(m.angle_min, m.angle_max, m.angle_increment, m.range_min,
+                                     m.range_max, m.ranges, m.intensities, m.header.frame_id,
+                                     'arm_base')
+            elif typ.endswith('Joy'):
+                why = joy_problem(m.axes, m.buttons, TeleopParams())
             else:
                 p = m.pose.pose
                 why = V.pose_problem(V.xyz(p.position), V.xyzw(p.orientation),
@@ -90,6 +100,41 @@ def test_every_defect_is_rejected_by_the_input_checks():
                 defect, why)
     assert math.isnan(malformed_message(TOPIC_TYPES['/joint_states'], 'nan',
                                         Time()).position[0])
+
+
+def test_the_defects_differ_from_a_valid_message_only_in_the_defect():
+    """The scan, wrench and joystick builders: with the defect taken away the message passes
+    the checks (the rest is plausible), so each defect alone is what gets it rejected."""
+    from builtin_interfaces.msg import Time
+    scan = malformed_message('sensor_msgs/msg/LaserScan', 'wrong_frame', Time(sec=1), 'laser')
+    assert scan.header.frame_id == 'map' and len(scan.ranges) == 360
+    assert V.scan_problem(scan.angle_min, scan.angle_max, scan.angle_increment, scan.range_min,
+                          scan.range_max, scan.ranges, scan.intensities, 'laser',
+                          'laser') is None
+    assert V.scan_problem(scan.angle_min, scan.angle_max, scan.angle_increment, scan.range_min,
+                          scan.range_max, [math.inf, -math.inf] * 180, [], 'laser',
+                          'laser') is None          # REP 117 no return / too close: readings
+    half = malformed_message('sensor_msgs/msg/LaserScan', 'wrong_size', Time(), 'laser')
+    assert len(half.ranges) == 180
+    w = malformed_message('geometry_msgs/msg/WrenchStamped', 'wrong_frame', Time(), 'ft_sensor')
+    assert V.wrench_problem(V.xyz(w.wrench.force), V.xyz(w.wrench.torque), 'ft_sensor',
+                            'ft_sensor') is None
+    for defect, reason in (('nan', 'non_finite'), ('inf', 'non_finite'),
+                           ('beyond_one', 'out_of_range'), ('huge', 'out_of_range'),
+                           ('few_axes', 'wrong_size'), ('few_buttons', 'wrong_size')):
+        j = malformed_message('sensor_msgs/msg/Joy', defect, Time(), 'joy')
+        assert joy_problem(j.axes, j.buttons, TeleopParams()) == reason, defect
+    j = malformed_message('sensor_msgs/msg/Joy', 'beyond_one', Time(), 'joy')
+    assert list(j.buttons) == [1] and len(j.axes) == 5      # the dead-man pressed
+    j.axes[1] = 1.0
+    assert joy_problem(j.axes, j.buttons, TeleopParams()) is None
+
+
+def test_parse_faults_knows_the_new_topics():
+    f = parse_faults([{'t': 0.1, 'malformed': ['/wrist_ft', '/scan', '/wrench_target', '/joy'],
+                       'frame': 'laser'}], nodes=('sim_bridge',))
+    assert f[0].malformed == ('/wrist_ft', '/scan', '/wrench_target', '/joy')
+    assert {TOPIC_TYPES[t] for t in f[0].malformed} <= set(DEFECTS)
 
 
 def test_dropped_share_counts_the_missing_multiples_of_the_period():
@@ -130,3 +175,27 @@ def test_cart_dropout_checks_fail_with_a_note_on_an_empty_window():
     assert all(c.ok for c in checks.values()), checks
     assert checks['dropout_position_error_max_m'].value == pytest.approx(0.01)
     assert metrics['dropout_position_std_end_m'] == pytest.approx(math.sqrt(2e-4))
+
+
+def test_rejections_are_checked_per_malformed_topic_at_its_reader():
+    """evaluation.faults: one check per malformed topic, from the rejected.<input>.* of the
+    node that reads it; a topic whose reader counted nothing fails."""
+    from mm_bringup.evaluation.api import Evaluation
+    from mm_bringup.evaluation.faults import _published_checks, _rejected_per_topic
+    rec = {'faults': [{'malformed': ['/wrist_ft', '/scan']}, {'malformed': ['/wrench_target']}],
+           'malformed_published': {'/wrist_ft': 590, '/scan': 590, '/wrench_target': 590},
+           'diagnostics_last': {
+               'cart_pusher': {'rejected.wrist_ft.non_finite': '295',
+                               'rejected.wrist_ft.wrong_frame': '148', 'rejected.odom.x': '9',
+                               'rejected_total': '452'},
+               'platform_controller': {'rejected.force_inputs.wrench.out_of_range': '147'}}}
+    ev = Evaluation()
+    topics = _published_checks(ev, rec)
+    _rejected_per_topic(ev, rec, topics)
+    assert topics == ['/scan', '/wrench_target', '/wrist_ft']
+    assert ev.checks['rejected_wrist_ft'].value == 443 and ev.checks['rejected_wrist_ft'].ok
+    assert ev.checks['rejected_wrench_target'].value == 147
+    assert not ev.checks['rejected_scan'].ok           # the reader counted no /scan
+    assert all(ev.checks[f'malformed_published_{t}'].ok for t in ('scan', 'wrist_ft'))
+    assert ev.metrics['rejections_by_node']['platform_controller'] == {
+        'rejected.force_inputs.wrench.out_of_range': 147}

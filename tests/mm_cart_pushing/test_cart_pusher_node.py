@@ -1,6 +1,9 @@
 """The cart_pusher node in-process (tier 2): /estop true -> /wrench_target zero and ds/dt = 0 from
 the next tick, the base target at rest; ~/rearm refused before /estop false; after false and the
-re-arm the push resumes (F^d nonzero again, ds/dt ramped up from rest)."""
+re-arm the push resumes (F^d nonzero again, ds/dt ramped up from rest). Malformed /wrist_ft,
+/scan, /odom and /joint_states (NaN, Inf, wrong frame or names, huge, ranges that do not match the
+angles) are rejected by reason, counted in /diagnostics and never stored: the valid sample of the
+same stamp is the one used."""
 import math
 
 import numpy as np
@@ -50,6 +53,17 @@ def _setup(ctx):
     return node, probe, pubs, ex, got
 
 
+def _scan(t, ranges=None):
+    """A /scan stamped t, 181 beams over [-pi/2, pi/2] (default: no returns, +inf)."""
+    sc = LaserScan()
+    _stamp(sc.header, t)
+    sc.header.frame_id = topics.LASER_FRAME
+    sc.angle_min, sc.angle_max, sc.angle_increment = -math.pi / 2, math.pi / 2, math.pi / 180
+    sc.range_min, sc.range_max = 0.05, 8.0
+    sc.ranges = [math.inf] * 181 if ranges is None else list(ranges)
+    return sc
+
+
 def _inputs(pubs, t):
     """/odom, /scan (no returns: a fresh scan that selects no beams), /wrist_ft (no load) and
     /joint_states, all stamped t."""
@@ -60,13 +74,10 @@ def _inputs(pubs, t):
     o.pose.pose.orientation.z = math.sin(0.5 * BASE_POSE[2])
     o.pose.pose.orientation.w = math.cos(0.5 * BASE_POSE[2])
     pubs['odom'].publish(o)
-    sc = LaserScan()
-    _stamp(sc.header, t)
-    sc.angle_min, sc.angle_increment = -math.pi / 2, math.pi / 180
-    sc.ranges = [math.inf] * 181
-    pubs['scan'].publish(sc)
+    pubs['scan'].publish(_scan(t))
     ft = WrenchStamped()
     _stamp(ft.header, t)
+    ft.header.frame_id = topics.FT_FRAME
     pubs['ft'].publish(ft)
     js = JointState()
     _stamp(js.header, t)
@@ -128,3 +139,96 @@ def test_estop_zero_force_until_false_and_rearm(ctx):
     node.destroy_node()
     probe.destroy_node()
     assert np.isfinite(f)
+
+
+def test_parse_wrench_stamped_reads_stamp_frame_and_wrench():
+    from rclpy.serialization import serialize_message
+    from mm_cart_pushing.cart_pusher_node import parse_wrench_stamped
+    from mm_common.ros.cdr import CdrError
+    for frame in ('ft_sensor', '', 'a_longer_frame_name'):
+        m = WrenchStamped()
+        _stamp(m.header, 1.25)
+        m.header.frame_id = frame
+        m.wrench.force.x, m.wrench.torque.z = 3.5, -0.25
+        stamp, got_frame, w = parse_wrench_stamped(serialize_message(m))
+        assert stamp == 1_250_000_000 and got_frame == frame
+        assert w.tolist() == [3.5, 0.0, 0.0, 0.0, 0.0, -0.25]
+    data = serialize_message(m)
+    with pytest.raises(CdrError):
+        parse_wrench_stamped(data[:20])
+
+
+def test_malformed_inputs_are_rejected_counted_and_never_stored(ctx):
+    """Malformed /wrist_ft, /scan, /odom and due /joint_states stamped like the valid ones of
+    a tick (as the fault injector's can be): each rejected by reason, counted in /diagnostics,
+    not stored, no tick on a rejected joint state; the tick uses the valid samples, and its
+    desired force stays finite."""
+    from mm_cart_pushing.cart_pusher_node import scan_input, wrist_ft_problem
+    node, probe, pubs, ex, got = _setup(ctx)
+    bad_ft = []
+    for frame, fx in ((topics.FT_FRAME, math.nan), (topics.FT_FRAME, math.inf), ('map', 1.0),
+                      (topics.FT_FRAME, 1e9)):
+        m = WrenchStamped()
+        m.header.frame_id = frame
+        m.wrench.force.x = fx
+        bad_ft.append(m)
+    bad_scans = [_scan(0, [math.nan] * 181), _scan(0, [2.0] * 90), _scan(0, [1e9] * 181),
+                 _scan(0)]
+    bad_scans[3].header.frame_id = 'map'
+    bad_scans.append(_scan(0))
+    bad_scans[4].angle_increment = math.inf
+    bad_odom = Odometry()
+    bad_odom.header.frame_id = topics.WORLD_FRAME
+    bad_odom.pose.pose.position.x = math.nan
+    bad_js = JointState()
+    bad_js.name = [f'fake{i}' for i in range(6)]
+    bad_js.position, bad_js.velocity = [0.0] * 6, [0.0] * 6
+    for k in range(1, 5):
+        t = 0.005 * k
+        for m in bad_ft + [bad_odom]:
+            _stamp(m.header, t)
+            (pubs['odom'] if m is bad_odom else pubs['ft']).publish(m)
+        js = _inputs(pubs, t)
+        for m in bad_scans:
+            _stamp(m.header, t)
+            pubs['scan'].publish(m)
+        spin_until(ex, lambda: False, timeout=0.05)
+        for m in bad_ft:                       # after the valid sample too
+            pubs['ft'].publish(m)
+        n = node._ticks
+        _stamp(bad_js.header, t)
+        pubs['js'].publish(bad_js)             # due, wrong names: no tick
+        pubs['js'].publish(js)
+        assert spin_until(ex, lambda: node._ticks > n), f'no tick at {t}'
+    h = node._health
+    assert spin_until(ex, lambda: h.rejected_count('joint_states', 'wrong_names') == 4)
+    assert node._ticks == 4 and h.rejected_count('odom', 'non_finite') == 4
+    assert all(np.all(np.isfinite(v)) for v in node._odom.values())
+    assert spin_until(ex, lambda: h.rejected_count('scan') == 4 * len(bad_scans))
+    # /wrist_ft is polled at the ticks: the last ones published are taken here
+    assert spin_until(ex, lambda: (node._poll_ft(), h.rejected_count('wrist_ft'))[1]
+                      == 4 * 2 * len(bad_ft))
+    assert h.rejected_count('wrist_ft', 'non_finite') == 16
+    assert h.rejected_count('wrist_ft', 'wrong_frame') == 8
+    assert h.rejected_count('wrist_ft', 'out_of_range') == 8
+    assert (h.rejected_count('scan', 'non_finite'), h.rejected_count('scan', 'wrong_size'),
+            h.rejected_count('scan', 'out_of_range'), h.rejected_count('scan', 'wrong_frame')
+            ) == (8, 4, 4, 4)
+    # stored: only the valid samples (zero wrench, scans of 181 beams with no return)
+    assert node._ft and all(np.all(w == 0.0) for w in node._ft.values())
+    assert node._scans and all(r.size == 181 and np.all(np.isinf(r)) and np.all(np.isfinite(a))
+                               for r, a in node._scans.values())
+    d = node._health_values()
+    assert d['rejected.wrist_ft.wrong_frame'] == 8 and d['rejected.scan.wrong_size'] == 4
+    assert d['rejected.joint_states.wrong_names'] == 4 and 'stale.joint_states' not in d
+    assert d['rejected_total'] == 4 * (2 * len(bad_ft) + len(bad_scans) + 2)
+    assert not d['stale.wrist_ft'] and not d['stale.odom']
+    spin_until(ex, lambda: len(got['wrench']) > 0, timeout=2.0)
+    assert got['wrench'] and all(math.isfinite(m.wrench.force.x) and
+                                 math.isfinite(m.wrench.force.y) for m in got['wrench'])
+    # the pure checks the node calls
+    assert wrist_ft_problem('ft_sensor', np.zeros(6)) is None
+    assert wrist_ft_problem('', np.array([1e9, 0, 0, 0, 0, 0])) == 'out_of_range'
+    assert scan_input(_scan(0))[0] is None and scan_input(bad_scans[1]) == ('wrong_size', None)
+    node.destroy_node()
+    probe.destroy_node()

@@ -1,6 +1,7 @@
 """The node in-process (tier 2): one /cmd_vel per /odom, NaN odom -> zero twist + ERROR (counted
 per reason), /estop -> zero twist until false and ~/rearm, a stale /scan named in /diagnostics,
-bad parameters refuse to start."""
+malformed /scan and force-mode targets rejected by reason and not stored, bad parameters refuse
+to start."""
 import math
 import time
 
@@ -149,18 +150,100 @@ def test_stale_scan_is_named_and_recovers(ctx):
         ex.spin_once(timeout_sec=0.05)
     sc = LaserScan()
     sc.header.stamp.nanosec = 15_000_000
-    sc.angle_min, sc.angle_increment, sc.range_min, sc.range_max = -1.0, 0.1, 0.05, 10.0
+    sc.angle_min, sc.angle_max, sc.angle_increment = -1.0, 1.0, 0.1
+    sc.range_min, sc.range_max = 0.05, 10.0
     sc.ranges = [float('inf')] * 21
     bad = LaserScan()
     bad.angle_increment = float('nan')
     scan_pub.publish(bad)
     _spin_until(ex, lambda: node._health.rejected_count('scan') == 1)
+    # ranges that do not match the angles, a NaN range, another frame: rejected, not stored
+    for ranges, frame in (([1.0] * 11, ''), ([float('nan')] * 21, ''), ([1.0] * 21, 'map')):
+        b = LaserScan()
+        b.header.stamp.nanosec, b.header.frame_id = 12_000_000, frame
+        b.angle_min, b.angle_max, b.angle_increment = -1.0, 1.0, 0.1
+        b.range_min, b.range_max, b.ranges = 0.05, 10.0, ranges
+        scan_pub.publish(b)
+    _spin_until(ex, lambda: node._health.rejected_count('scan') == 4)
+    assert [node._health.rejected_count('scan', r) for r in
+            ('non_finite', 'wrong_size', 'wrong_frame')] == [2, 1, 1]
+    assert node._scans.newest_before('scan', 1 << 62) is None and node._epochs.resets == 0
     scan_pub.publish(sc)
     _spin_until(ex, lambda: node._scans.newest_before('scan', 1 << 62) is not None)
     pub.publish(_odom(0.02, 0.0, 0.0, math.pi / 4))
     _spin_until(ex, lambda: len(got['cmd']) == 2)
     assert not node._health.is_stale('scan')
-    assert node._health.rejected_count('scan', 'non_finite') == 1
+    assert node._health.rejected_count('scan') == 4        # the valid scan was not counted
+    node.destroy_node()
+    probe.destroy_node()
+
+
+def test_force_mode_rejects_malformed_cart_targets_and_reads_no_scan(ctx):
+    """Force mode: a /wrench_target not in odom, not finite or huge, stamped like cart_pusher's
+    valid one, is rejected (rejected.force_inputs.wrench.<reason>) and not stored; the valid
+    set of that stamp is the one the tick uses (a finite /cmd_vel per /odom). The unified and
+    force modes do not subscribe to /scan."""
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped, WrenchStamped
+    from mm_platform_ctrl.platform_controller_node import force_input_problem
+    node, probe, pub, ex, got = _setup(ctx, mode='force')
+    assert topics.SCAN not in [s.topic_name for s in node.subscriptions]
+    qos = topics.sensor_qos(100)
+    pubs = {'wrench': probe.create_publisher(WrenchStamped, topics.WRENCH_TARGET, qos),
+            'measured': probe.create_publisher(WrenchStamped, '/cart_pusher/handle_wrench', qos),
+            'pose': probe.create_publisher(PoseStamped, topics.BASE_TARGET, qos),
+            'twist': probe.create_publisher(TwistStamped, '/base_target/twist', qos),
+            'accel': probe.create_publisher(AccelStamped, '/base_target/accel', qos)}
+    t0 = time.monotonic()
+    while any(p.get_subscription_count() == 0 for p in pubs.values()) and \
+            time.monotonic() - t0 < 10:
+        ex.spin_once(timeout_sec=0.05)
+    stamp_ns = 5_000_000
+
+    def stamped(m, frame=topics.WORLD_FRAME):
+        m.header.stamp.nanosec, m.header.frame_id = stamp_ns, frame
+        return m
+    bad = []
+    for frame, fx in (('map', 5.0), (topics.WORLD_FRAME, float('nan')),
+                      (topics.WORLD_FRAME, float('inf')), (topics.WORLD_FRAME, 1e9)):
+        w = stamped(WrenchStamped(), frame)
+        w.wrench.force.x = fx
+        bad.append(w)
+    good = stamped(WrenchStamped())
+    good.wrench.force.x = 5.0
+    pubs['wrench'].publish(bad[0])
+    pubs['wrench'].publish(good)
+    for w in bad[1:]:
+        pubs['wrench'].publish(w)
+    pubs['measured'].publish(stamped(WrenchStamped()))
+    pose = stamped(PoseStamped())
+    pose.pose.orientation.w = 1.0
+    pubs['pose'].publish(pose)
+    pubs['twist'].publish(stamped(TwistStamped()))
+    pubs['accel'].publish(stamped(AccelStamped()))
+    h = node._health
+    _spin_until(ex, lambda: h.rejected_count('force_inputs') == 4 and
+                node._targets.newest_complete == stamp_ns)
+    assert [h.rejected_count('force_inputs', f'wrench.{r}') for r in
+            ('wrong_frame', 'non_finite', 'out_of_range')] == [1, 2, 1]
+    assert node._targets.get('wrench', stamp_ns).wrench.force.x == 5.0
+    pub.publish(_odom(0.01, 0.0, 0.0, 0.0))
+    _spin_until(ex, lambda: len(got['cmd']) == 1)
+    c = got['cmd'][-1]
+    assert all(math.isfinite(v) for v in (c.linear.x, c.linear.y, c.angular.z))
+    assert node._status.name == 'FORCE'
+    # the check of every force input (frames, non-finite, zero quaternion)
+    zero_q = stamped(PoseStamped())
+    zero_q.pose.orientation.w = 0.0
+    assert force_input_problem('pose', zero_q) == 'zero_quaternion'
+    assert force_input_problem('twist', stamped(TwistStamped(), 'map')) == 'wrong_frame'
+    acc = stamped(AccelStamped())
+    acc.accel.linear.x = float('nan')
+    assert force_input_problem('accel', acc) == 'non_finite'
+    assert force_input_problem('measured', stamped(WrenchStamped())) is None
+    node.destroy_node()
+    probe.destroy_node()
+    node, probe, pub, ex, got = _setup(ctx, mode='unified')
+    assert topics.SCAN not in [s.topic_name for s in node.subscriptions]
     node.destroy_node()
     probe.destroy_node()
 

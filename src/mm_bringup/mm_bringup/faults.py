@@ -19,8 +19,10 @@ time (docs/fault_handling.md has the user's view)::
 * ``malformed: [TOPIC, ...]`` publishes, from ``t`` to ``until`` at ``rate_hz`` (sim time), one
   malformed message per topic per period, cycling through that type's defects
   (:data:`DEFECTS`: NaN, Inf, wrong sizes, wrong joint names, wrong frame, zero quaternion,
-  huge values), stamped with the current sim time. ``frame`` (default ``arm_base``) is the
-  frame of the defects that are not about the frame.
+  huge values; a joystick's axes beyond +-1, too few axes or buttons; a laser scan's ranges
+  that do not match its angles), stamped with the current sim time. ``frame`` (default
+  ``arm_base``) is the frame of the defects that are not about the frame (one entry per frame:
+  ``ft_sensor`` for /wrist_ft, ``laser`` for /scan, ``odom`` for /wrench_target).
 * ``rearm: [NODE, ...]`` calls each node's ``/<NODE>/rearm`` service (std_srvs/Trigger, the
   e-stop release of :mod:`mm_common.ros.estop`) when sim time passes ``t`` and records the sim
   time of the call, the answer (``success``, ``message``) and the sim time of the answer. The
@@ -57,6 +59,10 @@ TOPIC_TYPES = {
     '/base_target': 'geometry_msgs/msg/PoseStamped',
     '/base_target/twist': 'geometry_msgs/msg/TwistStamped',
     '/odom': 'nav_msgs/msg/Odometry',
+    '/wrist_ft': 'geometry_msgs/msg/WrenchStamped',
+    '/wrench_target': 'geometry_msgs/msg/WrenchStamped',
+    '/scan': 'sensor_msgs/msg/LaserScan',
+    '/joy': 'sensor_msgs/msg/Joy',
 }
 #: message type -> the defects cycled through.
 DEFECTS = {
@@ -65,7 +71,18 @@ DEFECTS = {
     'geometry_msgs/msg/TwistStamped': ('nan', 'inf', 'wrong_frame', 'huge'),
     'geometry_msgs/msg/AccelStamped': ('nan', 'inf', 'wrong_frame', 'huge'),
     'nav_msgs/msg/Odometry': ('nan', 'inf', 'wrong_frame', 'zero_quaternion', 'huge'),
+    'geometry_msgs/msg/WrenchStamped': ('nan', 'inf', 'wrong_frame', 'huge'),
+    # nan: NaN ranges; nan_angles: angle_min NaN; inf: angle_increment inf; inf_limits:
+    # range_max inf; wrong_size: half the beams the angles give; huge: ranges of 1e9 m (the
+    # REP 117 +-inf ranges are readings, no return / too close: not a defect)
+    'sensor_msgs/msg/LaserScan': ('nan', 'nan_angles', 'inf', 'inf_limits', 'wrong_size',
+                                  'huge', 'wrong_frame'),
+    # axes of 5 (teleop's axis_linear [1, 0, 4]) with the dead-man (button 0) pressed: nan, inf,
+    # beyond_one (1.5), huge (1e9) on axis 1; few_axes: one axis; few_buttons: none
+    'sensor_msgs/msg/Joy': ('nan', 'inf', 'beyond_one', 'huge', 'few_axes', 'few_buttons'),
 }
+#: A malformed /scan's beams (the bridge's laser: 360 beams over [-pi/2, pi/2], 0.05-8 m).
+SCAN_BEAMS, SCAN_HALF_ANGLE_RAD = 360, math.pi / 2
 HUGE = 1e9
 #: actuator command topics the observer checks: topic -> type.
 COMMAND_TOPICS = {'/arm_effort_controller/commands': 'std_msgs/msg/Float64MultiArray',
@@ -176,6 +193,17 @@ def malformed_message(type_name: str, defect: str, stamp, frame: str = 'arm_base
         m.velocity = [0.0] * n
         m.effort = [0.0] * n
         return m
+    if type_name == 'sensor_msgs/msg/Joy':
+        axes = [0.0] * 5
+        axes[1] = {'beyond_one': 1.5}.get(defect, bad)
+        m.axes = axes[:1] if defect == 'few_axes' else axes
+        m.buttons = [] if defect == 'few_buttons' else [1]
+        return m
+    if type_name == 'sensor_msgs/msg/LaserScan':
+        return _malformed_scan(m, defect)
+    if type_name == 'geometry_msgs/msg/WrenchStamped':
+        m.wrench.force.x = bad
+        return m
     if type_name == 'nav_msgs/msg/Odometry':
         pose, twist = m.pose.pose, m.twist.twist
         m.header.frame_id = 'map' if defect == 'wrong_frame' else 'odom'
@@ -189,6 +217,24 @@ def malformed_message(type_name: str, defect: str, stamp, frame: str = 'arm_base
         pose.orientation.w = 0.0 if defect == 'zero_quaternion' else 1.0
     if twist is not None:
         twist.linear.x = bad
+    return m
+
+
+def _malformed_scan(m, defect: str):
+    """A LaserScan of :data:`SCAN_BEAMS` beams over +-:data:`SCAN_HALF_ANGLE_RAD`, every beam
+    at 2 m (a wall all round), with ``defect`` (:data:`DEFECTS`)."""
+    m.angle_min, m.angle_max = -SCAN_HALF_ANGLE_RAD, SCAN_HALF_ANGLE_RAD
+    m.angle_increment = 2.0 * SCAN_HALF_ANGLE_RAD / (SCAN_BEAMS - 1)
+    m.range_min, m.range_max = 0.05, 8.0
+    m.scan_time = 0.05
+    n = SCAN_BEAMS // 2 if defect == 'wrong_size' else SCAN_BEAMS
+    m.ranges = [{'nan': math.nan, 'huge': HUGE}.get(defect, 2.0)] * n
+    if defect == 'nan_angles':
+        m.angle_min = math.nan
+    elif defect == 'inf':
+        m.angle_increment = math.inf
+    elif defect == 'inf_limits':
+        m.range_max = math.inf
     return m
 
 

@@ -36,6 +36,17 @@ Outputs, all stamped with the tick:
 * /cart_pusher/state (named vector, :data:`mm_cart_pushing.cart_pusher.STATE_CHANNELS`),
   /diagnostics.
 
+Input checks (docs/fault_handling.md): a /wrist_ft sample not in ``ft_sensor``, not finite or
+beyond the wrench bounds (:func:`wrist_ft_problem`), a /scan not in ``laser``, with a NaN range
+or a non-finite angle or range limit, ranges that do not match the angles, or values out of range
+(:func:`scan_input`, :func:`mm_common.ros.validation.scan_problem`), an /odom not in ``odom``,
+not finite, with a zero quaternion or out of range, and a due /joint_states (a tick's) with a
+joint missing, arrays of other lengths, non-finite or out-of-range values are counted
+(``rejected.<input>.<reason>``, logged once per burst) and never stored or ticked on: a lockstep
+tick waits for the valid sample of its stamp, and a malformed sample of another publisher
+stamped like the bridge's cannot take its place. ``stale.<input>`` (wrist_ft, scan,
+odom) in /diagnostics is the tick's judgement against the input's timeout (F^d = 0 while one is).
+
 /estop true (:class:`mm_common.ros.estop.Estop`, as the arm controller): from the next tick on
 (5 ms) the desired force is zero, s and ds/dt are frozen (ds/dt = 0), the base target is at rest
 at the base pose of the engagement and the handle pose is held; the next /wrench_target (every
@@ -62,6 +73,8 @@ from mm_common.ros.cdr import CdrError, JointStateParser
 from mm_common.ros.conversions import quat_to_yaw, stamp_to_ns
 from mm_common.ros.diagnostics import DiagnosticsPublisher, LoopTimer, NamedStatePublisher, Status
 from mm_common.ros.estop import Estop
+from mm_common.ros.input_health import InputHealth
+from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 from mm_common.ros.polled import PolledSubscription
@@ -91,11 +104,12 @@ _STATUS = {PusherStatus.OK: NodeStatus.OK, PusherStatus.COMPLETE: NodeStatus.COM
            PusherStatus.BAD_INPUT: NodeStatus.BAD_INPUT, PusherStatus.ESTOP: NodeStatus.ESTOP}
 
 
-def parse_wrench_stamped(data) -> tuple[int, np.ndarray]:
-    """(stamp [ns], (fx, fy, fz, tx, ty, tz)) of a serialized geometry_msgs/WrenchStamped.
+def parse_wrench_stamped(data) -> tuple[int, str, np.ndarray]:
+    """(stamp [ns], frame_id, (fx, fy, fz, tx, ty, tz)) of a serialized
+    geometry_msgs/WrenchStamped.
 
     Raises:
-        CdrError: truncated or not little-endian CDR.
+        CdrError: truncated or not little-endian CDR, or a frame_id that is not UTF-8.
     """
     b = memoryview(data)
     if len(b) < 16 or b[0] != 0 or b[1] != 1:
@@ -103,12 +117,34 @@ def parse_wrench_stamped(data) -> tuple[int, np.ndarray]:
     body = b[4:]
     try:
         sec, nsec, flen = struct.unpack_from('<iII', body, 0)
+        if 12 + flen > len(body):
+            raise CdrError(f'truncated WrenchStamped: frame_id of {flen} bytes')
+        frame = bytes(body[12:12 + max(flen - 1, 0)]).decode('utf-8')
         off = 12 + flen
         off += (-off) % 8
         w = struct.unpack_from('<6d', body, off)
     except struct.error as exc:
         raise CdrError(f'truncated WrenchStamped: {exc}') from exc
-    return sec * 1_000_000_000 + nsec, np.array(w)
+    except UnicodeDecodeError as exc:
+        raise CdrError(f'WrenchStamped frame_id not UTF-8: {exc}') from exc
+    return sec * 1_000_000_000 + nsec, frame, np.array(w)
+
+
+def scan_input(m: LaserScan) -> tuple[str | None, tuple | None]:
+    """(reason to reject, None) or (None, (ranges, beam angles)) of one /scan
+    (:func:`mm_common.ros.validation.scan_problem`, frame ``laser``)."""
+    bad = V.scan_problem(m.angle_min, m.angle_max, m.angle_increment, m.range_min, m.range_max,
+                         m.ranges, m.intensities, m.header.frame_id, topics.LASER_FRAME)
+    if bad is not None:
+        return bad, None
+    ranges = np.asarray(m.ranges, float)
+    return None, (ranges, m.angle_min + m.angle_increment * np.arange(ranges.size))
+
+
+def wrist_ft_problem(frame: str, w: np.ndarray) -> str | None:
+    """Reason to reject one /wrist_ft sample (frame ``ft_sensor``; finite, within
+    :data:`mm_common.ros.validation.MAX_WRENCH_FORCE_N` / ``MAX_WRENCH_TORQUE_NM``), or None."""
+    return V.wrench_problem(w[:3], w[3:], frame, topics.FT_FRAME)
 
 
 def _set_stamp(header, ns: int, frame: str) -> None:
@@ -145,6 +181,14 @@ class CartPusherNode(Node):
         self._diag = DiagnosticsPublisher(self, rate_hz=2.0)
         self._timer = LoopTimer()
         self._estop = Estop(self)
+        # Rejected /wrist_ft and /scan by reason (rejected.<input>.<reason>, logged once per
+        # burst; never stored, so a malformed sample of another publisher cannot take the place
+        # of the bridge's of the same stamp) and the inputs the tick judged stale.
+        self._health = InputHealth(self.get_logger())
+        self._health.add('wrist_ft', topics.WRIST_FT, 'desired force zero')
+        self._health.add('scan', topics.SCAN, 'desired force zero')
+        self._health.add('odom', topics.ODOM, 'desired force zero')
+        self._health.add('joint_states', topics.JOINT_STATES)   # rejections only: it ticks on them
         self._parser = JointStateParser()
         self._ft: dict[int, np.ndarray] = {}
         self._odom: dict[int, tuple] = {}
@@ -177,8 +221,13 @@ class CartPusherNode(Node):
     def _poll_ft(self) -> None:
         for data in self._ft_reader.take_all():
             try:
-                stamp, w = parse_wrench_stamped(data)
+                stamp, frame, w = parse_wrench_stamped(data)
             except CdrError:
+                self._health.rejected('wrist_ft', 'unreadable')
+                continue
+            bad = wrist_ft_problem(frame, w)
+            if bad is not None:
+                self._health.rejected('wrist_ft', bad, f'frame {frame!r}')
                 continue
             self._ft[stamp] = w
         self._trim(self._ft)
@@ -188,15 +237,23 @@ class CartPusherNode(Node):
         return super().destroy_node()
 
     def _on_odom(self, m: Odometry) -> None:
-        pos, q = m.pose.pose.position, m.pose.pose.orientation
+        pos, q, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
+        bad = (V.pose_problem(V.xyz(pos), V.xyzw(q), m.header.frame_id, topics.WORLD_FRAME)
+               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        if bad is not None:
+            self._health.rejected('odom', bad, f'frame {m.header.frame_id!r}')
+            return
         self._odom[stamp_to_ns(m.header.stamp)] = (pos.x, pos.y, quat_to_yaw(q))
         self._trim(self._odom)
         self._try_pending()
 
     def _on_scan(self, m: LaserScan) -> None:
-        n = len(m.ranges)
-        angles = m.angle_min + m.angle_increment * np.arange(n)
-        self._scans[stamp_to_ns(m.header.stamp)] = (np.asarray(m.ranges, float), angles)
+        bad, scan = scan_input(m)
+        if bad is not None:
+            self._health.rejected('scan', bad, f'{len(m.ranges)} ranges, frame '
+                                  f'{m.header.frame_id!r}')
+            return
+        self._scans[stamp_to_ns(m.header.stamp)] = scan
         while len(self._scans) > 8:
             del self._scans[next(iter(self._scans))]
         self._try_pending()
@@ -205,12 +262,18 @@ class CartPusherNode(Node):
         try:
             v = self._parser.parse(data) if not isinstance(data, JointState) else None
         except CdrError:
+            self._health.rejected('joint_states', 'unreadable')
             return
         if v is None:
             return
         p = self._params.value
         step = int(round(v.stamp_ns * 1e-9 / p.joint_state_period_s))
         if step % p.publish_every_n:
+            return
+        # a due sample is checked before it can start a tick (or expire the pending one)
+        bad = V.joint_state_problem(v.name, v.position, v.velocity, topics.ARM_JOINT_NAMES)
+        if bad is not None:
+            self._health.rejected('joint_states', bad)
             return
         if self._pending is not None:
             self._try_pending(expired=True)
@@ -300,6 +363,9 @@ class CartPusherNode(Node):
                 'odom': (t_ns - od_s) / 1e9,
                 'scan': inf if sc_s is None and self._last_scan_used < 0
                 else (t_ns - max(sc_s or 0, self._last_scan_used)) / 1e9}
+        tmo = self._core.timeouts_s
+        for key, name in (('ft', 'wrist_ft'), ('scan', 'scan'), ('odom', 'odom')):
+            self._health.set_stale(name, ages[key] > tmo.get(key, inf))
         q = self._joint_positions(v)
         out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan,
                               estop=self._estop.engaged)
@@ -403,7 +469,14 @@ class CartPusherNode(Node):
             'ticks': self._ticks, 'waits_expired': self._waits_expired,
             's': float(self._core.projector.s), 'held': bool(self._core.speed.held),
             'tick_p50_us': self._timer.percentile_us(50),
-            'tick_p99_us': self._timer.percentile_us(99), **self._estop.diagnostics()})
+            'tick_p99_us': self._timer.percentile_us(99), **self._health_values(),
+            **self._estop.diagnostics()})
+
+    def _health_values(self) -> dict:
+        """The InputHealth values without a stale flag of /joint_states (the node ticks on
+        them: no state, no tick; its rejections are kept)."""
+        return {k: v for k, v in self._health.diagnostics().items()
+                if not k.endswith('.joint_states') or k.startswith('rejected.')}
 
 
 main = main_for(CartPusherNode)

@@ -15,7 +15,12 @@ frame than ``odom`` or is out of range is counted (``rejected.odom.<reason>``) a
 answered with a zero twist (one per /odom, as ever); in lockstep (``lockstep_target_period_s`` >
 0, a keep-last-100 reader) it is neither stored nor answered, so the lockstep bridge never takes
 a reply to it for its step's /cmd_vel; a rejected /scan or target message is only counted and not
-stored, so the tick uses the last valid one until it is stale. ``stale.<input>`` in /diagnostics
+stored, so the tick uses the last valid one until it is stale. /scan (read by the path mode only:
+the unified and force modes do not subscribe to it) is checked by
+:func:`mm_common.ros.validation.scan_problem` (frame ``laser``; ``rejected.scan.<reason>``), the
+force mode's inputs by :func:`force_input_problem` (``rejected.force_inputs.<part>.<reason>``,
+e.g. ``rejected.force_inputs.wrench.wrong_frame`` for a /wrench_target not in ``odom``).
+``stale.<input>`` in /diagnostics
 per input (odom, scan, base_target, force_inputs). /estop true
 (:class:`mm_common.ros.estop.Estop`): every following /odom is answered with a zero twist (the
 law is not advanced: s and its integrators are frozen) until /estop false and
@@ -126,7 +131,8 @@ class PlatformControllerNode(Node):
                                                         p0.max_linear_vel_mps,
                                                         p0.max_angular_vel_radps),
                                        self.get_logger())
-        self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
+        if not self._unified:       # only the path mode's laser speed law reads /scan
+            self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
         # Lockstep (lockstep_target_period_s > 0): a deep reader, so a sample of another
         # publisher arriving right after the bridge's cannot displace it (topics.control_qos),
         # and a rejected /odom is not answered (the bridge waits for the reply to its own).
@@ -229,8 +235,11 @@ class PlatformControllerNode(Node):
     # ------------------------------------------------------------------ force mode (Ch. 6)
     def _force_input(self, name: str):
         def on_msg(msg) -> None:
-            if not _finite_message(msg):
-                self._health.rejected('force_inputs', 'non_finite', name)
+            bad = force_input_problem(name, msg)
+            if bad is not None:
+                # not stored: the tick uses the newest complete valid set until it is stale
+                self._health.rejected('force_inputs', f'{name}.{bad}',
+                                      f'frame {msg.header.frame_id!r}')
                 return
             self._targets.add(name, stamp_to_ns(msg.header.stamp), msg)
             self._try_pending()
@@ -320,11 +329,15 @@ class PlatformControllerNode(Node):
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
     def _on_scan(self, msg: LaserScan) -> None:
-        if not all(math.isfinite(v) for v in (msg.angle_min, msg.angle_increment, msg.range_min,
-                                               msg.range_max)):
-            self._health.rejected('scan', 'non_finite', 'angles or range limits')
+        bad = V.scan_problem(msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min,
+                             msg.range_max, msg.ranges, msg.intensities, msg.header.frame_id,
+                             topics.LASER_FRAME)
+        if bad is not None:
+            # not stored, no epoch: the law goes on with the last valid scan until it is stale
+            self._health.rejected('scan', bad, f'{len(msg.ranges)} ranges, frame '
+                                  f'{msg.header.frame_id!r}')
             return
-        # NaN / inf ranges are valid readings (REP 117: invalid / no return)
+        # +-inf ranges are readings (REP 117: too close / no return)
         t_ns = stamp_to_ns(msg.header.stamp)
         self._new_epoch('scan', t_ns)
         self._scans.add('scan', t_ns, msg)
@@ -470,18 +483,20 @@ class PlatformControllerNode(Node):
             self._publish_diagnostics(force=True)   # the sim clock may have stopped
 
 
-def _finite_message(msg) -> bool:
-    """True when every float of a geometry message's wrench/pose/twist/accel is finite."""
-    vals = []
-    for field in ('wrench', 'pose', 'twist', 'accel'):
-        m = getattr(msg, field, None)
-        if m is None:
-            continue
-        for part in ('force', 'torque', 'position', 'orientation', 'linear', 'angular'):
-            v = getattr(m, part, None)
-            if v is not None:
-                vals += [v.x, v.y, v.z] + ([v.w] if hasattr(v, 'w') else [])
-    return all(math.isfinite(x) for x in vals)
+def force_input_problem(name: str, msg) -> str | None:
+    """Reason to reject one of cart_pusher's outputs of :data:`FORCE_INPUTS` (``name``: wrench,
+    measured, pose, twist, accel), all in ``odom``: the checks of
+    :mod:`mm_common.ros.validation` (frame, non-finite, out of range, zero quaternion)."""
+    W = topics.WORLD_FRAME
+    frame = msg.header.frame_id
+    if name in ('wrench', 'measured'):
+        w = msg.wrench
+        return V.wrench_problem(V.xyz(w.force), V.xyz(w.torque), frame, W)
+    if name == 'pose':
+        return V.pose_problem(V.xyz(msg.pose.position), V.xyzw(msg.pose.orientation), frame, W)
+    if name == 'twist':
+        return V.twist_problem(V.xyz(msg.twist.linear), V.xyz(msg.twist.angular), frame, W)
+    return V.accel_problem(V.xyz(msg.accel.linear), V.xyz(msg.accel.angular), frame, W)
 
 
 main = main_for(PlatformControllerNode)

@@ -12,6 +12,9 @@
   bridge missed no deadline (an injected /joint_states displacing the due sample of a lockstep
   reader would leave that step unanswered), every command was finite and within the limits,
   every node exited 0. :func:`evaluate_platform_malformed`: the same for the platform's inputs.
+  :func:`evaluate_cart_malformed` (cart_straight's checks; /wrist_ft, /scan, /wrench_target) and
+  :func:`evaluate_teleop_malformed` (mm_teleop's checks; /joy): the same with a rejection count
+  per malformed topic from the node that reads it (:data:`REJECTED_BY`).
 
 * :func:`evaluate_estop`: /estop true (a scenario event), a re-arm while it is still true, /estop
   false, a re-arm after it (``rearm`` faults): each node reports the e-stop, refuses the early
@@ -118,10 +121,7 @@ def _malformed_checks(ev: Evaluation, rec: dict, node: str, short: str) -> dict:
     """Every malformed topic was published at least once and ``node`` rejected some (its last
     /diagnostics: ``<short>_rejected_total``, metrics ``<short>_rejections``); returns that
     node's last diagnostics."""
-    topics = sorted({t for f in rec['faults'] for t in f['malformed']})
-    for t in topics:
-        ev.checks[f'malformed_published{t.replace("/", "_")}'] = Check(
-            rec['malformed_published'].get(t, 0), 1, '>=')
+    _published_checks(ev, rec)
     diag = rec['diagnostics_last'].get(node, {})
     ev.checks[f'{short}_rejected_total'] = Check(int(diag.get('rejected_total', 0)), 1, '>=',
                                                  note=f'the last /diagnostics of {node}')
@@ -163,6 +163,88 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
     _exit_checks(ev, rec)
     return ev
 
+
+
+#: malformed topic -> (node, InputHealth input) that rejects and counts it in the cart and
+#: teleop scenarios (``rejected.<input>.*`` in the node's last /diagnostics).
+REJECTED_BY = {'/wrist_ft': ('cart_pusher', 'wrist_ft'), '/scan': ('cart_pusher', 'scan'),
+               '/wrench_target': ('platform_controller', 'force_inputs'),
+               '/joy': ('coordinator', 'joy')}
+
+
+def _published_checks(ev: Evaluation, rec: dict) -> list[str]:
+    """Every malformed topic of the run was published at least once; returns the topics."""
+    topics = sorted({t for f in rec['faults'] for t in f['malformed']})
+    for t in topics:
+        ev.checks[f'malformed_published{t.replace("/", "_")}'] = Check(
+            rec['malformed_published'].get(t, 0), 1, '>=')
+    return topics
+
+
+def _rejected_per_topic(ev: Evaluation, rec: dict, topics) -> None:
+    """For each malformed topic, the node reading it (:data:`REJECTED_BY`) counted rejections
+    of that input (``rejected<topic>``: the sum of ``rejected.<input>.*`` of its last
+    /diagnostics; metrics ``rejections_by_node``)."""
+    diag = rec['diagnostics_last']
+    by_node: dict[str, dict] = {}
+    for t in topics:
+        node, inp = REJECTED_BY[t]
+        d = diag.get(node, {})
+        counts = {k: int(v) for k, v in d.items() if k.startswith(f'rejected.{inp}.')}
+        by_node.setdefault(node, {}).update(counts)
+        ev.checks[f'rejected{t.replace("/", "_")}'] = Check(
+            sum(counts.values()), 1, '>=', note=f'rejected.{inp}.* in the last /diagnostics '
+            f'of {node}')
+    ev.metrics['rejections_by_node'] = by_node
+
+
+def _bridge_misses_after(ev: Evaluation, run: RunData, t_from: float) -> None:
+    """``bridge_deadline_misses``: the bridge's lockstep misses from ``t_from`` [s] to the end
+    (/sim_bridge/state; cart_straight's first step has one: cart_pusher's first tick waits for
+    the first /odom, which the bridge publishes only after that step)."""
+    t_b, ch_b = run.named('/sim_bridge/state')
+    if t_b.size:
+        start = ch_b['deadline_misses'][np.searchsorted(t_b, t_from)]
+        misses = float(ch_b['deadline_misses'][-1] - start)
+        ev.metrics[f'bridge_deadline_misses_before_{t_from}s'] = float(start)
+    else:
+        misses = math.nan
+    ev.checks['bridge_deadline_misses'] = Check(
+        misses, 0, '==', note=f'/sim_bridge/state: misses from {t_from} s to the end of the run')
+
+
+def evaluate_cart_malformed(run: RunData) -> Evaluation:
+    """fault_cart_malformed: cart_straight's own checks (:func:`mm_bringup.evaluation.cart.
+    evaluate_cart_straight`, which reads none of the injected topics) with malformed /wrist_ft,
+    /scan and /wrench_target, plus: published on every listed topic, each counted by its
+    reader (cart_pusher's wrist_ft and scan, the platform's force_inputs), no node reset its
+    clock, no bridge deadline miss after the first 0.05 s, commands finite and within limits,
+    every node exits 0."""
+    from .cart import evaluate_cart_straight
+    ev = evaluate_cart_straight(run)
+    rec = load_record(run)
+    _rejected_per_topic(ev, rec, _published_checks(ev, rec))
+    _no_clock_reset_checks(ev, rec)
+    _bridge_misses_after(ev, run, 0.05)
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
+
+
+def evaluate_teleop_malformed(run: RunData) -> Evaluation:
+    """fault_teleop_malformed: mm_teleop's own checks (:func:`mm_bringup.evaluation.mm.
+    evaluate_mm_teleop`, from the /joy the coordinator accepts) with malformed /joy, plus:
+    published, counted by the coordinator (``rejected.joy.*``), no node reset its clock, no
+    bridge deadline miss, commands finite and within limits, every node exits 0."""
+    from .mm import evaluate_mm_teleop
+    ev = evaluate_mm_teleop(run)
+    rec = load_record(run)
+    _rejected_per_topic(ev, rec, _published_checks(ev, rec))
+    _no_clock_reset_checks(ev, rec)
+    _deadline_miss_check(ev, rec, 'the bridge: every lockstep step answered')
+    _command_checks(ev, rec)
+    _exit_checks(ev, rec)
+    return ev
 
 
 def evaluate_platform_malformed(run: RunData) -> Evaluation:
@@ -502,16 +584,7 @@ def evaluate_cart_drop(run: RunData) -> Evaluation:
             abs(share - frac), tol, '<=',
             note=f'{missing} of {expected} missing in the recording; share {share:.4f}')
         ev.metrics[f'dropped_share{topic.replace("/", "_")}'] = share
-    # cart_straight's first step has one ee_target miss (cart_pusher's first tick waits for the
-    # first /odom, which the bridge publishes only after that step): counted from 0.05 s on
-    if t_b.size:
-        start = ch_b['deadline_misses'][np.searchsorted(t_b, 0.05)]
-        misses = float(ch_b['deadline_misses'][-1] - start)
-        ev.metrics['bridge_deadline_misses_before_0.05s'] = float(start)
-    else:
-        misses = math.nan
-    ev.checks['bridge_deadline_misses'] = Check(
-        misses, 0, '==', note='/sim_bridge/state: misses from 0.05 s to the end of the run')
+    _bridge_misses_after(ev, run, 0.05)
     diag = run.last_diagnostics('cart_pusher')
     if 'waits_expired' in diag:
         ev.metrics['cart_pusher_waits_expired'] = int(diag['waits_expired'])

@@ -4,10 +4,11 @@ Each function is pure (message fields in, reason out) so that the nodes call it 
 the reason (:class:`mm_common.ros.input_health.InputHealth`) and never store a rejected sample:
 the tick goes on with the last valid one until that one is stale (docs/fault_handling.md).
 
-Reasons: ``wrong_names`` (a joint missing), ``wrong_size`` (arrays of different lengths),
-``non_finite`` (NaN or Inf), ``zero_quaternion``, ``wrong_frame``, ``out_of_range`` (a value
-beyond the physical bound below), ``out_of_reach`` (a position target farther from the arm base
-than the arm reaches).
+Reasons: ``wrong_names`` (a joint missing), ``wrong_size`` (arrays of different lengths; a
+laser scan's ranges not the count its angles give), ``non_finite`` (NaN or Inf),
+``zero_quaternion``, ``wrong_frame``, ``out_of_range`` (a value beyond the physical bound below;
+a laser scan's range_min above its range_max), ``out_of_reach`` (a position target farther from
+the arm base than the arm reaches).
 """
 from __future__ import annotations
 
@@ -29,6 +30,14 @@ MAX_ANGULAR_ACCEL_RADPS2 = 500.0
 #: An arm_base target farther than this from the arm_base origin is ``out_of_reach`` [m] (the
 #: PUMA 560 with its tool reaches < 1.6 m from the arm_base origin).
 ARM_TARGET_REACH_M = 2.0
+#: |force| / |torque| of a wrench (a F/T reading, a force target) above this is not a measurement
+#: or a plan of this stack [N, N m] (the cart pusher plans |F^d| <= max_force_n <= 1000 N).
+MAX_WRENCH_FORCE_N = 1e4
+MAX_WRENCH_TORQUE_NM = 1e3
+#: A finite laser range or range limit above this is not a reading [m] (the bridge's laser
+#: reaches scan_range_max_m <= 100 m); |angle| of a scan's angles above this [rad].
+MAX_SCAN_RANGE_M = 1e3
+MAX_SCAN_ANGLE_RAD = 2.0 * math.pi
 
 
 def _finite(values) -> bool:
@@ -102,6 +111,60 @@ def accel_problem(linear, angular, frame_id: str, expected_frame: str) -> str | 
     if any(abs(v) > MAX_LINEAR_ACCEL_MPS2 for v in linear) or \
             any(abs(v) > MAX_ANGULAR_ACCEL_RADPS2 for v in angular):
         return 'out_of_range'
+    return None
+
+
+def wrench_problem(force, torque, frame_id: str, expected_frame: str) -> str | None:
+    """Reason to reject a wrench (geometry_msgs/WrenchStamped: a F/T reading or a force
+    target) in ``expected_frame``."""
+    bad = frame_problem(frame_id, expected_frame)
+    if bad:
+        return bad
+    if not (_finite(force) and _finite(torque)):
+        return 'non_finite'
+    if any(abs(v) > MAX_WRENCH_FORCE_N for v in force) or \
+            any(abs(v) > MAX_WRENCH_TORQUE_NM for v in torque):
+        return 'out_of_range'
+    return None
+
+
+def scan_problem(angle_min: float, angle_max: float, angle_increment: float, range_min: float,
+                 range_max: float, ranges, intensities, frame_id: str, expected_frame: str
+                 ) -> str | None:
+    """Reason to reject a sensor_msgs/LaserScan in ``expected_frame``, or None.
+
+    ``non_finite``: an angle or a range limit that is not finite, or a NaN range (REP 117's
+    ``+inf`` no return and ``-inf`` too close are readings; NaN is none); ``wrong_size``: the
+    ranges are more than one beam off the count the angles give,
+    (angle_max - angle_min) / angle_increment + 1, or the intensities (when there are any) are
+    not one per range, or there are no ranges; ``out_of_range``: an angle beyond
+    ±:data:`MAX_SCAN_ANGLE_RAD`, range limits outside [0, :data:`MAX_SCAN_RANGE_M`] or
+    range_min > range_max, a finite range beyond :data:`MAX_SCAN_RANGE_M`.
+    """
+    bad = frame_problem(frame_id, expected_frame)
+    if bad:
+        return bad
+    head = (angle_min, angle_max, angle_increment, range_min, range_max)
+    if not _finite(head):
+        return 'non_finite'
+    try:
+        r = [float(v) for v in ranges]
+        n_int = len(intensities)
+    except (TypeError, ValueError):
+        return 'non_finite'
+    if any(math.isnan(v) for v in r):
+        return 'non_finite'
+    if any(abs(a) > MAX_SCAN_ANGLE_RAD for a in (angle_min, angle_max, angle_increment)) or \
+            not 0.0 <= range_min <= range_max <= MAX_SCAN_RANGE_M or \
+            any(math.isfinite(v) and abs(v) > MAX_SCAN_RANGE_M for v in r):
+        return 'out_of_range'
+    span = angle_max - angle_min
+    if angle_increment == 0.0:
+        beams = 1.0 if span == 0.0 else math.inf
+    else:
+        beams = span / angle_increment + 1.0
+    if not r or abs(beams - len(r)) > 1.0 or (n_int and n_int != len(r)):
+        return 'wrong_size'
     return None
 
 

@@ -21,8 +21,8 @@ variants:
   time_based: {platform_controller: {variant: time_based}}
   pure_pursuit: {platform_controller: {variant: pure_pursuit}}
 parameters:
-  # /joint_states at 100 Hz: the arm is not in this loop; the recording keeps the arm pose
-  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, initial_base_pose: ["${initial_x_m}", "${initial_y_m}", 1.5707963268]}
+  # /joint_states and /wrist_ft at 100 Hz: no node of this loop reads them (the recording keeps them)
+  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, wrist_ft_rate_hz: 100, initial_base_pose: ["${initial_x_m}", "${initial_y_m}", 1.5707963268]}
   platform_controller:
     path_type: circle
     path_radius_m: "${radius_m}"

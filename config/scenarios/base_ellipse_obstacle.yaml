@@ -31,7 +31,8 @@ variants:
 parameters:
   sim_bridge:
     lockstep_inputs: [cmd_vel]
-    joint_states_rate_hz: 100     # /joint_states at 100 Hz: the arm is not in this loop; the recording keeps the arm pose
+    wrist_ft_rate_hz: 100
+    joint_states_rate_hz: 100     # /joint_states and /wrist_ft at 100 Hz: no node of this loop reads them (the recording keeps them)
     initial_base_pose: ["${initial_x_m}", "${initial_y_m}", 1.5707963268]
     events: "[{t: ${obstacle_t_s}, action: place_obstacle, name: obstacle, frame: base, x: ${obstacle_ahead_m}, y: ${obstacle_left_m}, yaw: 0.0, size: [0.15, 0.15, 0.5]}, {t: ${obstacle_removed_t_s}, action: remove_obstacle, name: obstacle}]"
   platform_controller:

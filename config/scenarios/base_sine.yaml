@@ -19,8 +19,8 @@ variants:
   time_based: {platform_controller: {variant: time_based}}
   pure_pursuit: {platform_controller: {variant: pure_pursuit}}
 parameters:
-  # /joint_states at 100 Hz: the arm is not in this loop; the recording keeps the arm pose
-  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, initial_base_pose: [0.0, "${initial_y_m}", 0.0]}
+  # /joint_states and /wrist_ft at 100 Hz: no node of this loop reads them (the recording keeps them)
+  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, wrist_ft_rate_hz: 100, initial_base_pose: [0.0, "${initial_y_m}", 0.0]}
   platform_controller:
     path_type: sine
     path_amplitude_m: "${amplitude_m}"

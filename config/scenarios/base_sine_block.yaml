@@ -27,7 +27,8 @@ variants:
 parameters:
   sim_bridge:
     lockstep_inputs: [cmd_vel]
-    joint_states_rate_hz: 100     # /joint_states at 100 Hz: the arm is not in this loop; the recording keeps the arm pose
+    wrist_ft_rate_hz: 100
+    joint_states_rate_hz: 100     # /joint_states and /wrist_ft at 100 Hz: no node of this loop reads them (the recording keeps them)
     initial_base_pose: [0.0, "${initial_y_m}", 0.7853981634]
     events: "[{t: ${block_start_s}, action: place_obstacle, name: block, frame: base, x: ${block_ahead_m}, y: 0.0, yaw: 0.0, size: [0.1, 0.8, 0.5]}, {t: ${block_end_s}, action: remove_obstacle, name: block}]"
   platform_controller:

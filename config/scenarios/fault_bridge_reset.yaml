@@ -17,8 +17,8 @@ settings:
 variants:
   non_time: {platform_controller: {variant: non_time}}
 parameters:
-  # /joint_states at 100 Hz: the arm is not in this loop; the recording keeps the arm pose
-  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, initial_base_pose: [0.0, "${initial_y_m}", 0.0]}
+  # /joint_states and /wrist_ft at 100 Hz: no node of this loop reads them (the recording keeps them)
+  sim_bridge: {lockstep_inputs: [cmd_vel], joint_states_rate_hz: 100, wrist_ft_rate_hz: 100, initial_base_pose: [0.0, "${initial_y_m}", 0.0]}
   platform_controller:
     path_type: sine
     path_amplitude_m: "${amplitude_m}"

@@ -1,12 +1,14 @@
 name: fault_cart_malformed
 description: >-
-  cart_straight (lockstep, its 6 s CI run) with malformed messages at 100 Hz from 0.1 s on the
-  inputs of the cart pusher and of the platform's force mode: /wrist_ft (NaN, Inf, wrong frame,
-  huge), /scan (NaN ranges, NaN or Inf angles, Inf range limit, ranges that do not match the
-  angles, huge ranges, wrong frame) and /wrench_target (NaN, Inf, wrong frame, huge). cart_pusher
-  and the platform controller reject and count them and never store them: cart_straight's checks
-  still pass, each topic's rejections are counted, no clock reset, no deadline miss after the
-  first step, every command finite and within limits, every node exits 0.
+  cart_straight (lockstep, its 6 s CI run) with malformed messages at 100 Hz from 0.1 s on every
+  input of the cart pusher and on the platform's force-mode /wrench_target: /wrist_ft (NaN, Inf,
+  wrong frame, huge), /scan (NaN ranges, NaN or Inf angles, Inf range limit, ranges that do not
+  match the angles, huge ranges, wrong frame), /odom (NaN, Inf, wrong frame, zero quaternion,
+  huge), /joint_states (NaN, Inf, wrong size, wrong names, huge) and /wrench_target (NaN, Inf,
+  wrong frame, huge). cart_pusher, the platform and the arm reject and count them and never
+  store them: cart_straight's checks still pass, each topic's rejections are counted by the
+  cart pusher (/wrench_target: the platform), no clock reset, no deadline miss after the first
+  step, every command finite and within limits, every node exits 0.
 # cart_straight's CI run (6 s, the laser dropout at 4-5 s included) is the whole scenario
 duration_s: 6.0
 ci_duration_s: 6.0
@@ -56,3 +58,5 @@ faults:
   - {t: 0.1, malformed: [/wrist_ft], rate_hz: 100, frame: ft_sensor}
   - {t: 0.1, malformed: [/scan], rate_hz: 100, frame: laser}
   - {t: 0.1, malformed: [/wrench_target], rate_hz: 100, frame: odom}
+  - {t: 0.1, malformed: [/odom], rate_hz: 100, frame: odom}
+  - {t: 0.1, malformed: [/joint_states], rate_hz: 100, frame: arm_base}

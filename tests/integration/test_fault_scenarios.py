@@ -20,13 +20,20 @@
   unified mm_multi_task run; rejected and counted, never answered, no deadline miss.
 * fault_cart_drop: cart_straight with 10 % of /scan and /wrist_ft dropped at the bridge; its
   checks pass, the dropped shares are near 10 %, no deadline miss after the first step.
+* fault_cart_malformed: malformed /wrist_ft, /scan, /odom, /joint_states and /wrench_target at
+  100 Hz during cart_straight; its checks pass, each topic's rejections counted by its reader,
+  no deadline miss after the first step.
+* fault_teleop_malformed: malformed /joy at 100 Hz during mm_teleop's CI run; its checks pass,
+  the coordinator counts the rejections, no deadline miss.
 
 Each scenario's CI duration is its full duration (the faults sit early in the run), so the
 CI run is the scenario. fault_arm_malformed and fault_estop take about a minute each on a
 loaded 2-core machine (5.5 s of arm_wrist with 400 malformed messages a second; 5 s of
 mm_multi_task), fault_cart_drop about a minute (6 s of cart_straight with 119 lost-sample
 waits of 0.1 s), fault_coordinator_restart about three (20 s of mm_multi_task): ``slow`` (make
-test-slow, make paper); the other two stay in make test.
+test-slow, make paper); the other two stay in make test, and so do fault_cart_malformed (13-37 s
+wall on the 2-core machine: cart_straight --ci, 16 s, with 500 malformed messages a second) and fault_teleop_malformed (28 s: mm_teleop --ci, itself in make test, with
+100 a second), the malformed-input runs of the cart pusher's and the coordinator's inputs.
 """
 import json
 
@@ -69,6 +76,17 @@ KEY_CHECKS = {
                                  'deadline_misses', 'clock_resets', 'base_moves_mps',
                                  'commands_finite_within_limits',
                                  'platform_controller_exit_status'],
+    'fault_cart_malformed': ['push_force_rms_error_n', 'lateral_error_max_m', 'ekf_position_rms_m',
+                             'malformed_published_wrist_ft', 'malformed_published_scan',
+                             'malformed_published_wrench_target', 'rejected_wrist_ft',
+                             'rejected_scan', 'rejected_wrench_target', 'rejected_odom',
+                             'rejected_joint_states', 'clock_resets',
+                             'bridge_deadline_misses', 'commands_finite_within_limits',
+                             'cart_pusher_exit_status', 'platform_controller_exit_status'],
+    'fault_teleop_malformed': ['velocity_rms_error_mps', 'rest_speed_after_release_mps',
+                               'motion_after_release_m', 'ee_distance_m', 'malformed_published_joy',
+                               'rejected_joy', 'clock_resets', 'deadline_misses',
+                               'commands_finite_within_limits', 'coordinator_exit_status'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
                                   'restart_target_from_measured_m', 'restart_goal_kept',
                                   'restart_approaches_that_goal_m', 'arm_deadline_misses',
@@ -78,12 +96,19 @@ KEY_CHECKS = {
 MISSES_EXPECTED = ('fault_bridge_kill', 'fault_coordinator_restart')
 #: misses of the unfaulted scenario itself: cart_straight's first step (its first ee_target
 #: waits for the first /odom); fault_cart_drop's bridge_deadline_misses counts the rest
-MISSES_ALLOWED = {'fault_cart_drop': 1}
+MISSES_ALLOWED = {'fault_cart_drop': 1, 'fault_cart_malformed': 1}
 
 
 #: over ~30 s of wall time under load: run by make test-slow / make paper
 SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop',
         'fault_coordinator_reset', 'fault_platform_malformed')
+
+
+def test_every_fault_scenario_is_run_here():
+    """Each config/scenarios/fault_*.yaml has its KEY_CHECKS entry (so it is run above)."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2] / 'config' / 'scenarios'
+    assert sorted(p.stem for p in root.glob('fault_*.yaml')) == sorted(KEY_CHECKS)
 
 
 @pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW

@@ -199,3 +199,6 @@ def test_rejections_are_checked_per_malformed_topic_at_its_reader():
     assert all(ev.checks[f'malformed_published_{t}'].ok for t in ('scan', 'wrist_ft'))
     assert ev.metrics['rejections_by_node']['platform_controller'] == {
         'rejected.force_inputs.wrench.out_of_range': 147}
+    from mm_bringup.errors import EvaluationError
+    with pytest.raises(EvaluationError, match='no reader known'):
+        _rejected_per_topic(Evaluation(), rec, ['/ee_target'])

@@ -165,9 +165,13 @@ def evaluate_arm_malformed(run: RunData) -> Evaluation:
 
 
 
-#: malformed topic -> (node, InputHealth input) that rejects and counts it in the cart and
-#: teleop scenarios (``rejected.<input>.*`` in the node's last /diagnostics).
+#: malformed topic -> (node, InputHealth input) whose count the cart and teleop scenarios
+#: check (``rejected.<input>.*`` in the node's last /diagnostics): the cart pusher for its
+#: inputs (the arm and the platform count their /joint_states and /odom too, in
+#: fault_arm_malformed and fault_platform_malformed), the platform's force mode for
+#: /wrench_target, the coordinator for /joy.
 REJECTED_BY = {'/wrist_ft': ('cart_pusher', 'wrist_ft'), '/scan': ('cart_pusher', 'scan'),
+               '/odom': ('cart_pusher', 'odom'), '/joint_states': ('cart_pusher', 'joint_states'),
                '/wrench_target': ('platform_controller', 'force_inputs'),
                '/joy': ('coordinator', 'joy')}
 
@@ -187,6 +191,11 @@ def _rejected_per_topic(ev: Evaluation, rec: dict, topics) -> None:
     /diagnostics; metrics ``rejections_by_node``)."""
     diag = rec['diagnostics_last']
     by_node: dict[str, dict] = {}
+    unknown = [t for t in topics if t not in REJECTED_BY]
+    if unknown:
+        from ..errors import EvaluationError
+        raise EvaluationError(f'no reader known for the malformed topics {unknown} '
+                              f'(evaluation.faults.REJECTED_BY: {sorted(REJECTED_BY)})')
     for t in topics:
         node, inp = REJECTED_BY[t]
         d = diag.get(node, {})
@@ -215,11 +224,10 @@ def _bridge_misses_after(ev: Evaluation, run: RunData, t_from: float) -> None:
 
 def evaluate_cart_malformed(run: RunData) -> Evaluation:
     """fault_cart_malformed: cart_straight's own checks (:func:`mm_bringup.evaluation.cart.
-    evaluate_cart_straight`, which reads none of the injected topics) with malformed /wrist_ft,
-    /scan and /wrench_target, plus: published on every listed topic, each counted by its
-    reader (cart_pusher's wrist_ft and scan, the platform's force_inputs), no node reset its
-    clock, no bridge deadline miss after the first 0.05 s, commands finite and within limits,
-    every node exits 0."""
+    evaluate_cart_straight`, which reads none of the injected topics) with malformed messages
+    on the cart pusher's inputs and /wrench_target, plus: published on every listed topic, each
+    counted by its reader (:data:`REJECTED_BY`), no node reset its clock, no bridge deadline miss
+    after the first 0.05 s, commands finite and within limits, every node exits 0."""
     from .cart import evaluate_cart_straight
     ev = evaluate_cart_straight(run)
     rec = load_record(run)

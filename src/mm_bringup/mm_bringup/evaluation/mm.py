@@ -314,8 +314,10 @@ def _teleop_params(run: RunData):
 
 def joystick_commands(run: RunData):
     """(change times [s], commanded EE velocities (N, 3) [m/s] in odom, enabled (N,)): the /joy
-    messages where the mapping's output changes, mapped as the coordinator maps them."""
-    from mm_coordinator.teleop import JoyInput, joy_to_velocity
+    messages where the mapping's output changes, mapped as the coordinator maps them. Only the
+    messages the coordinator accepts count (:func:`mm_coordinator.teleop.joy_problem`: a fault
+    scenario's malformed /joy is recorded too, and rejected by the node)."""
+    from mm_coordinator.teleop import JoyInput, joy_problem, joy_to_velocity
     prm = _teleop_params(run)
     if prm.frame != 'world':
         raise EvaluationError('the teleop evaluation compares velocities in the world frame '
@@ -325,6 +327,8 @@ def joystick_commands(run: RunData):
         raise EvaluationError('/joy was not recorded')
     t, v, en = [], [], []
     for tm, m in msgs:
+        if joy_problem(m.axes, m.buttons, prm) is not None:
+            continue
         vel, enabled, _ = joy_to_velocity(JoyInput(tm, list(m.axes), list(m.buttons)), prm)
         if not t or enabled != en[-1] or not np.array_equal(vel, v[-1]):
             t.append(float(tm))

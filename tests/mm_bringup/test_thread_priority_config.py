@@ -74,7 +74,8 @@ def test_scenario_key_is_validated():
 
 
 # --------------------------------------------------------------- the realtime loop's default
-from mm_bringup.scenario_cli import REALTIME_LOOP_PRIORITY, _process_plan, realtime_loop_priorities  # noqa: E402
+from mm_bringup.scenario_cli import (REALTIME_LOOP_PRIORITY, REALTIME_RECORDER_PRIORITY,  # noqa: E402
+                                     _process_plan, realtime_loop_priorities)
 
 
 def _rt(nodes, realtime=True, compose=False, scenario=None, cli=None):
@@ -84,9 +85,10 @@ def _rt(nodes, realtime=True, compose=False, scenario=None, cli=None):
 
 def test_realtime_loop_gets_sched_fifo_by_default(permitted):
     maps, note = _rt(NODES)
-    loop = {'sim_bridge': 50, 'arm_controller': 49, 'coordinator': 47}
+    loop = {'sim_bridge': 50, 'arm_controller': 49, 'coordinator': 47, 'recorder': 10}
     assert maps['thread_priority'] == loop
-    assert 'realtime loop under SCHED_FIFO: sim_bridge=50  arm_controller=49  coordinator=47' in note
+    assert ('realtime loop under SCHED_FIFO: sim_bridge=50  arm_controller=49  coordinator=47  '
+            'recorder=10') in note
     plan = _process_plan(NODES, False, {'thread_priority': None}, {}, quiet=True, realtime=True)
     assert plan['thread_priority'] == loop
     # the bridge above the 1 kHz controller above the 100 Hz one above the target sources
@@ -94,17 +96,23 @@ def test_realtime_loop_gets_sched_fifo_by_default(permitted):
     assert p['sim_bridge'] > p['arm_controller'] > p['platform_controller'] > p['coordinator'] \
         > p['cart_pusher']
     assert 'recorder' not in p and 'runner' not in p
+    assert 0 < REALTIME_RECORDER_PRIORITY < min(p.values())    # below the whole loop
 
 
 def test_realtime_default_only_fills_what_the_run_leaves_unset(permitted):
     maps, _ = _rt(NODES, scenario={'arm_controller': 30}, cli={'sim_bridge': '0'})
-    assert maps['thread_priority'] == {'coordinator': 47, 'arm_controller': 30}
+    assert maps['thread_priority'] == {'coordinator': 47, 'recorder': 10, 'arm_controller': 30}
     off = {n: '0' for n in NODES}
     plan = _process_plan(NODES, False, {'thread_priority': None}, {'thread_priority': off},
                          quiet=True, realtime=True)
-    assert plan['thread_priority'] == {n: 0 for n in NODES}     # opted out
+    assert plan['thread_priority'] == {n: 0 for n in NODES}     # opted out: no FIFO recorder
+    maps, _ = _rt(NODES, cli={'recorder': '0'})
+    assert 'recorder' not in maps['thread_priority']             # the recorder opted out
+    maps, _ = _rt(NODES, cli={'sim_bridge': '8', 'arm_controller': '6', 'coordinator': '7'})
+    assert maps['thread_priority']['recorder'] == 5              # below the lowest of the loop
     maps, _ = _rt(['sim_bridge', 'platform_controller'], scenario={'sim_bridge': 40})
-    assert maps['thread_priority'] == {'platform_controller': 48, 'sim_bridge': 40}
+    assert maps['thread_priority'] == {'platform_controller': 48, 'recorder': 10,
+                                       'sim_bridge': 40}
 
 
 def test_no_default_in_lockstep_composed_or_without_a_loop(permitted):

@@ -183,10 +183,16 @@ def _scenario_maps(sc: dict) -> dict[str, dict | None]:
 #: the 1 kHz arm controller above the 100 Hz platform controller, and the target sources the
 #: controllers track (coordinator, cart pusher) below them: a starved target source leaves the
 #: task unfinished even when the loop keeps its rate. ros2_control's controller_manager runs its
-#: loop at 50 likewise. The recorder and the runner only read and stay at SCHED_OTHER.
-#: ``--thread-priority NAME=0`` opts a process out.
+#: loop at 50 likewise. ``--thread-priority NAME=0`` opts a process out.
 REALTIME_LOOP_PRIORITY = {'sim_bridge': 50, 'arm_controller': 49, 'platform_controller': 48,
                           'coordinator': 47, 'cart_pusher': 46}
+#: The recorder's SCHED_FIFO priority in those runs (below the lowest loop process under
+#: SCHED_FIFO, and none when the loop is at SCHED_OTHER): below the whole loop, above everything at
+#: SCHED_OTHER, so it takes what the loop leaves rather than a share of it with every other
+#: process of the machine (at SCHED_OTHER on a loaded machine its recordings of a realtime
+#: cart_straight lost thousands of samples). The runner only follows /clock and stays at
+#: SCHED_OTHER.
+REALTIME_RECORDER_PRIORITY = 10
 #: Controllers that make a loop with the bridge (the bridge alone has no loop to protect).
 _LOOP_CONTROLLERS = ('arm_controller', 'platform_controller')
 
@@ -204,6 +210,10 @@ def realtime_loop_priorities(nodes, compose: bool, realtime: bool, scenario_maps
     given = {**(scenario_maps.get('thread_priority') or {}),
              **(overrides.get('thread_priority') or {})}
     add = {n: p for n, p in REALTIME_LOOP_PRIORITY.items() if n in nodes and n not in given}
+    loop = [int(p) for n, p in {**given, **add}.items()
+            if n in REALTIME_LOOP_PRIORITY and int(p) > 0]
+    if 'recorder' not in given and loop and min(loop) > 1:
+        add['recorder'] = min(REALTIME_RECORDER_PRIORITY, min(loop) - 1)
     if not add:
         return scenario_maps, None
     from mm_common.thread_priority import refusal

@@ -52,7 +52,7 @@ from .scenario import ResolvedRun, TimedEvent, params_file_text, run_record
 STARTUP_TIMEOUT_S = 60.0
 FIRST_CLOCK_TIMEOUT_S = 30.0
 SETTLE_S = 0.3
-START_SETTLE_S = 1.0
+START_SETTLE_S = 0.5
 #: A start request without an answer after this long is sent again (:meth:`_Watcher.start_sim`) [s, wall].
 START_RETRY_S = 2.0
 #: While the run follows /clock: how often the shared-memory janitor reads the processes'
@@ -430,7 +430,8 @@ class _Session:
         if self.clock_source is not None:
             # The graph shows every endpoint, but the bridge's writers may not have matched
             # every reader yet; a lockstep input whose trigger message went to an unmatched
-            # reader costs a deadline miss at step 0 (seen under load). Give matching time.
+            # reader costs a deadline miss at step 0 (seen under load). Give matching time:
+            # two of the participants' announcement periods (0.25 s, mm_common/fastdds_profile.xml).
             self._spin_for(START_SETTLE_S)
             self.watcher.start_sim(self.executor, self.startup_timeout_s,
                                    self.specs[self.clock_source].start_service)
@@ -501,7 +502,7 @@ class _Session:
                 self._observe()
             self._record_usage()
             result.exit_codes = _teardown(self.group, self.run, self.clock_source,
-                                          self.compose, self.executor)
+                                          self.compose)
             if self.fault_player is not None:
                 from .faults import write_record
                 result.killed = self.fault_player.down
@@ -635,22 +636,16 @@ def _compose_spec():
     return NodeSpec('compose', 'mm_bringup', 'compose')
 
 
-def _teardown(group: ProcessGroup, run: ResolvedRun, clock_source, compose: bool,
-              executor) -> dict:
-    """Stop the simulation first, then the controllers (together), then (after a moment to
-    let the last messages reach it) the recorder; every process is gone afterwards."""
+def _teardown(group: ProcessGroup, run: ResolvedRun, clock_source, compose: bool) -> dict:
+    """Stop the simulation first, then the controllers (together), then the recorder (which
+    takes what its readers still hold until none arrived for 0.3 s before it writes the file);
+    every process is gone afterwards."""
     first = ['compose'] if compose else [clock_source] if clock_source else []
     codes = group.stop([n for n in first if n in group.procs], int_timeout_s=5.0,
                        term_timeout_s=3.0)
     rest = [n for n in run.nodes if n != clock_source and n in group.procs and not compose]
     codes.update(group.stop_together(rest, int_timeout_s=5.0, term_timeout_s=3.0))
     if 'recorder' in group.procs:
-        t_end = time.monotonic() + 0.3
-        while executor is not None and time.monotonic() < t_end:
-            try:
-                executor.spin_once(timeout_sec=0.05)
-            except Exception:  # noqa: BLE001
-                break
         codes.update(group.stop(['recorder'], int_timeout_s=20.0, term_timeout_s=5.0))
     codes.update(group.teardown())   # anything else still alive
     return codes

@@ -86,46 +86,39 @@ def pose_problem(position, orientation, frame_id: str, expected_frame: str,
     return None
 
 
-def twist_problem(linear, angular, frame_id: str | None = None, expected_frame: str = ''
-                  ) -> str | None:
-    """Reason to reject a twist (``frame_id`` None: not checked, e.g. an unstamped Twist)."""
+def _vector_pair_problem(a, b, max_a: float, max_b: float, frame_id: str | None,
+                         expected_frame: str) -> str | None:
+    """The frame (``frame_id`` None: not checked), then both 3-vectors finite, then each
+    component within its bound: the checks of a twist, an acceleration and a wrench."""
     if frame_id is not None:
         bad = frame_problem(frame_id, expected_frame)
         if bad:
             return bad
-    if not (_finite(linear) and _finite(angular)):
+    if not (_finite(a) and _finite(b)):
         return 'non_finite'
-    if any(abs(v) > MAX_LINEAR_VELOCITY_MPS for v in linear) or \
-            any(abs(v) > MAX_ANGULAR_VELOCITY_RADPS for v in angular):
+    if any(abs(v) > max_a for v in a) or any(abs(v) > max_b for v in b):
         return 'out_of_range'
     return None
+
+
+def twist_problem(linear, angular, frame_id: str | None = None, expected_frame: str = ''
+                  ) -> str | None:
+    """Reason to reject a twist (``frame_id`` None: not checked, e.g. an unstamped Twist)."""
+    return _vector_pair_problem(linear, angular, MAX_LINEAR_VELOCITY_MPS,
+                                MAX_ANGULAR_VELOCITY_RADPS, frame_id, expected_frame)
 
 
 def accel_problem(linear, angular, frame_id: str, expected_frame: str) -> str | None:
     """Reason to reject a feed-forward acceleration."""
-    bad = frame_problem(frame_id, expected_frame)
-    if bad:
-        return bad
-    if not (_finite(linear) and _finite(angular)):
-        return 'non_finite'
-    if any(abs(v) > MAX_LINEAR_ACCEL_MPS2 for v in linear) or \
-            any(abs(v) > MAX_ANGULAR_ACCEL_RADPS2 for v in angular):
-        return 'out_of_range'
-    return None
+    return _vector_pair_problem(linear, angular, MAX_LINEAR_ACCEL_MPS2, MAX_ANGULAR_ACCEL_RADPS2,
+                                frame_id, expected_frame)
 
 
 def wrench_problem(force, torque, frame_id: str, expected_frame: str) -> str | None:
     """Reason to reject a wrench (geometry_msgs/WrenchStamped: a F/T reading or a force
     target) in ``expected_frame``."""
-    bad = frame_problem(frame_id, expected_frame)
-    if bad:
-        return bad
-    if not (_finite(force) and _finite(torque)):
-        return 'non_finite'
-    if any(abs(v) > MAX_WRENCH_FORCE_N for v in force) or \
-            any(abs(v) > MAX_WRENCH_TORQUE_NM for v in torque):
-        return 'out_of_range'
-    return None
+    return _vector_pair_problem(force, torque, MAX_WRENCH_FORCE_N, MAX_WRENCH_TORQUE_NM,
+                                frame_id, expected_frame)
 
 
 def scan_problem(angle_min: float, angle_max: float, angle_increment: float, range_min: float,

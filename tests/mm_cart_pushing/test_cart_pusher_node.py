@@ -183,21 +183,30 @@ def test_malformed_inputs_are_rejected_counted_and_never_stored(ctx):
     bad_js = JointState()
     bad_js.name = [f'fake{i}' for i in range(6)]
     bad_js.position, bad_js.velocity = [0.0] * 6, [0.0] * 6
+    h = node._health
+    # The node's realtime readers (/joint_states, /odom, /scan) are keep-last 1, so each bad
+    # sample is let in before the next sample on its topic can displace it.
     for k in range(1, 5):
         t = 0.005 * k
         for m in bad_ft + [bad_odom]:
             _stamp(m.header, t)
             (pubs['odom'] if m is bad_odom else pubs['ft']).publish(m)
+        assert spin_until(ex, lambda: h.rejected_count('odom', 'non_finite') == k)
         js = _inputs(pubs, t)
-        for m in bad_scans:
+        assert spin_until(ex, lambda: len(node._scans) >= k and len(node._odom) >= k)
+        for i, m in enumerate(bad_scans):
             _stamp(m.header, t)
             pubs['scan'].publish(m)
-        spin_until(ex, lambda: False, timeout=0.05)
+            n_scan = (k - 1) * len(bad_scans) + i + 1
+            assert spin_until(ex, lambda: h.rejected_count('scan') == n_scan)
         for m in bad_ft:                       # after the valid sample too
             pubs['ft'].publish(m)
         n = node._ticks
         _stamp(bad_js.header, t)
         pubs['js'].publish(bad_js)             # due, wrong names: no tick
+        # the node's realtime readers are keep-last 1: let it take the bad one first
+        assert spin_until(ex, lambda: h.rejected_count('joint_states', 'wrong_names') == k)
+        assert node._ticks == n
         pubs['js'].publish(js)
         assert spin_until(ex, lambda: node._ticks > n), f'no tick at {t}'
     h = node._health

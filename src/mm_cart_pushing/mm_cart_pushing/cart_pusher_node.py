@@ -202,12 +202,17 @@ class CartPusherNode(Node):
         self._ticks = 0
         self._status = NodeStatus.WAITING
         self._detail = ''
+        # Without lockstep inputs (realtime) the newest /joint_states, /odom and /scan win
+        # (keep-last 1: docs/architecture.md "Input policy"). With deeper readers a pusher that
+        # fell behind worked through 0.1 s of queued joint states while its /odom queue held
+        # 1 s: each tick then judged /odom (and /scan) stale and pushed with zero force.
+        inputs = topics.sensor_qos() if p.use_lockstep_inputs else topics.control_qos()
         self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 topics.sensor_qos(), raw=True)
+                                 inputs, raw=True)
         self._ft_reader = PolledSubscription(self, WrenchStamped, topics.WRIST_FT,
                                              topics.sensor_qos(200), raw=True)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.sensor_qos())
-        self.create_subscription(LaserScan, topics.SCAN, self._on_scan, qos)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, inputs)
+        self.create_subscription(LaserScan, topics.SCAN, self._on_scan, inputs)
         self.create_timer(0.02, self._check_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'cart_pusher: path {p.path_type} from {list(p.path_start_xy_m)}, '
                                f'{p.nominal_rate_mps} m/s, cart {p.cart_mass_kg} kg')

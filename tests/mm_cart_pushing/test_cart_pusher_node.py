@@ -3,7 +3,7 @@ the next tick, the base target at rest; ~/rearm refused before /estop false; aft
 re-arm the push resumes (F^d nonzero again, ds/dt ramped up from rest). Malformed /wrist_ft,
 /scan, /odom and /joint_states (NaN, Inf, wrong frame or names, huge, ranges that do not match the
 angles) are rejected by reason, counted in /diagnostics and never stored: the valid sample of the
-same stamp is the one used."""
+same stamp is the one used. A clock that jumps back (a bridge reset) resets the node's state."""
 import math
 
 import numpy as np
@@ -239,5 +239,35 @@ def test_malformed_inputs_are_rejected_counted_and_never_stored(ctx):
     assert wrist_ft_problem('ft_sensor', np.zeros(6)) is None
     assert wrist_ft_problem('', np.array([1e9, 0, 0, 0, 0, 0])) == 'out_of_range'
     assert scan_input(_scan(0))[0] is None and scan_input(bad_scans[1]) == ('wrong_size', None)
+    node.destroy_node()
+    probe.destroy_node()
+
+
+def test_a_clock_jump_back_resets_the_estimate_and_the_push(ctx):
+    """Inputs stamped 5-60 ms, then again from 5 ms (the bridge reset): one clock reset, the
+    old timeline's stamped inputs and tick gone, a new core (s back at 0), ticking on the new
+    timeline; the e-stop state is kept."""
+    node, probe, pubs, ex, got = _setup(ctx)
+
+    def tick(t):
+        js = _inputs(pubs, t)
+        spin_until(ex, lambda: False, timeout=0.02)     # /odom, /scan, /wrist_ft first
+        n = node._ticks
+        pubs['js'].publish(js)
+        assert spin_until(ex, lambda: node._ticks > n), f'no tick at {t}'
+
+    for k in range(1, 13):
+        tick(0.005 * k)
+    old_core = node._core
+    assert node._epochs.resets == 0 and node._last_tick_ns == 60_000_000
+    tick(0.005)
+    assert node._epochs.resets == 1
+    assert abs(node._epochs.last_jump_ns - 55_000_000) <= 1_000_000
+    assert node._core is not old_core and node._last_tick_ns == 5_000_000
+    assert max(node._odom) <= 5_000_000 and max(node._scans) <= 5_000_000
+    tick(0.010)                                          # the new timeline goes on
+    assert node._epochs.resets == 1 and node._last_tick_ns == 10_000_000
+    assert node._epochs.diagnostics()['clock_resets'] == 1
+    assert not node._estop.engaged
     node.destroy_node()
     probe.destroy_node()

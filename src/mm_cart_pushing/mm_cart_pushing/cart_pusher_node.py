@@ -78,6 +78,7 @@ from mm_common.ros import validation as V
 from mm_common.ros.node_main import main_for
 from mm_common.ros.params import ParameterSnapshot
 from mm_common.ros.polled import PolledSubscription
+from mm_common.ros.stamp_epochs import StampEpochs
 
 from .cart_pusher import STATE_CHANNELS, CartPusher, PusherStatus
 from .params import CartPusherParams
@@ -159,12 +160,8 @@ class CartPusherNode(Node):
         super().__init__('cart_pusher', **kwargs)
         self._params = ParameterSnapshot(self, CartPusherParams)
         p = self._params.value
-        self._core = CartPusher(
-            p.path(), p.cart_model_params(), p.planner_params(), p.ekf_params(),
-            p.speed_law_params(), p.tool_offset_m, p.ft_sensor_offset_m,
-            initial_pose_std=p.initial_pose_std,
-            timeouts_s={'ft': p.wrist_ft_timeout_s, 'scan': p.laser_timeout_s,
-                        'odom': p.odom_timeout_s})
+        self._core = self._new_core(p)
+        self._epochs = StampEpochs()
         qos = topics.sensor_qos()
         pub = self.create_publisher
         self._pub_est = pub(Odometry, topics.CART_ESTIMATE, qos)
@@ -217,6 +214,34 @@ class CartPusherNode(Node):
         self.get_logger().info(f'cart_pusher: path {p.path_type} from {list(p.path_start_xy_m)}, '
                                f'{p.nominal_rate_mps} m/s, cart {p.cart_mass_kg} kg')
 
+    @staticmethod
+    def _new_core(p) -> CartPusher:
+        return CartPusher(
+            p.path(), p.cart_model_params(), p.planner_params(), p.ekf_params(),
+            p.speed_law_params(), p.tool_offset_m, p.ft_sensor_offset_m,
+            initial_pose_std=p.initial_pose_std,
+            timeouts_s={'ft': p.wrist_ft_timeout_s, 'scan': p.laser_timeout_s,
+                        'odom': p.odom_timeout_s})
+
+    def _new_epoch(self, name: str, stamp_ns: int) -> None:
+        """A valid ``name`` sample stamped ``stamp_ns``: when it is older than the last one of
+        that input (the clock jumped back, a simulation reset), the state of the old timeline
+        goes (the EKF, s and the force planning, the stamp-keyed /wrist_ft, /odom and /scan, a
+        pending tick) and the node starts over as from its first joint state; the e-stop stays
+        as it is (docs/fault_handling.md "Clock jumps backwards")."""
+        if not self._epochs.observe(name, stamp_ns):
+            return
+        self._core = self._new_core(self._params.value)
+        self._ft.clear()
+        self._odom.clear()
+        self._scans.clear()
+        self._last_scan_used = self._scan_given_up = -1
+        self._last_tick_ns = None
+        self._pending = None
+        self.get_logger().warning(
+            f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
+            f'{stamp_ns / 1e9:.3f} s): cart estimate and push reset, starting over')
+
     # ------------------------------------------------------------------ inputs
     @staticmethod
     def _trim(d: dict) -> None:
@@ -248,7 +273,9 @@ class CartPusherNode(Node):
         if bad is not None:
             self._health.rejected('odom', bad, f'frame {m.header.frame_id!r}')
             return
-        self._odom[stamp_to_ns(m.header.stamp)] = (pos.x, pos.y, quat_to_yaw(q))
+        t_ns = stamp_to_ns(m.header.stamp)
+        self._new_epoch('odom', t_ns)
+        self._odom[t_ns] = (pos.x, pos.y, quat_to_yaw(q))
         self._trim(self._odom)
         self._try_pending()
 
@@ -258,7 +285,9 @@ class CartPusherNode(Node):
             self._health.rejected('scan', bad, f'{len(m.ranges)} ranges, frame '
                                   f'{m.header.frame_id!r}')
             return
-        self._scans[stamp_to_ns(m.header.stamp)] = scan
+        t_ns = stamp_to_ns(m.header.stamp)
+        self._new_epoch('scan', t_ns)
+        self._scans[t_ns] = scan
         while len(self._scans) > 8:
             del self._scans[next(iter(self._scans))]
         self._try_pending()
@@ -280,6 +309,7 @@ class CartPusherNode(Node):
         if bad is not None:
             self._health.rejected('joint_states', bad)
             return
+        self._new_epoch('joint_states', v.stamp_ns)
         if self._pending is not None:
             self._try_pending(expired=True)
         self._pending, self._pending_wall = v, time.monotonic()
@@ -475,7 +505,7 @@ class CartPusherNode(Node):
             's': float(self._core.projector.s), 'held': bool(self._core.speed.held),
             'tick_p50_us': self._timer.percentile_us(50),
             'tick_p99_us': self._timer.percentile_us(99), **self._health_values(),
-            **self._estop.diagnostics()})
+            **self._estop.diagnostics(), **self._epochs.diagnostics()})
 
     def _health_values(self) -> dict:
         """The InputHealth values without a stale flag of /joint_states (the node ticks on

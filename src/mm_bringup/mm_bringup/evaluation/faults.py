@@ -484,7 +484,8 @@ def evaluate_reset(run: RunData) -> Evaluation:
         note='the second pass goes on beyond the time of the reset')
     diag = rec['diagnostics_last']
     for node, key in (('sim_bridge', 'resets'), ('platform_controller', 'clock_resets'),
-                      ('arm_controller', 'clock_resets'), ('coordinator', 'clock_resets')):
+                      ('arm_controller', 'clock_resets'), ('coordinator', 'clock_resets'),
+                      ('cart_pusher', 'clock_resets')):
         if node in rec['exit_codes']:
             ev.checks[f'{node}_counts_reset'] = Check(
                 int(diag.get(node, {}).get(key, 0)), 1, '==', note=f"/diagnostics '{key}'")

@@ -32,7 +32,7 @@ def test_no_profile_for_another_middleware():
     assert PROFILE_ENV not in env
 
 
-def test_profile_sets_only_the_announcement_period():
+def test_profile_sets_only_the_announcement_and_heartbeat_periods():
     root = ET.parse(FASTDDS_PROFILE).getroot()
     parts = root.findall(f'{NS}profiles/{NS}participant')
     assert len(parts) == 1 and parts[0].get('is_default_profile') == 'true'
@@ -44,6 +44,13 @@ def test_profile_sets_only_the_announcement_period():
     # nothing about transports, peers or multicast: the discovery range stays rmw_fastrtps's
     assert parts[0].find(f'{NS}rtps/{NS}builtin/{NS}initialPeersList') is None
     assert parts[0].find(f'{NS}rtps/{NS}userTransports') is None
+    writers = root.findall(f'{NS}profiles/{NS}data_writer')
+    assert len(writers) == 1 and writers[0].get('is_default_profile') == 'true'
+    assert [c.tag.removeprefix(NS) for c in writers[0]] == ['times']
+    hb = writers[0].find(f'{NS}times/{NS}heartbeatPeriod')
+    assert (int(hb.find(f'{NS}sec').text), int(hb.find(f'{NS}nanosec').text)) == (0, 100_000_000)
+    assert [r.tag.removeprefix(NS) for r in root.find(f'{NS}profiles')] == ['participant',
+                                                                            'data_writer']
 
 
 def test_fast_dds_loads_the_profile_without_complaint():

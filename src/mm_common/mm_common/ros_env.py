@@ -5,7 +5,8 @@ DDS stays on this machine unless the user chose otherwise: when neither
 limited to localhost. With rmw_fastrtps, unless the user names a Fast DDS profile file
 (``FASTRTPS_DEFAULT_PROFILES_FILE``), the project's :data:`FASTDDS_PROFILE` is used: participants
 announce themselves every 0.25 s instead of every 3 s, so a graph of five or more processes is
-connected in about a second (docs/architecture.md "Discovery"). ``AMENT_PREFIX_PATH`` gets the virtual environment's prefix (where the
+connected in about a second, and reliable writers heartbeat every 0.1 s instead of 3 s
+(docs/architecture.md "Discovery"). ``AMENT_PREFIX_PATH`` gets the virtual environment's prefix (where the
 PyPI ROS wheels put their ament index) so rclpy's own package look-ups work from a venv.
 No ROS import here: this module must run before rclpy loads its middleware.
 """
@@ -15,7 +16,7 @@ import os
 import sys
 
 LOCALHOST = 'LOCALHOST'
-#: the participant profile shipped with mm_common (announcement period 0.25 s)
+#: the Fast DDS profile shipped with mm_common (announcements 0.25 s, writer heartbeats 0.1 s)
 FASTDDS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_profile.xml')
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 

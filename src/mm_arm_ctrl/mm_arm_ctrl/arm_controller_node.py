@@ -264,9 +264,7 @@ class ArmControllerNode(Node):
     # ------------------------------------------------------------------ unified mode inputs
     def _on_odom(self, msg: Odometry) -> None:
         po, tw = msg.pose.pose.position, msg.twist.twist
-        bad = (V.pose_problem(V.xyz(po), V.xyzw(msg.pose.pose.orientation), msg.header.frame_id,
-                              topics.WORLD_FRAME)
-               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        bad = V.odometry_problem(msg, topics.WORLD_FRAME)
         if bad is not None:
             self._health.rejected('odom', bad)
             return

@@ -134,8 +134,7 @@ def parse_wrench_stamped(data) -> tuple[int, str, np.ndarray]:
 def scan_input(m: LaserScan) -> tuple[str | None, tuple | None]:
     """(reason to reject, None) or (None, (ranges, beam angles)) of one /scan
     (:func:`mm_common.ros.validation.scan_problem`, frame ``laser``)."""
-    bad = V.scan_problem(m.angle_min, m.angle_max, m.angle_increment, m.range_min, m.range_max,
-                         m.ranges, m.intensities, m.header.frame_id, topics.LASER_FRAME)
+    bad = V.laser_scan_problem(m, topics.LASER_FRAME)
     if bad is not None:
         return bad, None
     ranges = np.asarray(m.ranges, float)
@@ -267,9 +266,8 @@ class CartPusherNode(Node):
         return super().destroy_node()
 
     def _on_odom(self, m: Odometry) -> None:
-        pos, q, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
-        bad = (V.pose_problem(V.xyz(pos), V.xyzw(q), m.header.frame_id, topics.WORLD_FRAME)
-               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        pos, q = m.pose.pose.position, m.pose.pose.orientation
+        bad = V.odometry_problem(m, topics.WORLD_FRAME)
         if bad is not None:
             self._health.rejected('odom', bad, f'frame {m.header.frame_id!r}')
             return

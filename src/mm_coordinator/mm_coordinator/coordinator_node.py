@@ -288,8 +288,7 @@ class CoordinatorNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         po, o, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-        bad = (V.pose_problem(V.xyz(po), V.xyzw(o), msg.header.frame_id, topics.WORLD_FRAME)
-               or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        bad = V.odometry_problem(msg, topics.WORLD_FRAME)
         if bad is not None:
             # not stored, no epoch, no due step: another publisher's bad sample changes nothing
             self._health.rejected('odom', bad)

@@ -329,9 +329,7 @@ class PlatformControllerNode(Node):
         self.get_logger().info('parameters changed: controller restarted from the current pose')
 
     def _on_scan(self, msg: LaserScan) -> None:
-        bad = V.scan_problem(msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min,
-                             msg.range_max, msg.ranges, msg.intensities, msg.header.frame_id,
-                             topics.LASER_FRAME)
+        bad = V.laser_scan_problem(msg, topics.LASER_FRAME)
         if bad is not None:
             # not stored, no epoch: the law goes on with the last valid scan until it is stale
             self._health.rejected('scan', bad, f'{len(msg.ranges)} ranges, frame '
@@ -365,10 +363,7 @@ class PlatformControllerNode(Node):
 
     @staticmethod
     def _odom_problem(msg: Odometry) -> str | None:
-        pp, tw = msg.pose.pose, msg.twist.twist
-        return (V.pose_problem(V.xyz(pp.position), V.xyzw(pp.orientation), msg.header.frame_id,
-                               topics.WORLD_FRAME)
-                or V.twist_problem(V.xyz(tw.linear), V.xyz(tw.angular)))
+        return V.odometry_problem(msg, topics.WORLD_FRAME)
 
     def _odom_rejected(self, bad: str | None, answer: bool = True) -> bool:
         """An /odom with problem ``bad`` (:meth:`_odom_problem`; None: valid, False returned) is

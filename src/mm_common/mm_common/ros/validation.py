@@ -161,6 +161,22 @@ def scan_problem(angle_min: float, angle_max: float, angle_increment: float, ran
     return None
 
 
+def odometry_problem(msg, expected_frame: str) -> str | None:
+    """Reason to reject a nav_msgs/Odometry in ``expected_frame``: :func:`pose_problem` of its
+    pose, then :func:`twist_problem` of its twist."""
+    pp, tw = msg.pose.pose, msg.twist.twist
+    return (pose_problem(xyz(pp.position), xyzw(pp.orientation), msg.header.frame_id,
+                         expected_frame)
+            or twist_problem(xyz(tw.linear), xyz(tw.angular)))
+
+
+def laser_scan_problem(msg, expected_frame: str) -> str | None:
+    """:func:`scan_problem` of a sensor_msgs/LaserScan's fields."""
+    return scan_problem(msg.angle_min, msg.angle_max, msg.angle_increment, msg.range_min,
+                        msg.range_max, msg.ranges, msg.intensities, msg.header.frame_id,
+                        expected_frame)
+
+
 def xyz(v) -> tuple[float, float, float]:
     """(x, y, z) of a geometry_msgs Vector3 / Point."""
     return (v.x, v.y, v.z)

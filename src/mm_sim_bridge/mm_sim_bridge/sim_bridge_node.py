@@ -38,7 +38,6 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, LaserScan
 from std_msgs.msg import Float64MultiArray
@@ -58,7 +57,6 @@ from .link_faults import DelayLine, dropped
 from .params import LOCKSTEP_INPUTS, SimBridgeParams
 from .simulation import Simulation
 
-WRITER_DEPTH = T.WRITER_DEPTH
 _UNREADABLE = np.full(1, np.nan)      # an effort command that could not be parsed: refused
 STATE_CHANNELS = ('step', 'sim_time_s', 'rtf', 'step_time_us', 'deadline_misses',
                   'deadline_misses_arm', 'deadline_misses_cmd_vel', 'base_saturated',
@@ -162,13 +160,9 @@ class SimBridgeNode(Node):
 
     # ------------------------------------------------------------------ publishers
     def _make_publishers(self, p: SimBridgeParams) -> None:
-        # Deep writer history (reliable, keep-last: the writer never blocks): a subscriber that
-        # falls behind by up to 1 s of a 1 kHz stream (a recorder on a loaded machine, a
-        # free-running bridge) still gets every sample. Costs memory only (~1000 samples).
-        qos = T.sensor_qos(WRITER_DEPTH)
-        clock_qos = QoSProfile(depth=WRITER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
-                               history=HistoryPolicy.KEEP_LAST)
-        self._pub_clock = self.create_publisher(Clock, T.CLOCK, clock_qos)
+        # Deep writer history for the observers (topics.writer_qos: reliable, keep-last 1000)
+        qos = T.writer_qos()
+        self._pub_clock = self.create_publisher(Clock, T.CLOCK, qos)
         self._pub_js = self.create_publisher(JointState, T.JOINT_STATES, qos)
         self._pub_ft = self.create_publisher(WrenchStamped, T.WRIST_FT, qos)
         self._pub_odom = self.create_publisher(Odometry, T.ODOM, qos)

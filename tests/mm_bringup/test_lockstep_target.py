@@ -76,7 +76,7 @@ def test_the_key_sets_the_nodes_the_run_has():
     a run with none of the three nodes refuses it."""
     r = resolve(load_scenario('base_circle'), sets=parse_set(['target_period_steps=10']))
     assert r.params['sim_bridge']['ee_target_period_steps'] == 10
-    with pytest.raises(ScenarioError, match='none of sim_bridge, coordinator, arm_controller'):
+    with pytest.raises(ScenarioError, match='none of sim_bridge, coordinator, cart_pusher, arm_controller'):
         derive(5, {'platform_controller': {}}, {}, set())
 
 
@@ -105,3 +105,36 @@ def test_realtime_coordinator_polls_joint_states_at_the_target_period():
     assert _arm('sim_bridge.mode=realtime').params['coordinator'][
         'joint_states_poll_period_s'] == pytest.approx(0.005)
     assert _arm().params['coordinator'].get('joint_states_poll_period_s', 0.0) == 0.0
+
+
+def _cart(*items):
+    return resolve(load_scenario('cart_straight'), sets=parse_set(list(items)))
+
+
+def test_cart_scenarios_derive_the_cart_pushers_period():
+    """In a cart scenario the cart pusher publishes /ee_target: its publish_every_n is derived
+    and checked like the coordinator's; lockstep keeps its waiting inputs."""
+    r = _cart()
+    assert r.params['cart_pusher']['publish_every_n'] == 5
+    assert r.params['cart_pusher'].get('use_lockstep_inputs', True) is True
+    assert r.params['cart_pusher'].get('joint_states_poll_period_s', 0.0) == 0.0
+    assert r.params['platform_controller']['lockstep_target_period_s'] == pytest.approx(0.005)
+    with pytest.raises(ScenarioError, match='cart_pusher.publish_every_n'):
+        _cart('cart_pusher.publish_every_n=10')
+
+
+def test_realtime_cart_scenario_takes_the_newest_inputs():
+    """sim_bridge.mode=realtime: nothing waits. The cart pusher takes the newest samples and
+    polls /joint_states at its 5 ms tick, the platform and the arm act on the newest targets;
+    a --set of any of them still wins."""
+    r = _cart('sim_bridge.mode=realtime')
+    cp, pc = r.params['cart_pusher'], r.params['platform_controller']
+    assert cp['use_lockstep_inputs'] is False
+    assert cp['joint_states_poll_period_s'] == pytest.approx(0.005)
+    assert pc['lockstep_target_period_s'] == 0.0
+    assert r.params['arm_controller']['lockstep_target_period_s'] == 0.0
+    r = _cart('sim_bridge.mode=realtime', 'cart_pusher.joint_states_poll_period_s=0')
+    assert r.params['cart_pusher']['joint_states_poll_period_s'] == 0.0
+    r = _cart('sim_bridge.mode=realtime', 'cart_pusher.use_lockstep_inputs=true')
+    assert r.params['cart_pusher']['use_lockstep_inputs'] is True
+    assert r.params['cart_pusher'].get('joint_states_poll_period_s', 0.0) == 0.0

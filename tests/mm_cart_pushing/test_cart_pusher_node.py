@@ -271,3 +271,65 @@ def test_a_clock_jump_back_resets_the_estimate_and_the_push(ctx):
     assert not node._estop.engaged
     node.destroy_node()
     probe.destroy_node()
+
+
+def _publish_and_spin(pubs, ex, node, t, expect_tick):
+    js = _inputs(pubs, t)
+    spin_until(ex, lambda: False, timeout=0.02)         # /odom, /scan, /wrist_ft first
+    n = node._ticks
+    pubs['js'].publish(js)
+    ticked = spin_until(ex, lambda: node._ticks > n, timeout=0.3 if expect_tick else 0.1)
+    assert ticked == expect_tick, f'{t}: tick {ticked}, expected {expect_tick}'
+
+
+def test_realtime_ticks_on_the_first_state_of_each_tick_period(ctx):
+    """Without lockstep inputs a tick period (5 steps) is ticked on by its first valid
+    /joint_states, due step or not (a busy pusher that missed the due sample does not skip the
+    period), and only once; a skipped output tick is made up by the next tick."""
+    node, probe, pubs, ex, got = _setup(ctx)
+    _publish_and_spin(pubs, ex, node, 0.005, True)       # period 1
+    _publish_and_spin(pubs, ex, node, 0.007, False)      # period 1 again
+    _publish_and_spin(pubs, ex, node, 0.012, True)       # period 2, not a due step
+    _publish_and_spin(pubs, ex, node, 0.014, False)
+    assert node._last_tick_ns == 12_000_000
+    # outputs on periods 1, 3, 5, ... (the tick before each /odom stamp), as in lockstep
+    assert spin_until(ex, lambda: len(got['wrench']) >= 1)
+    assert [m.header.stamp.nanosec for m in got['wrench']] == [5_000_000]
+    # period 3 is skipped: period 4, the next tick of the pair (3, 4), gives the outputs
+    _publish_and_spin(pubs, ex, node, 0.021, True)       # period 4
+    assert spin_until(ex, lambda: len(got['wrench']) >= 2)
+    assert got['wrench'][-1].header.stamp.nanosec == 21_000_000
+    node.destroy_node()
+    probe.destroy_node()
+
+
+def test_polled_joint_states_tick_at_the_poll_period(ctx):
+    """joint_states_poll_period_s > 0 (what mm-scenario sets in realtime): /joint_states is read
+    by polling, the newest sample of a new tick period ticks; a lockstep pusher refuses it."""
+    from mm_cart_pushing.cart_pusher_node import CartPusherNode
+    from mm_common.errors import InvalidParameter
+    node = CartPusherNode(context=ctx, parameter_overrides=[
+        Parameter('use_lockstep_inputs', value=False),
+        Parameter('joint_states_poll_period_s', value=0.005)])
+    assert node._js_reader is not None
+    probe = rclpy.create_node('probe', context=ctx)
+    qos = topics.sensor_qos(100)
+    pubs = {'js': probe.create_publisher(JointState, topics.JOINT_STATES, qos),
+            'ft': probe.create_publisher(WrenchStamped, topics.WRIST_FT, topics.sensor_qos(200)),
+            'odom': probe.create_publisher(Odometry, topics.ODOM, qos),
+            'scan': probe.create_publisher(LaserScan, topics.SCAN, qos)}
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(probe)
+    assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()))
+    for k, t in enumerate((0.005, 0.010, 0.015)):
+        js = _inputs(pubs, t)
+        spin_until(ex, lambda: False, timeout=0.02)
+        pubs['js'].publish(js)
+        assert spin_until(ex, lambda: node._ticks == k + 1, timeout=1.0), t
+    assert node._last_tick_ns == 15_000_000
+    node.destroy_node()
+    probe.destroy_node()
+    with pytest.raises(InvalidParameter, match='use_lockstep_inputs false'):
+        from mm_cart_pushing.params import CartPusherParams
+        CartPusherParams(joint_states_poll_period_s=0.005)

@@ -1,5 +1,4 @@
 """Link faults of the bridge (mm_sim_bridge.link_faults, SimBridgeParams drop/delay fields): ROS-free."""
-import time
 
 import numpy as np
 import pytest
@@ -49,17 +48,21 @@ def test_params_refuse_drops_that_break_the_lockstep_and_lockstep_delays():
 
 
 def test_delay_line_publishes_in_order_after_the_delay():
+    """Held samples go out at the first pump at or after due time + delay, oldest first; the
+    stepping loop sleeps no later than next_due."""
     got = []
-    line = DelayLine(0.02)
-    t0 = time.perf_counter()
-    for i in range(5):
-        line.push(lambda m: got.append((m, time.perf_counter())), i)
-    deadline = time.monotonic() + 5.0
-    while len(got) < 5 and time.monotonic() < deadline:
-        time.sleep(0.005)
-    line.close()
-    assert [m for m, _ in got] == [0, 1, 2, 3, 4]
-    assert all(t - t0 >= 0.02 for _, t in got)
+    line = DelayLine(0.002)
+    for i in range(5):            # due at 10.000, 10.001, ... s (the steps' scheduled times)
+        line.push(got.append, i, 10.0 + 0.001 * i)
+    assert line.next_due() == pytest.approx(10.002)
+    assert line.pump(10.0019) == 0 and got == []
+    assert line.pump(10.0035) == 2 and got == [0, 1]
+    assert line.next_due() == pytest.approx(10.004)
+    assert line.pump(11.0) == 3 and got == [0, 1, 2, 3, 4]
+    assert line.next_due() is None and line.pump(12.0) == 0
     assert line.published == 5 and len(line.lateness_s) == 5
+    line.push(got.append, 5, 20.0)
+    line.close()                  # what is still held is never published
+    assert line.next_due() is None and line.pump(30.0) == 0 and got[-1] == 4
     with pytest.raises(ValueError):
         DelayLine(0.0)

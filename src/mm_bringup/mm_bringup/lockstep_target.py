@@ -1,11 +1,13 @@
 """The lockstep target period: one scenario setting, three node parameters that must agree.
 
-ROS-free. In lockstep the coordinator's /ee_target is a lockstep input of the bridge
-(``lockstep_inputs`` lists ``ee_target``), and three nodes describe its one period:
+ROS-free. In lockstep the coordinator's /ee_target (in the cart scenarios the cart pusher's) is
+a lockstep input of the bridge (``lockstep_inputs`` lists ``ee_target``), and three nodes
+describe its one period:
 
 * ``sim_bridge.ee_target_period_steps``: the bridge waits for a target every N physics steps;
-* ``coordinator.publish_every_n``: the coordinator replies to the /joint_states whose step
-  index round(stamp / ``joint_state_period_s``) is a multiple of n;
+* ``coordinator.publish_every_n`` (``cart_pusher.publish_every_n``): the target's publisher
+  replies to the /joint_states whose step index round(stamp / ``joint_state_period_s``) is a
+  multiple of n;
 * ``arm_controller.lockstep_target_period_s``: each tick uses the newest target stamped before
   it, one due every P seconds.
 
@@ -13,10 +15,11 @@ A scenario sets the period once, as ``target_period_steps: N`` (bridge steps; ``
 target_period_steps=N``), and :func:`derive` writes the three: N, N × ``timestep_s`` /
 ``joint_state_period_s`` and N × ``timestep_s``. A ``--set`` of one of the node parameters
 still wins, and :func:`check_agreement` then refuses the run unless the three periods are equal.
-In realtime mode (``sim_bridge.mode: realtime``) nothing waits: the arm controller acts on the
-newest target as it comes, so :func:`derive` gives it ``lockstep_target_period_s`` 0, and
-the coordinator reads /joint_states by polling at the period (``joint_states_poll_period_s``)
-instead of being woken by each 1 kHz sample.
+In realtime mode (``sim_bridge.mode: realtime``) nothing waits: the arm controller and the
+platform controller act on the newest target as it comes, so :func:`derive` gives both
+``lockstep_target_period_s`` 0; the cart pusher takes the newest samples of its inputs
+(``use_lockstep_inputs`` false); and the target's publisher reads /joint_states by polling at
+the period (``joint_states_poll_period_s``) instead of being woken by each 1 kHz sample.
 """
 from __future__ import annotations
 
@@ -27,12 +30,17 @@ from .errors import ScenarioError
 #: The scenario key (and ``--set`` run key) holding N.
 KEY = 'target_period_steps'
 BRIDGE, COORDINATOR, ARM = 'sim_bridge', 'coordinator', 'arm_controller'
-#: The three derived parameters, as ``node.param``.
+CART, PLATFORM = 'cart_pusher', 'platform_controller'
+#: The nodes that publish /ee_target at the period (each has ``publish_every_n`` and
+#: ``joint_state_period_s``).
+TARGET_SOURCES = (COORDINATOR, CART)
+#: The three derived parameters, as ``node.param`` (the coordinator's stands for the cart
+#: pusher's too).
 DERIVED = (f'{BRIDGE}.ee_target_period_steps', f'{COORDINATOR}.publish_every_n',
            f'{ARM}.lockstep_target_period_s')
-#: Realtime only: the coordinator polls /joint_states at the target period instead of waking on
-#: every sample (``coordinator.joint_states_poll_period_s``).
-POLL = f'{COORDINATOR}.joint_states_poll_period_s'
+#: Realtime only: the target's publisher polls /joint_states at the target period instead of
+#: waking on every sample (``joint_states_poll_period_s``).
+POLL = 'joint_states_poll_period_s'
 #: The bridge's physics step when the run has no bridge to say it [s].
 DEFAULT_TIMESTEP_S = 0.001
 _TOL_S = 1e-9
@@ -69,20 +77,29 @@ def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
         ScenarioError: the run has none of the three nodes, or the period is not a whole
             number of the coordinator's /joint_states periods.
     """
-    if not {BRIDGE, COORDINATOR, ARM} & set(params):
-        raise ScenarioError(f'{KEY}: the run has none of {BRIDGE}, {COORDINATOR}, {ARM}')
+    if not {BRIDGE, ARM, *TARGET_SOURCES} & set(params):
+        raise ScenarioError(f'{KEY}: the run has none of {BRIDGE}, {COORDINATOR}, {CART}, '
+                            f'{ARM}')
     dt = _timestep_s(params, defaults)
     realtime = _value(params, defaults, BRIDGE, 'mode') == 'realtime'
     values = {DERIVED[0]: steps, DERIVED[2]: 0.0 if realtime else round(steps * dt, 12)}
-    if COORDINATOR in params:
-        js = float(_value(params, defaults, COORDINATOR, 'joint_state_period_s'))
+    if realtime:
+        values[f'{PLATFORM}.lockstep_target_period_s'] = 0.0
+        values[f'{CART}.use_lockstep_inputs'] = False
+    for src in TARGET_SOURCES:
+        if src not in params:
+            continue
+        js = float(_value(params, defaults, src, 'joint_state_period_s'))
         n = steps * dt / js
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
             raise ScenarioError(f'{KEY}={steps}: {steps} x {dt:g} s is not a whole number of '
-                                f'the coordinator\'s joint_state_period_s ({js:g} s)')
-        values[DERIVED[1]] = int(round(n))
-        if realtime:   # nothing waits for the targets: poll the newest state at their rate
-            values[POLL] = round(steps * dt, 12)
+                                f'the {src}\'s joint_state_period_s ({js:g} s)')
+        values[f'{src}.publish_every_n'] = int(round(n))
+        lockstep_inputs = f'{CART}.use_lockstep_inputs'
+        if realtime and not (src == CART and lockstep_inputs in explicit
+                             and params[CART].get('use_lockstep_inputs')):
+            # nothing waits for the targets: poll the newest state at their rate
+            values[f'{src}.{POLL}'] = round(steps * dt, 12)
     for key, v in values.items():
         node, _, name = key.partition('.')
         if node in params and key not in explicit:
@@ -95,9 +112,11 @@ def periods_s(params: dict[str, dict], defaults: dict[str, dict]) -> dict[str, f
     if BRIDGE in params:
         dt = _timestep_s(params, defaults)
         out[DERIVED[0]] = int(_value(params, defaults, BRIDGE, 'ee_target_period_steps')) * dt
-    if COORDINATOR in params:
-        js = float(_value(params, defaults, COORDINATOR, 'joint_state_period_s'))
-        out[DERIVED[1]] = int(_value(params, defaults, COORDINATOR, 'publish_every_n')) * js
+    for src in TARGET_SOURCES:
+        if src in params:
+            js = float(_value(params, defaults, src, 'joint_state_period_s'))
+            out[f'{src}.publish_every_n'] = int(_value(params, defaults, src,
+                                                       'publish_every_n')) * js
     if ARM in params:
         out[DERIVED[2]] = float(_value(params, defaults, ARM, 'lockstep_target_period_s'))
     return out

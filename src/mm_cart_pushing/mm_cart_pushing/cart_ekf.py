@@ -522,6 +522,12 @@ def _model_predict_ekf_class():
     return ModelPredictEKF
 
 
+def import_filter() -> None:
+    """Import filterpy (and scipy.stats) now: a node calls this at start-up, so that the
+    first tick, which starts the EKF, does not spend seconds importing."""
+    _model_predict_ekf_class()
+
+
 class CartEkf:
     """The cart EKF of §6.3.3 (state and models: module docstring).
 

@@ -8,6 +8,12 @@ in lockstep (``use_lockstep_inputs``) the tick at t waits for the /wrist_ft stam
 and /scan stamped at the last multiple of their periods, so a run does not depend on arrival order
 (a wait longer than ``lockstep_wait_s`` of wall time goes on with what it has, counted; a /scan
 sample given up that way is lost, and the later ticks of its period do not wait for it again).
+Without lockstep inputs (realtime) a tick takes the newest samples of every input, and its
+/joint_states is the first one of a tick period (``publish_every_n`` steps) not yet ticked on,
+so a pusher that was busy when the due step's sample came ticks on the next one instead of
+skipping the period; with ``joint_states_poll_period_s`` > 0 (what mm-scenario sets in
+realtime) /joint_states is read by polling at that steady-clock period and the node is never
+woken by the 1 kHz stream.
 
 /wrist_ft (1 kHz) is read by polling (:class:`mm_common.ros.polled.PolledSubscription`, raw CDR):
 the node needs its samples only at its own ticks, and an executor wakeup per sample cost more than
@@ -16,7 +22,8 @@ a tick whose sample is not there yet polls for it for up to ``ft_poll_wait_s``.
 
 Outputs every ``output_every_n``-th tick, on the tick just before each /odom period (the platform's
 force tick at an /odom stamp t uses the outputs stamped in (t - 5 ms, t)); /ee_target, the bridge's
-lockstep input, every tick.
+lockstep input, every tick. In realtime a tick that follows a skipped output tick gives the
+outputs instead.
 
 Outputs, all stamped with the tick:
 
@@ -80,6 +87,7 @@ from mm_common.ros.params import ParameterSnapshot
 from mm_common.ros.polled import PolledSubscription
 from mm_common.ros.stamp_epochs import StampEpochs
 
+from .cart_ekf import import_filter
 from .cart_pusher import STATE_CHANNELS, CartPusher, PusherStatus
 from .params import CartPusherParams
 
@@ -159,6 +167,7 @@ class CartPusherNode(Node):
         super().__init__('cart_pusher', **kwargs)
         self._params = ParameterSnapshot(self, CartPusherParams)
         p = self._params.value
+        import_filter()        # seconds of imports now, not in the first tick (the EKF's start)
         self._core = self._new_core(p)
         self._epochs = StampEpochs()
         qos = topics.sensor_qos()
@@ -192,6 +201,7 @@ class CartPusherNode(Node):
         self._last_scan_used = -1
         self._scan_given_up = -1     # a /scan stamp an expired tick went on without
         self._last_tick_ns: int | None = None
+        self._last_output_group = -1     # realtime: (tick period + 1) // output_every_n
         self._pending = None
         self._pending_wall = 0.0
         self._waits_expired = 0
@@ -203,8 +213,15 @@ class CartPusherNode(Node):
         # fell behind worked through 0.1 s of queued joint states while its /odom queue held
         # 1 s: each tick then judged /odom (and /scan) stale and pushed with zero force.
         inputs = topics.sensor_qos() if p.use_lockstep_inputs else topics.control_qos()
-        self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                 inputs, raw=True)
+        self._js_reader: PolledSubscription | None = None
+        if p.joint_states_poll_period_s > 0.0:
+            self._js_reader = PolledSubscription(self, JointState, topics.JOINT_STATES, inputs,
+                                                 raw=True)
+            self.create_timer(p.joint_states_poll_period_s, self._poll_joint_states,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                     inputs, raw=True)
         self._ft_reader = PolledSubscription(self, WrenchStamped, topics.WRIST_FT,
                                              topics.sensor_qos(200), raw=True)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, inputs)
@@ -236,6 +253,7 @@ class CartPusherNode(Node):
         self._scans.clear()
         self._last_scan_used = self._scan_given_up = -1
         self._last_tick_ns = None
+        self._last_output_group = -1
         self._pending = None
         self.get_logger().warning(
             f'clock jumped back {self._epochs.last_jump_ns / 1e9:.3f} s ({name} stamped '
@@ -263,6 +281,8 @@ class CartPusherNode(Node):
 
     def destroy_node(self):
         self._ft_reader.destroy()
+        if self._js_reader is not None:
+            self._js_reader.destroy()
         return super().destroy_node()
 
     def _on_odom(self, m: Odometry) -> None:
@@ -290,6 +310,17 @@ class CartPusherNode(Node):
             del self._scans[next(iter(self._scans))]
         self._try_pending()
 
+    def _poll_joint_states(self) -> None:
+        """``joint_states_poll_period_s`` > 0: the newest waiting /joint_states, if any."""
+        data = self._js_reader.take_newest()
+        if data is not None:
+            self._on_joint_states(data)
+
+    def _tick_period(self, stamp_ns: int) -> int:
+        """The tick period (``publish_every_n`` steps) a /joint_states stamp falls in."""
+        p = self._params.value
+        return int(round(stamp_ns * 1e-9 / p.joint_state_period_s)) // p.publish_every_n
+
     def _on_joint_states(self, data) -> None:
         try:
             v = self._parser.parse(data) if not isinstance(data, JointState) else None
@@ -299,15 +330,22 @@ class CartPusherNode(Node):
         if v is None:
             return
         p = self._params.value
-        step = int(round(v.stamp_ns * 1e-9 / p.joint_state_period_s))
-        if step % p.publish_every_n:
-            return
-        # a due sample is checked before it can start a tick (or expire the pending one)
+        if p.use_lockstep_inputs:
+            # lockstep: exactly the due steps (every sample comes, in order)
+            if int(round(v.stamp_ns * 1e-9 / p.joint_state_period_s)) % p.publish_every_n:
+                return
+        elif self._last_tick_ns is not None and \
+                self._tick_period(v.stamp_ns) == self._tick_period(self._last_tick_ns):
+            return       # realtime: this tick period is done
+        # a candidate is checked before it can start a tick (or expire the pending one)
         bad = V.joint_state_problem(v.name, v.position, v.velocity, topics.ARM_JOINT_NAMES)
         if bad is not None:
             self._health.rejected('joint_states', bad)
             return
         self._new_epoch('joint_states', v.stamp_ns)
+        if not p.use_lockstep_inputs and self._last_tick_ns is not None and \
+                self._tick_period(v.stamp_ns) < self._tick_period(self._last_tick_ns):
+            return       # an older period than the last tick's (another publisher's stamp)
         if self._pending is not None:
             self._try_pending(expired=True)
         self._pending, self._pending_wall = v, time.monotonic()
@@ -402,10 +440,16 @@ class CartPusherNode(Node):
         q = self._joint_positions(v)
         out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan,
                               estop=self._estop.engaged)
-        tick_ns = int(round(p.publish_every_n * p.joint_state_period_s * 1e9))
         # Every output_every_n-th tick, the one just before each multiple of n ticks (2: the
-        # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses).
-        outputs = (t_ns // tick_ns + 1) % p.output_every_n == 0
+        # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses);
+        # realtime: the first tick at or after it (a skipped one is made up by the next tick).
+        group, last_of_group = divmod(self._tick_period(t_ns) + 1, p.output_every_n)
+        if p.use_lockstep_inputs:
+            outputs = last_of_group == 0
+        else:
+            outputs = group > self._last_output_group
+        if outputs:
+            self._last_output_group = group
         self._publish(out, t_ns, outputs)
         self._ticks += 1
         self._timer.stop()
@@ -498,6 +542,8 @@ class CartPusherNode(Node):
             else:
                 self.get_logger().info(text)
             self._status, self._detail = status, detail
+        if not self._diag.due():
+            return
         self._diag.publish(self._status, {
             'ticks': self._ticks, 'waits_expired': self._waits_expired,
             's': float(self._core.projector.s), 'held': bool(self._core.speed.held),

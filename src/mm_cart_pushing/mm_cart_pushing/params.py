@@ -190,6 +190,12 @@ class CartPusherParams:
                                       'stamped t, the /odom and /scan of the last multiple of their '
                                       'periods (arrival order then cannot change a run)',
                                       read_only=True)
+    joint_states_poll_period_s: float = _f(
+        0.0, '0 ticks on the /joint_states of the due steps as they come (lockstep); > 0 '
+        '(realtime, use_lockstep_inputs false) reads /joint_states by polling at this '
+        'steady-clock period and ticks on the newest sample of a step period not yet ticked '
+        'on, so the node is not woken 1000 times a second (mm-scenario sets publish_every_n x '
+        'joint_state_period_s in realtime) [s]', 0.0, 1.0, read_only=True)
     odom_period_s: float = _f(0.01, 'lockstep: /odom period [s]', 1e-4, 10.0, read_only=True)
     scan_period_s: float = _f(0.05, 'lockstep: /scan period [s]', 1e-4, 10.0, read_only=True)
     lockstep_wait_s: float = _f(0.5, 'lockstep: wall time a tick waits for its inputs [s]',
@@ -212,6 +218,11 @@ class CartPusherParams:
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
                 raise InvalidParameter(f'{f.name} must be finite, got {v}')
+        if self.joint_states_poll_period_s > 0.0 and self.use_lockstep_inputs:
+            raise InvalidParameter(
+                f'joint_states_poll_period_s {self.joint_states_poll_period_s} needs '
+                f'use_lockstep_inputs false: a polled tick takes the newest samples and cannot '
+                f'wait for those of its stamp')
         if self.path_type not in PATH_TYPES:
             raise InvalidParameter(f'path_type must be one of {PATH_TYPES}, got {self.path_type!r}')
         if len(self.path_start_xy_m) != 2:

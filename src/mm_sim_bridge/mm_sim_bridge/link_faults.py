@@ -3,15 +3,14 @@
 The bridge decides for every publication of a listed topic whether it is dropped
 (:func:`dropped`, a pure function of the seed, the topic and the step index: the same run drops
 the same samples, in lockstep and realtime alike, independent of the order of the other
-topics), and sends a delayed topic's messages through a :class:`DelayLine` (a thread that
-publishes each message ``delay_s`` of wall time after it was handed over, in order).
+topics), and sends a delayed topic's messages through a :class:`DelayLine` (held and published
+``delay_s`` of wall time after they were due, in order, by the bridge's stepping loop).
 Parameters: ``drop_topics``, ``drop_fraction``, ``drop_seed``, ``delay_topics``,
 ``publish_delay_s`` (:class:`mm_sim_bridge.params.SimBridgeParams`; docs/fault_handling.md).
 """
 from __future__ import annotations
 
 import collections
-import threading
 import time
 
 DROPPABLE_TOPICS = ('joint_states', 'wrist_ft', 'odom', 'scan')
@@ -43,10 +42,14 @@ def dropped(seed: int, topic: str, step: int, fraction: float) -> bool:
 
 
 class DelayLine:
-    """Publish messages ``delay_s`` [wall s] after :meth:`push`, in push order, from one thread.
+    """Messages held back and published ``delay_s`` [wall s] after their due time, in order.
 
-    Each pushed message must be owned by the line (serialized bytes or a copy). ``publish`` is
-    called with the message; errors while publishing (the context shutting down) end the thread.
+    No thread of its own: the bridge's stepping loop calls :meth:`pump` at every step and sleeps
+    no later than :meth:`next_due`, so a delayed sample goes out from the thread that steps the
+    physics, between two steps (a second thread publishing 1000 messages a second cost the bridge
+    0.1-0.3 of a CPU in GIL hand-overs and wake-ups). ``push`` takes the wall time the sample
+    was due without the fault (the step's scheduled wall time in realtime); each pushed message
+    must be owned by the line (serialized bytes or a copy).
     """
 
     def __init__(self, delay_s: float):
@@ -54,44 +57,33 @@ class DelayLine:
             raise ValueError(f'delay_s must be > 0, got {delay_s}')
         self.delay_s = float(delay_s)
         self._q: collections.deque = collections.deque()
-        self._cv = threading.Condition()
-        self._stop = False
         self.published = 0
-        self.lateness_s: list[float] = []     # actual - intended publication time, per message
-        self._thread = threading.Thread(target=self._run, name='delay_line', daemon=True)
-        self._thread.start()
+        self.lateness_s: collections.deque = collections.deque(maxlen=1000)  # actual - intended
 
-    def push(self, publish, msg) -> None:
-        with self._cv:
-            self._q.append((time.perf_counter() + self.delay_s, publish, msg))
-            self._cv.notify()
+    def push(self, publish, msg, now: float) -> None:
+        """Hold ``msg`` for ``publish(msg)`` at ``now + delay_s`` (``now``: perf_counter s)."""
+        self._q.append((now + self.delay_s, publish, msg))
 
-    def _run(self) -> None:
-        while True:
-            with self._cv:
-                while not self._q and not self._stop:
-                    self._cv.wait()
-                if self._stop:
-                    return
-                due, publish, msg = self._q[0]
-            wait = due - time.perf_counter()
-            if wait > 0:
-                time.sleep(wait)
-            with self._cv:
-                if self._stop:
-                    return
-                self._q.popleft()
-            try:
-                publish(msg)
-            except Exception:   # noqa: BLE001 - the context went away at shutdown
-                return
-            self.published += 1
-            late = time.perf_counter() - due
-            if len(self.lateness_s) < 100_000:
-                self.lateness_s.append(late)
+    def next_due(self) -> float | None:
+        """The perf_counter time the oldest held message is due, or None."""
+        return self._q[0][0] if self._q else None
+
+    def pump(self, now: float | None = None) -> int:
+        """Publish every held message due by ``now`` (perf_counter s; default: the time now),
+        oldest first; the number published. An error while publishing (the context shutting
+        down) propagates."""
+        q = self._q
+        n = 0
+        if now is None:
+            now = time.perf_counter()
+        while q and q[0][0] <= now:
+            due, publish, msg = q.popleft()
+            publish(msg)
+            n += 1
+            self.lateness_s.append(time.perf_counter() - due)
+        self.published += n
+        return n
 
     def close(self) -> None:
-        with self._cv:
-            self._stop = True
-            self._cv.notify()
-        self._thread.join(timeout=1.0)
+        """Forget what is still held (published no more)."""
+        self._q.clear()

@@ -230,8 +230,9 @@ class SimBridgeParams:
     delay_topics: tuple = _v(('none',), "realtime mode: topics published publish_delay_s late: "
                              "subset of ['joint_states', 'wrist_ft', 'odom', 'scan'], or ['none']",
                              read_only=True)
-    publish_delay_s: float = _f(0.0, 'realtime mode: wall delay of the delay_topics publications '
-                                '[s]', 0.0, 0.1, read_only=True)
+    publish_delay_s: float = _f(0.0, 'realtime mode: delay of the delay_topics publications, in '
+                                'sim time (publish_delay_s / realtime_factor of wall time) [s]',
+                                0.0, 0.1, read_only=True)
     # --- rendering ------------------------------------------------------------------------------
     render_dir: str = _v('', 'save PNG frames of the scene here (empty = off)', read_only=True)
     render_rate_hz: float = _f(0.0, 'frame rate of saved frames [Hz, sim] (0 = off)', 0.0, 60.0,

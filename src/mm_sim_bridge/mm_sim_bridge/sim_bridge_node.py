@@ -107,8 +107,9 @@ class SimBridgeNode(Node):
         self._drop_seed, self._drop_fraction = p.drop_seed, p.drop_fraction
         self.link_dropped = {t: 0 for t in self._drop_topics}
         self._delay_topics = p.delayed_topics
-        self._delay_line = (DelayLine(p.publish_delay_s)
+        self._delay_line = (DelayLine(p.publish_delay_s / p.realtime_factor)
                             if self._delay_topics and p.publish_delay_s > 0.0 else None)
+        self._step_wall = 0.0      # perf_counter time the current step is scheduled at
         # Inputs: stored by callbacks, applied by the stepping thread.
         self._cv = threading.Condition()
         self._arm_count = 0
@@ -392,14 +393,47 @@ class SimBridgeNode(Node):
             marks = self._input_marks()
         deadline = time.monotonic() + self.params.lockstep_timeout_s
         while not self._stop.is_set() and time.monotonic() < deadline:
+            self._step_wall = time.perf_counter()
             self._publish_due(self.sim.step_count)
-            with self._cv:
-                if self._cv.wait_for(lambda: not self._unanswered(due, marks), 0.1):
-                    return
+            if self._wait_answered(due, marks, 0.1):
+                return
         if not self._stop.is_set():
             self.get_logger().warning(f'realtime start: no answer to the first step from '
                                       f'{", ".join(due)} within lockstep_timeout_s; stepping '
                                       'anyway (the drive watchdog holds the arm meanwhile)')
+
+    def _pump_delayed(self, now: float, until: float) -> float:
+        """Publish the delayed samples due by ``now``; the time to wait from ``now`` until
+        ``until`` or the next one's due time, whichever comes first [s] (perf_counter)."""
+        line = self._delay_line
+        if line is None:
+            return until - now
+        line.pump(now)
+        nxt = line.next_due()
+        return (until if nxt is None else min(until, nxt)) - now
+
+    def _wait_answered(self, due: list[str], marks, timeout: float) -> bool:
+        """Wait up to ``timeout`` [s] until ``due`` have answered; delayed samples go out on time
+        meanwhile (the realtime start, whose first /joint_states may be one of them)."""
+        end = time.perf_counter() + timeout
+        while True:
+            now = time.perf_counter()
+            wait = self._pump_delayed(now, end)
+            with self._cv:
+                if self._cv.wait_for(lambda: not self._unanswered(due, marks), max(wait, 0.0)):
+                    return True
+            if time.perf_counter() >= end:
+                return False
+
+    def _sleep_until(self, target: float) -> None:
+        """Sleep until ``target`` (perf_counter s), publishing the delayed samples as they fall
+        due."""
+        while True:
+            now = time.perf_counter()
+            wait = self._pump_delayed(now, target)
+            if now >= target:
+                return
+            time.sleep(max(wait, 0.0))
 
     def _run_realtime(self) -> None:
         sim = self.sim
@@ -412,6 +446,7 @@ class SimBridgeNode(Node):
                 wall0, k0 = time.perf_counter(), sim.step_count
             k = sim.step_count
             t0 = time.perf_counter()
+            self._step_wall = wall0 + (k - k0) * self.params.timestep_s / self.params.realtime_factor
             self._publish_due(k)
             t1 = time.perf_counter()
             self._apply_pending()
@@ -423,7 +458,7 @@ class SimBridgeNode(Node):
             target = wall0 + (sim.step_count - k0) * self.params.timestep_s / self.params.realtime_factor
             delay = target - time.perf_counter()
             if delay > 0:
-                time.sleep(delay)
+                self._sleep_until(target)
             elif delay < -0.1:  # fell behind by > 100 ms: count it and re-anchor
                 self.misses['realtime'] = self.misses.get('realtime', 0) + 1
                 wall0, k0 = time.perf_counter(), sim.step_count
@@ -505,7 +540,7 @@ class SimBridgeNode(Node):
             return
         if not isinstance(msg, bytes):
             msg = serialize_message(msg)
-        self._delay_line.push(pub.publish, msg)
+        self._delay_line.push(pub.publish, msg, self._step_wall)
 
     def _publish_ground_truth(self, k: int) -> None:
         sim = self.sim
@@ -591,9 +626,9 @@ class SimBridgeNode(Node):
         values['drive_guarded'] = c.drive_guarded
         values.update({f'dropped.{t}': n for t, n in self.link_dropped.items()})
         if self._delay_line is not None:
-            late = sorted(self._delay_line.lateness_s[-1000:])
+            late = sorted(self._delay_line.lateness_s)
             values['delayed_published'] = self._delay_line.published
-            values['delay_s'] = self._delay_line.delay_s
+            values['delay_s'] = self.params.publish_delay_s       # sim time
             if late:
                 values['delay_lateness_p50_us'] = 1e6 * late[len(late) // 2]
                 values['delay_lateness_p99_us'] = 1e6 * late[min(len(late) - 1, int(0.99 * len(late)))]

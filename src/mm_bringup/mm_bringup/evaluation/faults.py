@@ -52,6 +52,12 @@
   to the end) within ``drop_share_tol`` of ``drop_fraction``; the bridge missed no lockstep
   deadline after the first 0.05 s (cart_straight's first step has one).
 
+* :func:`evaluate_cart_delay`: cart_straight's checks in realtime mode with /joint_states
+  published ``publish_delay_s`` (sim time) late by the bridge (``delay_topics``), plus: the delay
+  took place (the bridge's /diagnostics ``delayed_published`` covers the run's /joint_states and
+  ``delay_s`` is the setting). The realtime loop checks (:mod:`.loop`) add the delay to the
+  command-age limit.
+
 Settings read: ``detection_slack_s`` (default 0.5); the e-stop ones above.
 """
 from __future__ import annotations
@@ -597,4 +603,27 @@ def evaluate_cart_drop(run: RunData) -> Evaluation:
     diag = run.last_diagnostics('cart_pusher')
     if 'waits_expired' in diag:
         ev.metrics['cart_pusher_waits_expired'] = int(diag['waits_expired'])
+    return ev
+
+
+def evaluate_cart_delay(run: RunData) -> Evaluation:
+    """fault_cart_delay: cart_straight's own checks (:func:`mm_bringup.evaluation.cart.
+    evaluate_cart_straight`) in realtime with /joint_states late by ``delay_s`` (setting, sim
+    time), plus: the bridge delayed at least ``delayed_share`` of the /joint_states it
+    published (its last /diagnostics ``delayed_published`` against the recorded ones; a few
+    are still held when the run ends) and reports ``delay_s``."""
+    from .cart import evaluate_cart_straight
+    ev = evaluate_cart_straight(run)
+    s = run.settings
+    diag = run.last_diagnostics('sim_bridge')
+    published = run.count('/joint_states')
+    delayed = diag.get('delayed_published', 0.0)
+    ev.checks['delayed_joint_states'] = Check(
+        delayed / published if published else 0.0, float(s.get('delayed_share', 0.99)), '>=',
+        note=f'{delayed:.0f} delayed by the bridge of {published} /joint_states recorded')
+    ev.checks['delay_s'] = Check(diag.get('delay_s', math.nan), float(s['delay_s']), '==',
+                                 note="the bridge's /diagnostics delay_s (sim time)")
+    for key in ('delay_lateness_p50_us', 'delay_lateness_p99_us'):
+        if key in diag:
+            ev.metrics[f'sim_bridge_{key}'] = diag[key]
     return ev

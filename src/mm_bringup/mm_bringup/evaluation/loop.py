@@ -28,7 +28,10 @@ From the recording alone:
 
 In realtime mode (``sim_bridge.mode: realtime``) the first three are checks with the limits of
 :data:`REALTIME_LIMITS` when a controller is in the loop (the bridge alone, as in ``smoke``, has
-no loop to judge: its misses are reported); in lockstep they are reported as metrics.
+no loop to judge: its misses are reported); in lockstep they are reported as metrics. A run whose
+bridge delays /joint_states (the link fault ``delay_topics``, ``publish_delay_s`` of sim time)
+adds that delay to the command-age limit: the age counts from the state's stamp, so the delay is
+in every command's age by construction, and the check still judges what the controller adds.
 """
 from __future__ import annotations
 
@@ -136,6 +139,17 @@ def _at_limit_share(run: RunData) -> float:
     return float(np.mean(at.any(axis=1)))
 
 
+def injected_joint_state_delay_ms(bridge: dict) -> float:
+    """The bridge's injected /joint_states delay [ms of sim time] from its parameters (0 without
+    one: ``delay_topics`` without ``joint_states`` or ``publish_delay_s`` 0)."""
+    topics = bridge.get('delay_topics') or ()
+    if isinstance(topics, str):
+        topics = (topics,)
+    if 'joint_states' not in topics:
+        return 0.0
+    return 1e3 * float(bridge.get('publish_delay_s') or 0.0)
+
+
 def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:
     """Realtime mode: the loop's checks (none in lockstep, where the metrics are reported)."""
     if run.params.get('sim_bridge', {}).get('mode') != 'realtime':
@@ -149,13 +163,18 @@ def loop_checks(run: RunData, m: dict[str, float]) -> dict[str, Check]:
                 m[key], lim['ticks_answered'], '>=',
                 f'share of {LOOPS[node][1]} answered from the first tick on, as {node} counts '
                 'them')
+    age_limit, age_note = lim['command_age_p99_ms'], ''
+    delay_ms = injected_joint_state_delay_ms(run.params.get('sim_bridge') or {})
+    if delay_ms:
+        age_limit += delay_ms
+        age_note = f' ({lim["command_age_p99_ms"]:g} ms + the injected /joint_states delay)'
     if 'arm_controller.command_age_p99_ms' in m:
         checks['realtime_command_age_p99_ms'] = Check(
-            m['arm_controller.command_age_p99_ms'], lim['command_age_p99_ms'], '<=',
-            'joint-state stamp a command answers to the step it is applied, p99 [ms]')
+            m['arm_controller.command_age_p99_ms'], age_limit, '<=',
+            'joint-state stamp a command answers to the step it is applied, p99 [ms]' + age_note)
     elif 'arm_controller' in run.params:
         checks['realtime_command_age_p99_ms'] = Check(
-            float('inf'), lim['command_age_p99_ms'], '<=',
+            float('inf'), age_limit, '<=',
             'no command age on /diagnostics: no command was matched to its applied echo')
     if 'sim_bridge.deadline_misses' in m and any(node in run.params for node in LOOPS):
         checks['realtime_no_deadline_misses'] = Check(

@@ -5,10 +5,11 @@ description: >-
   /joint_states at 1 kHz, and the cart pusher, which reads it for the arm's kinematics, act on a
   state two steps old. cart_straight's checks still pass, the realtime loop's checks pass (the
   command age may be the delay longer: its limit is 2 ms + 2 ms), and the delay took place. The
-  run is paced at realtime_factor 0.5 (half a sim second per wall second): on a 2-core machine
-  the realtime cart loop needs more CPU than there is at factor 1 with or without the delay
-  (docs/fault_handling.md "Results"), and the scenario judges the delay, not the machine. On a
-  machine with room for the loop, run it with --set realtime_factor=1.
+  run is paced at realtime_factor 0.25 (a quarter of a sim second per wall second): on a 2-core
+  machine the realtime cart loop needs more CPU than there is at factor 1, with or without the
+  delay, and is marginal at 0.5 (docs/fault_handling.md "Results"); the scenario judges the
+  delay, not the machine. On a machine with room for the loop, run it with
+  --set realtime_factor=1.
 duration_s: 13.0
 ci_duration_s: 6.0
 nodes: [sim_bridge, arm_controller, cart_pusher, platform_controller]
@@ -32,7 +33,7 @@ settings:
   dropout_error_limit_m: 0.03 # EKF position error during the dropout
   delay_s: 0.002              # /joint_states late by this much sim time
   delayed_share: 0.99         # of the recorded /joint_states the bridge delayed (evaluation)
-  realtime_factor: 0.5        # sim seconds per wall second
+  realtime_factor: 0.25       # sim seconds per wall second
 parameters:
   sim_bridge:
     mode: realtime

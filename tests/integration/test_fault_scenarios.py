@@ -25,6 +25,10 @@
   no deadline miss after the first step.
 * fault_teleop_malformed: malformed /joy at 100 Hz during mm_teleop's CI run; its checks pass,
   the coordinator counts the rejections, no deadline miss.
+* fault_cart_delay: cart_straight in realtime mode with /joint_states 2 ms late; its checks and
+  the realtime loop's pass (the command age within 2 ms + the delay), the delay took place. A
+  realtime run (at realtime_factor 0.25: docs/fault_handling.md "Results"): ``serial``, alone on
+  the machine, before the parallel part of make test.
 
 Each scenario's CI duration is its full duration (the faults sit early in the run), so the
 CI run is the scenario. fault_arm_malformed and fault_estop take about a minute each on a
@@ -92,6 +96,11 @@ KEY_CHECKS = {
                                'motion_after_release_m', 'ee_distance_m', 'malformed_published_joy',
                                'rejected_joy', 'clock_resets', 'deadline_misses',
                                'commands_finite_within_limits', 'coordinator_exit_status'],
+    'fault_cart_delay': ['push_force_rms_error_n', 'lateral_error_max_m', 'ekf_position_rms_m',
+                         'delayed_joint_states', 'delay_s', 'realtime_command_age_p99_ms',
+                         'realtime_arm_controller_ticks_answered',
+                         'realtime_platform_controller_ticks_answered',
+                         'realtime_no_deadline_misses'],
     'fault_coordinator_restart': ['node_restarted', 'goals_due', 'goals_reached',
                                   'restart_target_from_measured_m', 'restart_goal_kept',
                                   'restart_approaches_that_goal_m', 'arm_deadline_misses',
@@ -107,6 +116,13 @@ MISSES_ALLOWED = {'fault_cart_drop': 1, 'fault_cart_malformed': 1}
 #: over ~30 s of wall time under load: run by make test-slow / make paper
 SLOW = ('fault_arm_malformed', 'fault_estop', 'fault_coordinator_restart', 'fault_cart_drop',
         'fault_coordinator_reset', 'fault_platform_malformed')
+#: realtime runs: alone on the machine (make test's serial part)
+REALTIME = ('fault_cart_delay',)
+
+
+def _marks(s):
+    return ([pytest.mark.slow] if s in SLOW else []) + ([pytest.mark.serial] if s in REALTIME
+                                                         else [])
 
 
 def test_every_fault_scenario_is_run_here():
@@ -116,8 +132,8 @@ def test_every_fault_scenario_is_run_here():
     assert sorted(p.stem for p in root.glob('fault_*.yaml')) == sorted(KEY_CHECKS)
 
 
-@pytest.mark.parametrize('scenario', [pytest.param(s, marks=pytest.mark.slow) if s in SLOW
-                                      else s for s in sorted(KEY_CHECKS)])
+@pytest.mark.parametrize('scenario', [pytest.param(s, marks=_marks(s))
+                                      for s in sorted(KEY_CHECKS)])
 def test_fault_scenario_checks_pass(tmp_path, scenario):
     p, m = run_scenario_metrics(tmp_path, [scenario], 900)
     assert m is not None, p.stdout + p.stderr

@@ -31,10 +31,10 @@ def _stamp(header, t):
     header.stamp.nanosec = int(round((t - int(t)) * 1e9))
 
 
-def _setup(ctx):
+def _setup(ctx, *overrides):
     from mm_cart_pushing.cart_pusher_node import CartPusherNode
     node = CartPusherNode(context=ctx, parameter_overrides=[
-        Parameter('use_lockstep_inputs', value=False)])
+        Parameter('use_lockstep_inputs', value=False), *overrides])
     probe = rclpy.create_node('probe', context=ctx)
     got = {'wrench': [], 'ref': [], 'base_tw': []}
     qos = topics.sensor_qos(100)
@@ -306,22 +306,9 @@ def test_realtime_ticks_on_the_first_state_of_each_tick_period(ctx):
 def test_polled_joint_states_tick_at_the_poll_period(ctx):
     """joint_states_poll_period_s > 0 (what mm-scenario sets in realtime): /joint_states is read
     by polling, the newest sample of a new tick period ticks; a lockstep pusher refuses it."""
-    from mm_cart_pushing.cart_pusher_node import CartPusherNode
     from mm_common.errors import InvalidParameter
-    node = CartPusherNode(context=ctx, parameter_overrides=[
-        Parameter('use_lockstep_inputs', value=False),
-        Parameter('joint_states_poll_period_s', value=0.005)])
+    node, probe, pubs, ex, _got = _setup(ctx, Parameter('joint_states_poll_period_s', value=0.005))
     assert node._js_reader is not None
-    probe = rclpy.create_node('probe', context=ctx)
-    qos = topics.sensor_qos(100)
-    pubs = {'js': probe.create_publisher(JointState, topics.JOINT_STATES, qos),
-            'ft': probe.create_publisher(WrenchStamped, topics.WRIST_FT, topics.sensor_qos(200)),
-            'odom': probe.create_publisher(Odometry, topics.ODOM, qos),
-            'scan': probe.create_publisher(LaserScan, topics.SCAN, qos)}
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(probe)
-    assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()))
     for k, t in enumerate((0.005, 0.010, 0.015)):
         js = _inputs(pubs, t)
         spin_until(ex, lambda: False, timeout=0.02)

@@ -316,10 +316,13 @@ class CartPusherNode(Node):
         if data is not None:
             self._on_joint_states(data)
 
+    def _step(self, stamp_ns: int) -> int:
+        """The bridge step index of a /joint_states stamp."""
+        return int(round(stamp_ns * 1e-9 / self._params.value.joint_state_period_s))
+
     def _tick_period(self, stamp_ns: int) -> int:
         """The tick period (``publish_every_n`` steps) a /joint_states stamp falls in."""
-        p = self._params.value
-        return int(round(stamp_ns * 1e-9 / p.joint_state_period_s)) // p.publish_every_n
+        return self._step(stamp_ns) // self._params.value.publish_every_n
 
     def _on_joint_states(self, data) -> None:
         try:
@@ -332,7 +335,7 @@ class CartPusherNode(Node):
         p = self._params.value
         if p.use_lockstep_inputs:
             # lockstep: exactly the due steps (every sample comes, in order)
-            if int(round(v.stamp_ns * 1e-9 / p.joint_state_period_s)) % p.publish_every_n:
+            if self._step(v.stamp_ns) % p.publish_every_n:
                 return
         elif self._last_tick_ns is not None and \
                 self._tick_period(v.stamp_ns) == self._tick_period(self._last_tick_ns):
@@ -441,11 +444,12 @@ class CartPusherNode(Node):
         out = self._core.tick(t_ns / 1e9, q, self._odom[od_s], ages, scan,
                               estop=self._estop.engaged)
         # Every output_every_n-th tick, the one just before each multiple of n ticks (2: the
-        # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses);
-        # realtime: the first tick at or after it (a skipped one is made up by the next tick).
-        group, last_of_group = divmod(self._tick_period(t_ns) + 1, p.output_every_n)
+        # tick 5 ms before each /odom stamp, whose outputs the platform's force tick uses): the
+        # first of each group of n tick periods (period + 1) // n; realtime: the first tick of
+        # the group that came (a skipped one is made up by the next tick of its group).
+        group, rest = divmod(self._tick_period(t_ns) + 1, p.output_every_n)
         if p.use_lockstep_inputs:
-            outputs = last_of_group == 0
+            outputs = rest == 0
         else:
             outputs = group > self._last_output_group
         if outputs:

@@ -164,10 +164,13 @@ class CartPusherNode(Node):
     """One tick of :class:`CartPusher` per ``publish_every_n`` joint states."""
 
     def __init__(self, **kwargs):
+        # Seconds of imports (filterpy, scipy.stats) now, not in the first tick (the EKF's
+        # start), and before the node is in the graph: a runner or bag player that starts
+        # publishing once it sees the node must find its readers there.
+        import_filter()
         super().__init__('cart_pusher', **kwargs)
         self._params = ParameterSnapshot(self, CartPusherParams)
         p = self._params.value
-        import_filter()        # seconds of imports now, not in the first tick (the EKF's start)
         self._core = self._new_core(p)
         self._epochs = StampEpochs()
         qos = topics.sensor_qos()

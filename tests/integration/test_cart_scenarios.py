@@ -9,7 +9,9 @@ modelled rolling and static friction (the breakaway ramp, the resistance feed-fo
 scenarios (cart_straight_blocked, cart_corner, cart_sine; 19-26 s of simulation) are run full length by ``mm-scenario run`` and
 ``make paper``; their measured checks are in docs/mm_cart_pushing.md. The untuned carts are marked
 ``slow``: ``make test`` (the CI suite) skips them for time, ``make paper`` and ``make test-slow``
-run them.
+run them. So is the plain cart_straight ``--ci`` run: the CI suite's fault_cart_malformed
+(tests/integration/test_fault_scenarios.py) is that run with malformed inputs added, and it
+requires every cart_straight check to pass.
 """
 import json
 
@@ -19,7 +21,7 @@ from bringup_helpers import run_scenario_metrics
 
 
 @pytest.mark.parametrize('args', [
-    ['cart_straight'],
+    pytest.param(['cart_straight'], marks=pytest.mark.slow),
     pytest.param(['cart_straight', '--set', 'sim_bridge.cart_mass_kg=60.0'],
                  marks=pytest.mark.slow),
     pytest.param(['cart_straight', '--set', 'sim_bridge.cart_mass_kg=30.0'],

@@ -14,6 +14,9 @@ within the limits; time_based (s = time) runs on while blocked.
 
 The untuned goal set, the untuned joystick script and the time_based twin are marked ``slow``:
 ``make test`` (the CI suite) skips them for time, ``make paper`` and ``make test-slow`` run them.
+So is the plain mm_teleop ``--ci`` run: the CI suite's fault_teleop_malformed
+(tests/integration/test_fault_scenarios.py) is that run with malformed /joy added, and it
+requires every mm_teleop check to pass.
 """
 import json
 
@@ -36,7 +39,7 @@ MULTI_TASK_CI = ['--set', 'goals_xyz_m=[1.9, -0.15, 0.75, 3.0, 2.2, 0.85, 0.7, 2
     pytest.param(['mm_multi_task', '--ci', '--set', 'goals_xyz_m=[1.9, 1.2, 0.8, -0.6, 1.0, 0.75]'],
                  marks=pytest.mark.slow),
     ['mm_multi_task', '--ci', '--variant', 'arm_only', '--duration', '10'],
-    ['mm_teleop', '--ci'],
+    pytest.param(['mm_teleop', '--ci'], marks=pytest.mark.slow),
     # another operator (a script the scenario was not tuned on): +y, then back along x and +y,
     # then forward and down, released twice (2.3 m)
     pytest.param(['mm_teleop', '--duration', '11.5', '--set',

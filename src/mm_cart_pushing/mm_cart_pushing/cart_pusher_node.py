@@ -173,7 +173,7 @@ class CartPusherNode(Node):
         p = self._params.value
         self._core = self._new_core(p)
         self._epochs = StampEpochs()
-        qos = topics.sensor_qos()
+        qos = topics.writer_qos()     # a starved recorder is repaired from 1000 samples
         pub = self.create_publisher
         self._pub_est = pub(Odometry, topics.CART_ESTIMATE, qos)
         self._pub_ref = pub(Vector3Stamped, topics.MOTION_REFERENCE, qos)

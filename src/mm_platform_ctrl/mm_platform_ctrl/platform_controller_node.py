@@ -102,8 +102,10 @@ class PlatformControllerNode(Node):
         self._force = p0.mode == 'force'
         self._core = self._new_core(p0)
         qos = topics.sensor_qos()
-        self._cmd_pub = self.create_publisher(Twist, topics.CMD_VEL, qos)
-        self._ref_pub = self.create_publisher(Vector3Stamped, topics.MOTION_REFERENCE, qos)
+        # writer history of 1000 samples (10 s at 100 Hz): a starved recorder is repaired from it
+        self._cmd_pub = self.create_publisher(Twist, topics.CMD_VEL, topics.writer_qos())
+        self._ref_pub = self.create_publisher(Vector3Stamped, topics.MOTION_REFERENCE,
+                                              topics.writer_qos())
         self._state_pub = NamedStatePublisher(self, '~/state', FORCE_CHANNELS if self._force
                                               else UNIFIED_CHANNELS if self._unified
                                               else STATE_CHANNELS)

@@ -60,23 +60,32 @@ def test_check_permitted_leaves_the_caller_alone():
     assert os.sched_getscheduler(0) == before
 
 
+# The listing skips a thread that ended between listdir and the query (t2's OS thread can
+# outlive its join() by a moment: ProcessLookupError), and the waiting thread is released
+# whatever happens, so the child always exits instead of hanging on it.
 _CHILD = r'''
 import os, threading
 stop = threading.Event()
-t = threading.Thread(target=stop.wait)
+t = threading.Thread(target=stop.wait, daemon=True)
 t.start()                                   # a thread that exists before the call
-from mm_common.thread_priority import apply_thread_priority
-print('applied', apply_thread_priority())
-later = []
-t2 = threading.Thread(target=lambda: later.append((os.sched_getscheduler(0),
-                                                   os.sched_getparam(0).sched_priority)))
-t2.start(); t2.join()
-for tid in sorted(os.listdir('/proc/self/task')):
-    tid = int(tid)
-    print('thread', tid, os.sched_getscheduler(tid) == os.SCHED_FIFO,
-          os.sched_getparam(tid).sched_priority)
-print('later', later[0][0] == os.SCHED_FIFO, later[0][1])
-stop.set(); t.join()
+try:
+    from mm_common.thread_priority import apply_thread_priority
+    print('applied', apply_thread_priority())
+    later = []
+    t2 = threading.Thread(target=lambda: later.append((os.sched_getscheduler(0),
+                                                       os.sched_getparam(0).sched_priority)))
+    t2.start(); t2.join()
+    for tid in sorted(os.listdir('/proc/self/task')):
+        tid = int(tid)
+        try:
+            line = ('thread', tid, os.sched_getscheduler(tid) == os.SCHED_FIFO,
+                    os.sched_getparam(tid).sched_priority)
+        except ProcessLookupError:
+            continue
+        print(*line)
+    print('later', later[0][0] == os.SCHED_FIFO, later[0][1])
+finally:
+    stop.set(); t.join()
 '''
 
 

@@ -671,10 +671,10 @@ class _Watcher:
             if t is not None:
                 self.sim_s = t * 1e-9
                 self.clock_msgs += 1
-        # Reliable, the newest only: the runner (SCHED_OTHER) is starved by a realtime loop
-        # under SCHED_FIFO on a small machine, and a best-effort reader then lost the last
-        # /clock samples of a run for good (the bridge sends none after its end): it waited
-        # 30 s at sim 5.85 s of 6 and failed the run as stalled while the recording was whole.
+        # Reliable, the newest only: a realtime loop under SCHED_FIFO starves the runner
+        # (SCHED_OTHER) on a small machine, and a best-effort reader loses the last /clock
+        # samples of a run for good (the bridge sends none after its end); the runner would
+        # then wait out the stall timeout and fail a run whose recording is complete.
         node.create_subscription(Clock, '/clock', on_clock,
                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE),
                                  raw=True)

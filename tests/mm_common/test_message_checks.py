@@ -41,3 +41,10 @@ def test_laser_scan_problem_reads_the_message_fields():
     assert V.laser_scan_problem(m, 'laser') == 'wrong_size'
     m.ranges = [math.nan] * 181
     assert V.laser_scan_problem(m, 'laser') == 'non_finite'
+
+
+def test_laser_scan_detail_names_the_range_count_and_frame():
+    m = LaserScan()
+    m.header.frame_id = 'base_link'
+    m.ranges = [1.0] * 90
+    assert V.laser_scan_detail(m) == "90 ranges, frame 'base_link'"

@@ -34,10 +34,10 @@ CART, PLATFORM = 'cart_pusher', 'platform_controller'
 #: The nodes that publish /ee_target at the period (each has ``publish_every_n`` and
 #: ``joint_state_period_s``).
 TARGET_SOURCES = (COORDINATOR, CART)
-#: The three derived parameters, as ``node.param`` (the coordinator's stands for the cart
-#: pusher's too).
-DERIVED = (f'{BRIDGE}.ee_target_period_steps', f'{COORDINATOR}.publish_every_n',
-           f'{ARM}.lockstep_target_period_s')
+#: The derived period parameters, as ``node.param``, besides each target source's
+#: ``publish_every_n``: the bridge's and the arm controller's.
+BRIDGE_PERIOD = f'{BRIDGE}.ee_target_period_steps'
+ARM_PERIOD = f'{ARM}.lockstep_target_period_s'
 #: Realtime only: the target's publisher polls /joint_states at the target period instead of
 #: waking on every sample (``joint_states_poll_period_s``).
 POLL = 'joint_states_poll_period_s'
@@ -82,10 +82,11 @@ def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
                             f'{ARM}')
     dt = _timestep_s(params, defaults)
     realtime = _value(params, defaults, BRIDGE, 'mode') == 'realtime'
-    values = {DERIVED[0]: steps, DERIVED[2]: 0.0 if realtime else round(steps * dt, 12)}
+    values = {BRIDGE_PERIOD: steps, ARM_PERIOD: 0.0 if realtime else round(steps * dt, 12)}
+    cart_lockstep = f'{CART}.use_lockstep_inputs'
     if realtime:
         values[f'{PLATFORM}.lockstep_target_period_s'] = 0.0
-        values[f'{CART}.use_lockstep_inputs'] = False
+        values[cart_lockstep] = False
     for src in TARGET_SOURCES:
         if src not in params:
             continue
@@ -95,8 +96,7 @@ def derive(steps: int, params: dict[str, dict], defaults: dict[str, dict],
             raise ScenarioError(f'{KEY}={steps}: {steps} x {dt:g} s is not a whole number of '
                                 f'the {src}\'s joint_state_period_s ({js:g} s)')
         values[f'{src}.publish_every_n'] = int(round(n))
-        lockstep_inputs = f'{CART}.use_lockstep_inputs'
-        if realtime and not (src == CART and lockstep_inputs in explicit
+        if realtime and not (src == CART and cart_lockstep in explicit
                              and params[CART].get('use_lockstep_inputs')):
             # nothing waits for the targets: poll the newest state at their rate
             values[f'{src}.{POLL}'] = round(steps * dt, 12)
@@ -111,14 +111,14 @@ def periods_s(params: dict[str, dict], defaults: dict[str, dict]) -> dict[str, f
     out = {}
     if BRIDGE in params:
         dt = _timestep_s(params, defaults)
-        out[DERIVED[0]] = int(_value(params, defaults, BRIDGE, 'ee_target_period_steps')) * dt
+        out[BRIDGE_PERIOD] = int(_value(params, defaults, BRIDGE, 'ee_target_period_steps')) * dt
     for src in TARGET_SOURCES:
         if src in params:
             js = float(_value(params, defaults, src, 'joint_state_period_s'))
             out[f'{src}.publish_every_n'] = int(_value(params, defaults, src,
                                                        'publish_every_n')) * js
     if ARM in params:
-        out[DERIVED[2]] = float(_value(params, defaults, ARM, 'lockstep_target_period_s'))
+        out[ARM_PERIOD] = float(_value(params, defaults, ARM, 'lockstep_target_period_s'))
     return out
 
 

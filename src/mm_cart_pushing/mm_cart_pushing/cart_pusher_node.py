@@ -303,8 +303,7 @@ class CartPusherNode(Node):
     def _on_scan(self, m: LaserScan) -> None:
         bad, scan = scan_input(m)
         if bad is not None:
-            self._health.rejected('scan', bad, f'{len(m.ranges)} ranges, frame '
-                                  f'{m.header.frame_id!r}')
+            self._health.rejected('scan', bad, V.laser_scan_detail(m))
             return
         t_ns = stamp_to_ns(m.header.stamp)
         self._new_epoch('scan', t_ns)

@@ -334,8 +334,7 @@ class PlatformControllerNode(Node):
         bad = V.laser_scan_problem(msg, topics.LASER_FRAME)
         if bad is not None:
             # not stored, no epoch: the law goes on with the last valid scan until it is stale
-            self._health.rejected('scan', bad, f'{len(msg.ranges)} ranges, frame '
-                                  f'{msg.header.frame_id!r}')
+            self._health.rejected('scan', bad, V.laser_scan_detail(msg))
             return
         # +-inf ranges are readings (REP 117: too close / no return)
         t_ns = stamp_to_ns(msg.header.stamp)

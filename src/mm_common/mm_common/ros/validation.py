@@ -177,6 +177,11 @@ def laser_scan_problem(msg, expected_frame: str) -> str | None:
                         expected_frame)
 
 
+def laser_scan_detail(msg) -> str:
+    """What a rejection of a sensor_msgs/LaserScan says of it: its range count and frame."""
+    return f'{len(msg.ranges)} ranges, frame {msg.header.frame_id!r}'
+
+
 def xyz(v) -> tuple[float, float, float]:
     """(x, y, z) of a geometry_msgs Vector3 / Point."""
     return (v.x, v.y, v.z)
